@@ -1,0 +1,193 @@
+//! Output helpers: atomic file writes and VTK XML unstructured grids.
+//!
+//! Every output goes to `NAME.tmp-PID` beside its destination and is renamed into place
+//! once complete, so a reader (or a killed run) never sees a half-written file.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use vtkio::model::{
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataSet, IOBuffer, UnstructuredGridPiece,
+    Version, VertexNumbers, Vtk,
+};
+
+use crate::math::Vec3;
+
+/// Why an output could not be written. How to fix: check that the directory is writable
+/// and the disk has room; nothing partial is left at the destination.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("{path}: cannot write: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: cannot encode VTK: {message}")]
+    Vtk { path: PathBuf, message: String },
+}
+
+/// Write a file atomically: `fill` writes into a temporary file next to `path`, which is
+/// then renamed over `path`. On any error the temporary file is removed.
+pub fn write_atomic(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
+    let io = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let tmp = temp_path(path);
+    let result = (|| {
+        let file = std::fs::File::create(&tmp)?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
+        fill(&mut w)?;
+        let file = w.into_inner().map_err(|e| e.into_error())?;
+        file.sync_data()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(format!(".tmp-{}", std::process::id()));
+    path.with_file_name(name)
+}
+
+/// Create a directory (and parents), naming it in the error.
+pub fn create_dir(path: &Path) -> Result<(), OutputError> {
+    std::fs::create_dir_all(path).map_err(|source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// An unstructured grid being assembled for output.
+pub struct Grid {
+    pub points: Vec<f64>,
+    pub connectivity: Vec<u64>,
+    pub offsets: Vec<u64>,
+    pub types: Vec<CellType>,
+    pub point_data: Vec<Attribute>,
+    pub cell_data: Vec<Attribute>,
+}
+
+impl Grid {
+    pub fn new(points: &[Vec3]) -> Self {
+        Grid {
+            points: points.iter().flat_map(|p| p.iter().copied()).collect(),
+            connectivity: Vec::new(),
+            offsets: Vec::new(),
+            types: Vec::new(),
+            point_data: Vec::new(),
+            cell_data: Vec::new(),
+        }
+    }
+
+    pub fn add_cells<const N: usize>(&mut self, cells: impl Iterator<Item = [u32; N]>, kind: CellType) {
+        for c in cells {
+            self.connectivity.extend(c.iter().map(|&v| v as u64));
+            self.offsets.push(self.connectivity.len() as u64);
+            self.types.push(kind);
+        }
+    }
+
+    pub fn cell_scalar(&mut self, name: &str, data: impl Into<IOBuffer>) {
+        self.cell_data.push(Attribute::scalars(name, 1).with_data(data));
+    }
+
+    pub fn cell_vectors(&mut self, name: &str, data: Vec<f64>) {
+        self.cell_data.push(Attribute::vectors(name).with_data(data));
+    }
+
+    pub fn point_vectors(&mut self, name: &str, data: Vec<f64>) {
+        self.point_data.push(Attribute::vectors(name).with_data(data));
+    }
+
+    pub fn point_scalar(&mut self, name: &str, data: impl Into<IOBuffer>) {
+        self.point_data.push(Attribute::scalars(name, 1).with_data(data));
+    }
+
+    fn into_vtk(self) -> Vtk {
+        Vtk {
+            version: Version::new_xml(1, 0),
+            title: String::new(),
+            byte_order: ByteOrder::LittleEndian,
+            file_path: None,
+            data: DataSet::inline(UnstructuredGridPiece {
+                points: IOBuffer::F64(self.points),
+                cells: Cells {
+                    cell_verts: VertexNumbers::XML {
+                        connectivity: self.connectivity,
+                        offsets: self.offsets,
+                    },
+                    types: self.types,
+                },
+                data: Attributes {
+                    point: self.point_data,
+                    cell: self.cell_data,
+                },
+            }),
+        }
+    }
+
+    /// Write as a binary (base64, uncompressed) `.vtu`, atomically.
+    pub fn write_vtu(self, path: &Path) -> Result<(), OutputError> {
+        let vtk_err = |e: vtkio::Error| OutputError::Vtk {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let file = self
+            .into_vtk()
+            .try_into_xml_format(vtkio::xml::Compressor::None, 0)
+            .map_err(|e| vtk_err(e.into()))?;
+        let mut bytes = Vec::new();
+        file.write(&mut bytes).map_err(|e| vtk_err(e.into()))?;
+        write_atomic(path, |w| w.write_all(&bytes))
+    }
+}
+
+/// Write a ParaView `.pvd` collection: one `DataSet` per (time, file), files relative to
+/// the collection. (vtkio cannot write .pvd; it is a short XML file.)
+pub fn write_pvd(path: &Path, frames: &[(f64, String)]) -> Result<(), OutputError> {
+    write_atomic(path, |w| {
+        writeln!(w, "<?xml version=\"1.0\"?>")?;
+        writeln!(
+            w,
+            "<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">"
+        )?;
+        writeln!(w, "  <Collection>")?;
+        for (t, file) in frames {
+            writeln!(
+                w,
+                "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{file}\"/>"
+            )?;
+        }
+        writeln!(w, "  </Collection>")?;
+        writeln!(w, "</VTKFile>")
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_leaves_no_partial_file_on_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.txt");
+        let err = write_atomic(&path, |w| {
+            w.write_all(b"half")?;
+            Err(std::io::Error::other("disk full"))
+        });
+        assert!(err.is_err());
+        assert!(!path.exists());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        write_atomic(&path, |w| w.write_all(b"whole")).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"whole");
+    }
+}

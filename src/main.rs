@@ -1,0 +1,265 @@
+//! The `icemill` binary: a thin shell over the library. Errors are printed with their
+//! whole context chain; bad input exits with code 2, other failures with 1.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+
+use icemill::mesh::{self, MeshError};
+use icemill::scene::{Scene, SceneError};
+
+#[derive(Parser)]
+#[command(
+    name = "icemill",
+    version,
+    about = "Simulate a ship propeller milling an ice block and predict the ice loads on its blades",
+    long_about = "Simulate a ship propeller milling an ice block and predict the ice loads on its blades.\n\nA run is described by one YAML scene (see assets/scenes/baseline.yaml and the README's scene reference). Any field can be overridden with --set PATH=VALUE, validated like the file."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+struct SceneArgs {
+    /// The scene file (YAML).
+    scene: PathBuf,
+    /// Override a scene field, e.g. `--set mesh.size=S4` or `--set post.window_s=[0.1,0.2]`
+    /// (repeatable; VALUE is YAML).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a scene without running anything; print what it resolves to.
+    Check {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+    /// Build the propeller surface and the ice mesh; write STL, VTK and mesh.json.
+    Mesh {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Output directory (default: out/<scene name>/mesh).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Print the cost estimate for S1..S4 side by side instead of writing a mesh.
+        #[arg(long)]
+        sizes: bool,
+        /// Print nothing but errors.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Measure speed and memory (figures for the notes, not tests).
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Time meshing the baseline block (with cohesive insertion) and report peak memory.
+    Mesh {
+        /// Mesh size: S1..S4, d/N or mm.
+        #[arg(long, default_value = "S1")]
+        size: String,
+        /// Repetitions; the median is reported.
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            if is_bad_input(&e) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
+
+fn is_bad_input(e: &anyhow::Error) -> bool {
+    e.chain()
+        .any(|c| c.downcast_ref::<SceneError>().is_some() || c.downcast_ref::<MeshError>().is_some())
+}
+
+fn load(args: &SceneArgs) -> Result<Scene> {
+    Ok(Scene::load(&args.scene, &args.set)?)
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Check { scene } => {
+            let s = load(&scene)?;
+            let m = mesh::build(&s)?;
+            print_summary(&s, &m);
+            println!("{}: ok", scene.scene.display());
+            Ok(())
+        }
+        Command::Mesh {
+            scene,
+            output,
+            sizes,
+            quiet,
+        } => {
+            let s = load(&scene)?;
+            if sizes {
+                return print_sizes(&scene);
+            }
+            let t = Instant::now();
+            let m = mesh::build(&s)?;
+            let built = t.elapsed();
+            let dir = output.unwrap_or_else(|| Path::new("out").join(&s.name).join("mesh"));
+            m.write(&s, &dir)
+                .with_context(|| format!("writing the mesh into {}", dir.display()))?;
+            if !quiet {
+                print_summary(&s, &m);
+                println!(
+                    "meshed in {:.2} s, written in {:.2} s to {}",
+                    built.as_secs_f64(),
+                    (t.elapsed() - built).as_secs_f64(),
+                    dir.display()
+                );
+            }
+            Ok(())
+        }
+        Command::Bench { what } => match what {
+            BenchCommand::Mesh { size, repeat } => bench_mesh(&size, repeat),
+        },
+    }
+}
+
+fn print_summary(s: &Scene, m: &mesh::MeshSet) {
+    let sum = m.summary(s);
+    let i = &sum.ice;
+    let p = &sum.propeller;
+    println!("scene {}: effects [{}]", s.name, sum.effects.join(", "));
+    println!(
+        "propeller: {} ({} blades, D = {:.1} mm), {} triangles; measured EAR {:.4}, P(0.7R) {:.2} mm, PAR {:.3}, max radius {:.2} mm",
+        p.source,
+        p.blades,
+        p.diameter_m * 1e3,
+        p.triangles,
+        p.checks.ear_measured,
+        p.checks.pitch_07_m * 1e3,
+        p.checks.projected_area_ratio,
+        p.checks.max_radius_m * 1e3
+    );
+    println!(
+        "ice: {} x {} x {} hexes of {:.3} x {:.3} x {:.3} mm ({} requested), {} nodes, {} cohesive, mass {:.3} kg",
+        i.elements_per_axis[0],
+        i.elements_per_axis[1],
+        i.elements_per_axis[2],
+        i.element_size_m[0] * 1e3,
+        i.element_size_m[1] * 1e3,
+        i.element_size_m[2] * 1e3,
+        sum.mesh_size,
+        i.nodes,
+        i.cohesive_elements,
+        i.mass_kg
+    );
+    let e = &sum.estimate;
+    println!(
+        "estimate: dt {:.3e} s (bulk {:.3e}{}), {} steps to {} s, {:.3e} element updates, ~{:.0} MB",
+        e.dt_s,
+        e.dt_bulk_s,
+        e.dt_cohesive_s
+            .map(|d| format!(", cohesive {d:.3e}"))
+            .unwrap_or_default(),
+        e.steps,
+        s.time.end,
+        e.element_updates,
+        e.memory_mb
+    );
+}
+
+fn print_sizes(args: &SceneArgs) -> Result<()> {
+    println!(
+        "{:<5} {:>8} {:>18} {:>9} {:>9} {:>10} {:>11} {:>10} {:>13} {:>8}",
+        "size", "s [mm]", "hexes (nx ny nz)", "nodes", "cohesive", "dt [s]", "dt bulk", "steps", "elem-updates", "MB"
+    );
+    for label in ["S1", "S2", "S3", "S4"] {
+        let mut set = args.set.clone();
+        set.push(format!("mesh.size={label}"));
+        let s = Scene::load(&args.scene, &set)?;
+        let prop = mesh::build_propeller(&s)?;
+        let block = mesh::place_block(&s, &prop);
+        let ice = mesh::ice::mesh_block(block, s.mesh.size, s.effects.fracture);
+        let e = mesh::estimate_for(&s, &ice);
+        let [nx, ny, nz] = ice.dims;
+        println!(
+            "{:<5} {:>8.3} {:>18} {:>9} {:>9} {:>10.3e} {:>11.3e} {:>10} {:>13.3e} {:>8.0}",
+            label,
+            s.mesh.size * 1e3,
+            format!("{} ({nx} {ny} {nz})", ice.hex_count()),
+            ice.node_count(),
+            ice.cohesive_count(),
+            e.dt_s,
+            e.dt_bulk_s,
+            e.steps,
+            e.element_updates,
+            e.memory_mb
+        );
+    }
+    Ok(())
+}
+
+fn bench_mesh(size: &str, repeat: usize) -> Result<()> {
+    let text = include_str!("../assets/scenes/baseline.yaml");
+    let s = Scene::from_str(
+        text,
+        Path::new("assets/scenes/baseline.yaml"),
+        &[format!("mesh.size={size}")],
+    )?;
+    let prop = mesh::build_propeller(&s)?;
+    let block = mesh::place_block(&s, &prop);
+    let mut times = Vec::new();
+    let mut counts = (0, 0, 0);
+    for _ in 0..repeat.max(1) {
+        let t = Instant::now();
+        let ice = mesh::ice::mesh_block(block, s.mesh.size, true);
+        times.push(t.elapsed().as_secs_f64());
+        counts = (ice.hex_count(), ice.cohesive_count(), ice.node_count());
+        drop(ice);
+    }
+    let t = Instant::now();
+    let prop2 = mesh::build_propeller(&s)?;
+    let t_prop = t.elapsed().as_secs_f64();
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    println!(
+        "bench mesh {size}: {} hexes, {} cohesive, {} nodes: median {:.3} s over {} runs ({:.1} ns per hex); propeller ({} triangles) {:.3} s; peak RSS {:.0} MB",
+        counts.0,
+        counts.1,
+        counts.2,
+        median,
+        times.len(),
+        median * 1e9 / counts.0 as f64,
+        prop2.surface.triangles.len(),
+        t_prop,
+        peak_rss_mb().unwrap_or(f64::NAN)
+    );
+    Ok(())
+}
+
+/// Peak resident set size of this process (Linux `VmHWM`), MB.
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}

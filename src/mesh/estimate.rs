@@ -1,0 +1,81 @@
+//! What a mesh will cost to solve, before solving: stable time step (bulk and cohesive),
+//! steps, element updates and memory.
+//!
+//! # Stable time step
+//! Bulk hexahedron (one-point, lumped mass): $\Delta t_b = L_c / c_d$ with the
+//! characteristic length $L_c = V / A_{max}$ (LS-DYNA's choice; the smallest edge for a
+//! box) and $c_d = \sqrt{E(1-\nu)/(\rho(1+\nu)(1-2\nu))}$, i.e. $\omega_b = 2 c_d / L_c$.
+//!
+//! Cohesive layer: a node of mass $m = \rho V / 8$ is tied to its partner across each
+//! face by a normal spring $k_n = K_n A/4$ and to the partners on the other two faces by
+//! tangential springs $k_t = K_t A'/4$, with $K_n = \alpha E / h$, $K_t = \alpha G / h$ and
+//! $h$ the edge across the face. For a pair moving against each other
+//! $\omega_c^2 = 2 \sum k / m$, taken in the stiffest direction.
+//! The node sees both, so $\omega^2 \le \omega_b^2 + \omega_c^2$ and
+//! $\Delta t = f\, 2 / \sqrt{\omega_b^2 + \omega_c^2}$ with the safety factor $f$.
+
+use serde::Serialize;
+
+use crate::math::{Real, Vec3};
+use crate::scene::{CohesiveMaterial, IceMaterial};
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Estimate {
+    /// Stable step of the bulk hexes alone (with the safety factor), s.
+    pub dt_bulk_s: Real,
+    /// Stable step of the cohesive springs alone (with the safety factor), s; null without fracture.
+    pub dt_cohesive_s: Option<Real>,
+    /// The step the run will take (both), s.
+    pub dt_s: Real,
+    pub steps: u64,
+    /// steps x (hexes + cohesive elements).
+    pub element_updates: f64,
+    /// Estimated solver memory, MB (per node 16 f64, per hex 24 f64 + 8 u32, per cohesive
+    /// element 12 f64 + 10 u32).
+    pub memory_mb: Real,
+}
+
+/// Stable-step estimate for hexes of edges `h` with or without cohesive layers.
+pub fn estimate(
+    h: Vec3,
+    ice: &IceMaterial,
+    cohesive: Option<&CohesiveMaterial>,
+    safety: Real,
+    end_time: Real,
+    counts: (usize, usize, usize),
+) -> Estimate {
+    let lc = h[0].min(h[1]).min(h[2]);
+    let c = ice.dilatational_wave_speed();
+    let w_b = 2.0 * c / lc;
+    let mass = ice.density * h[0] * h[1] * h[2] / 8.0;
+    let w_c = cohesive.map(|k| {
+        // The penalty of a face normal to axis a is built on the edge h[a] across it.
+        let area = |a: usize| h[(a + 1) % 3] * h[(a + 2) % 3];
+        let worst = (0..3)
+            .map(|d| {
+                let mut sum = k.normal_stiffness(h[d]) * area(d) / 4.0;
+                for o in 0..3 {
+                    if o != d {
+                        sum += k.shear_stiffness(h[o]) * area(o) / 4.0;
+                    }
+                }
+                sum
+            })
+            .fold(0.0, Real::max);
+        (2.0 * worst / mass).sqrt()
+    });
+    let dt = safety * 2.0 / (w_b * w_b + w_c.map_or(0.0, |w| w * w)).sqrt();
+    let steps = (end_time / dt).ceil() as u64;
+    let (nodes, hexes, coh) = counts;
+    Estimate {
+        dt_bulk_s: safety * 2.0 / w_b,
+        dt_cohesive_s: w_c.map(|w| safety * 2.0 / w),
+        dt_s: dt,
+        steps,
+        element_updates: steps as f64 * (hexes + coh) as f64,
+        memory_mb: (nodes as Real * 16.0 * 8.0
+            + hexes as Real * (24.0 * 8.0 + 32.0)
+            + coh as Real * (12.0 * 8.0 + 40.0))
+            / 1e6,
+    }
+}

@@ -1,0 +1,272 @@
+//! `icemill mesh`: the propeller surface and the ice block mesh, placed in the global
+//! frame at t = 0, with a summary of what solving them will cost.
+//!
+//! Global frame: propeller centre at the origin at t = 0, shaft axis along X, advance
+//! along -X; the ice block lies ahead of the propeller (-X), centred in Y (tangential to
+//! the blade path), and above the axis (+Z) so that the disc overlaps it radially by the
+//! cutting depth. Its face toward the propeller stands `ice.clearance_mm` ahead of the
+//! foremost point that the blades sweep in the overlapped radii.
+
+pub mod estimate;
+pub mod ice;
+pub mod propeller;
+pub mod stl;
+pub mod surface;
+pub mod tables;
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::io::{self, Grid, OutputError};
+use crate::math::Real;
+use crate::scene::{PropellerSource, Scene};
+use estimate::Estimate;
+use ice::{Block, IceMesh};
+use propeller::GeneratorInfo;
+use surface::{PropellerChecks, TriSurface};
+use vtkio::model::CellType;
+
+/// Why meshing failed. How to fix: see the wrapped error; it names the file and field.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    #[error(transparent)]
+    Stl(#[from] stl::StlError),
+    #[error(transparent)]
+    Tables(#[from] tables::TableError),
+    #[error("{file}: `propeller.diameter_mm` = {given_mm}: the STL's largest radius is {found_mm:.3} mm, a diameter of {:.3} mm; give the STL's diameter (or its `unit`)", 2.0 * found_mm)]
+    StlDiameter {
+        file: String,
+        given_mm: Real,
+        found_mm: Real,
+    },
+}
+
+#[derive(Debug, Clone)]
+pub struct Propeller {
+    /// In the propeller frame, which is the global frame at t = 0.
+    pub surface: TriSurface,
+    /// `generator` or the STL path.
+    pub source: String,
+    pub generator: Option<GeneratorInfo>,
+    pub checks: PropellerChecks,
+    pub blades: u32,
+    pub radius: Real,
+    pub hub_radius: Real,
+}
+
+/// Build the propeller surface the scene asks for.
+pub fn build_propeller(scene: &Scene) -> Result<Propeller, MeshError> {
+    let p = &scene.propeller;
+    let r_hub = 0.5 * p.diameter * p.hub_ratio;
+    let (surface, source, generator) = match &p.source {
+        PropellerSource::Generator(g) => {
+            let tables = match &g.tables {
+                Some(path) => tables::BladeTables::load(path)?,
+                None => tables::BladeTables::builtin(),
+            };
+            let (s, info) =
+                propeller::generate(p.blades, p.diameter, p.hub_ratio, p.hand, g, &tables);
+            (s, "generator".to_string(), Some(info))
+        }
+        PropellerSource::Stl { path, unit_m } => {
+            let s = stl::read_propeller_stl(path, *unit_m, p.blades, r_hub)?;
+            let found = s.max_radius();
+            if (2.0 * found - p.diameter).abs() > 0.01 * p.diameter {
+                return Err(MeshError::StlDiameter {
+                    file: path.display().to_string(),
+                    given_mm: p.diameter * 1e3,
+                    found_mm: found * 1e3,
+                });
+            }
+            (s, path.display().to_string(), None)
+        }
+    };
+    let checks = surface::measure_propeller(&surface, p.blades, r_hub);
+    Ok(Propeller {
+        radius: 0.5 * p.diameter,
+        hub_radius: r_hub,
+        blades: p.blades,
+        surface,
+        source,
+        generator,
+        checks,
+    })
+}
+
+/// The ice block's place in the global frame (see the module docs).
+pub fn place_block(scene: &Scene, prop: &Propeller) -> Block {
+    let ice = &scene.ice;
+    let r_in = prop.radius - ice.cutting_depth;
+    let x_fore = prop
+        .surface
+        .vertices
+        .iter()
+        .filter(|v| v[1].hypot(v[2]) >= r_in)
+        .map(|v| v[0])
+        .fold(Real::MAX, Real::min);
+    let x_front = x_fore - ice.clearance;
+    Block {
+        min: [x_front - ice.thickness_x, -0.5 * ice.length_y, r_in],
+        max: [x_front, 0.5 * ice.length_y, r_in + ice.height_z],
+    }
+}
+
+/// Everything `icemill mesh` makes.
+#[derive(Debug, Clone)]
+pub struct MeshSet {
+    pub propeller: Propeller,
+    pub ice: IceMesh,
+    pub estimate: Estimate,
+}
+
+/// Mesh a scene: propeller, placed block, cohesive insertion when `fracture` is named.
+pub fn build(scene: &Scene) -> Result<MeshSet, MeshError> {
+    let propeller = build_propeller(scene)?;
+    let block = place_block(scene, &propeller);
+    let ice = ice::mesh_block(block, scene.mesh.size, scene.effects.fracture);
+    let estimate = estimate_for(scene, &ice);
+    Ok(MeshSet {
+        propeller,
+        ice,
+        estimate,
+    })
+}
+
+pub fn estimate_for(scene: &Scene, ice: &IceMesh) -> Estimate {
+    estimate::estimate(
+        ice.h,
+        &scene.materials.ice,
+        scene.effects.fracture.then_some(&scene.materials.cohesive),
+        scene.time.dt_safety,
+        scene.time.end,
+        (ice.node_count(), ice.hex_count(), ice.cohesive_count()),
+    )
+}
+
+/// The `mesh.json` summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct MeshSummary {
+    pub scene: String,
+    pub effects: Vec<&'static str>,
+    pub mesh_size: String,
+    pub requested_size_m: Real,
+    pub ice: IceSummary,
+    pub propeller: PropellerSummary,
+    pub estimate: Estimate,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct IceSummary {
+    pub elements_per_axis: [usize; 3],
+    pub element_size_m: [Real; 3],
+    pub block_min_m: [Real; 3],
+    pub block_max_m: [Real; 3],
+    pub hexes: usize,
+    pub nodes: usize,
+    pub cohesive_elements: usize,
+    pub boundary_faces: usize,
+    pub fixed_nodes: usize,
+    pub mass_kg: Real,
+    /// How the cohesive grid is written.
+    pub cohesive_vtu: &'static str,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct PropellerSummary {
+    pub source: String,
+    pub blades: u32,
+    pub diameter_m: Real,
+    pub hub_radius_m: Real,
+    pub vertices: usize,
+    pub triangles: usize,
+    pub checks: PropellerChecks,
+    pub generator: Option<GeneratorInfo>,
+}
+
+impl MeshSet {
+    pub fn summary(&self, scene: &Scene) -> MeshSummary {
+        let ice = &self.ice;
+        let volume = (ice.block.max[0] - ice.block.min[0])
+            * (ice.block.max[1] - ice.block.min[1])
+            * (ice.block.max[2] - ice.block.min[2]);
+        let p = &self.propeller;
+        MeshSummary {
+            scene: scene.name.clone(),
+            effects: scene.effects.names(),
+            mesh_size: scene.mesh.label.clone(),
+            requested_size_m: scene.mesh.size,
+            ice: IceSummary {
+                elements_per_axis: ice.dims,
+                element_size_m: ice.h,
+                block_min_m: ice.block.min,
+                block_max_m: ice.block.max,
+                hexes: ice.hex_count(),
+                nodes: ice.node_count(),
+                cohesive_elements: ice.cohesive_count(),
+                boundary_faces: ice.boundary.len(),
+                fixed_nodes: ice.fixed_nodes.len(),
+                mass_kg: volume * scene.materials.ice.density,
+                cohesive_vtu: "one VTK_QUAD per cohesive element on its face, drawn on the side-a nodes",
+            },
+            propeller: PropellerSummary {
+                source: p.source.clone(),
+                blades: p.blades,
+                diameter_m: 2.0 * p.radius,
+                hub_radius_m: p.hub_radius,
+                vertices: p.surface.vertices.len(),
+                triangles: p.surface.triangles.len(),
+                checks: p.checks.clone(),
+                generator: p.generator.clone(),
+            },
+            estimate: self.estimate.clone(),
+        }
+    }
+
+    /// Write propeller.stl, propeller.vtu, ice.vtu, cohesive.vtu (with fracture) and
+    /// mesh.json into `dir`, each atomically.
+    pub fn write(&self, scene: &Scene, dir: &Path) -> Result<(), OutputError> {
+        io::create_dir(dir)?;
+        let s = &self.propeller.surface;
+        io::write_atomic(&dir.join("propeller.stl"), |w| stl::write_stl(w, s, 1e-3))?;
+        propeller_grid(s).write_vtu(&dir.join("propeller.vtu"))?;
+        ice_grid(&self.ice).write_vtu(&dir.join("ice.vtu"))?;
+        if let Some(g) = cohesive_grid(&self.ice) {
+            g.write_vtu(&dir.join("cohesive.vtu"))?;
+        }
+        let json = serde_json::to_vec_pretty(&self.summary(scene)).expect("summary serialises");
+        io::write_atomic(&dir.join("mesh.json"), |w| w.write_all(&json))
+    }
+}
+
+/// Propeller triangles with their blade id (hub = Z), in metres.
+pub fn propeller_grid(s: &TriSurface) -> Grid {
+    let mut g = Grid::new(&s.vertices);
+    g.add_cells(s.triangles.iter().copied(), CellType::Triangle);
+    g.cell_scalar("blade_id", s.part.iter().map(|&p| p as i32).collect::<Vec<i32>>());
+    g
+}
+
+/// Ice hexes with element id, i/j/k and material id (0 = ice).
+pub fn ice_grid(m: &IceMesh) -> Grid {
+    let mut g = Grid::new(&m.nodes);
+    g.add_cells(m.hexes.iter().copied(), CellType::Hexahedron);
+    g.cell_scalar("element_id", (0..m.hex_count() as i32).collect::<Vec<i32>>());
+    for (a, name) in ["i", "j", "k"].iter().enumerate() {
+        g.cell_scalar(name, m.ijk.iter().map(|v| v[a] as i32).collect::<Vec<i32>>());
+    }
+    g.cell_scalar("material", vec![0i32; m.hex_count()]);
+    g
+}
+
+/// Cohesive elements as quads on their faces (side-a nodes), with id, axis and hexes.
+pub fn cohesive_grid(m: &IceMesh) -> Option<Grid> {
+    let c = m.cohesive.as_ref()?;
+    let mut g = Grid::new(&m.nodes);
+    g.add_cells(c.side_a.iter().copied(), CellType::Quad);
+    g.cell_scalar("cohesive_id", (0..c.len() as i32).collect::<Vec<i32>>());
+    g.cell_scalar("axis", c.axis.iter().map(|&a| a as i32).collect::<Vec<i32>>());
+    g.cell_scalar("hex_a", c.hexes.iter().map(|h| h[0] as i32).collect::<Vec<i32>>());
+    g.cell_scalar("hex_b", c.hexes.iter().map(|h| h[1] as i32).collect::<Vec<i32>>());
+    Some(g)
+}

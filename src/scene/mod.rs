@@ -1,0 +1,434 @@
+//! Scene files: parse raw ([`raw`]), apply `--set` overrides, then validate into a
+//! [`Scene`] that the rest of icemill trusts. Units inside a [`Scene`] are SI.
+//!
+//! Every error names the file (and line where the field is written in it), the field
+//! path, the value and what is allowed.
+
+pub mod raw;
+mod resolve;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+pub use resolve::resolve;
+
+use crate::math::Real;
+
+/// A field that failed validation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldError {
+    /// `scene.yaml:12`, `scene.yaml (--set)` or just the file.
+    pub location: String,
+    /// Dotted field path, e.g. `ice.cutting_depth_mm`.
+    pub path: String,
+    /// The offending value as written (empty when the field is missing).
+    pub value: String,
+    /// What is allowed.
+    pub allowed: String,
+}
+
+/// Why a scene could not be loaded.
+///
+/// How to fix: the message names the file, line and field; edit that field to a value in
+/// the stated range (`icemill check SCENE` re-validates without running).
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{file}: cannot read the scene file: {source}")]
+    Read {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{location}: YAML syntax error: {message}")]
+    Syntax { location: String, message: String },
+    #[error("bad --set `{arg}`: {message}")]
+    Override { arg: String, message: String },
+    #[error("{}", format_fields(.0))]
+    Fields(Vec<FieldError>),
+}
+
+fn format_fields(errors: &[FieldError]) -> String {
+    let mut s = String::new();
+    for (i, e) in errors.iter().enumerate() {
+        if i > 0 {
+            s.push('\n');
+        }
+        s.push_str(&e.to_string());
+    }
+    s
+}
+
+impl fmt::Display for FieldError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.value.is_empty() {
+            write!(f, "{}: `{}`: {}", self.location, self.path, self.allowed)
+        } else {
+            write!(
+                f,
+                "{}: `{}` = {}: {}",
+                self.location, self.path, self.value, self.allowed
+            )
+        }
+    }
+}
+
+/// Where the propeller surface comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PropellerSource {
+    Generator(GeneratorParams),
+    Stl { path: PathBuf, unit_m: Real },
+}
+
+/// Rotation sense of the propeller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hand {
+    /// Clockwise seen from behind.
+    Right,
+    Left,
+}
+
+/// Resolved propeller description (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PropellerSpec {
+    pub blades: u32,
+    /// Diameter in m.
+    pub diameter: Real,
+    /// r_h / R.
+    pub hub_ratio: Real,
+    pub hand: Hand,
+    pub source: PropellerSource,
+}
+
+/// Parameters of the Meridian-style generator on B-series tables (SI, radians).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeneratorParams {
+    pub pitch_ratio: Real,
+    pub ear: Real,
+    pub thickness_scale: Real,
+    pub leading_edge_thickness: Real,
+    pub trailing_edge_thickness: Real,
+    pub rake: Real,
+    pub skew: Real,
+    /// Table file to read instead of the built-in B-series.
+    pub tables: Option<PathBuf>,
+    pub radial_sections: usize,
+    pub chordwise_points: usize,
+    pub hub_segments: usize,
+}
+
+/// The ice block (m). Global frame: propeller centre at the origin at t = 0, axis along
+/// X, advance along -X; the block lies ahead (-X), above (+Z), centred in Y.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IceSpec {
+    pub length_y: Real,
+    pub thickness_x: Real,
+    pub height_z: Real,
+    pub cutting_depth: Real,
+    pub clearance: Real,
+}
+
+/// The requested hex edge length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshSpec {
+    /// As written: `S2`, `d/100`, `3.0 mm`.
+    pub label: String,
+    /// Target edge length in m (the mesher rounds to whole elements per dimension).
+    pub size: Real,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct IceMaterial {
+    pub density: Real,
+    pub youngs_modulus: Real,
+    pub poisson_ratio: Real,
+    pub yield_stress: Real,
+    pub crushed_strain: Real,
+    pub failure_strain: Real,
+    pub residual_yield_ratio: Real,
+}
+
+impl IceMaterial {
+    /// Dilatational wave speed $c_d = \sqrt{E(1-\nu)/(\rho(1+\nu)(1-2\nu))}$.
+    pub fn dilatational_wave_speed(&self) -> Real {
+        let (e, nu, rho) = (self.youngs_modulus, self.poisson_ratio, self.density);
+        (e * (1.0 - nu) / (rho * (1.0 + nu) * (1.0 - 2.0 * nu))).sqrt()
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct CohesiveMaterial {
+    pub youngs_modulus: Real,
+    pub poisson_ratio: Real,
+    pub tensile_strength: Real,
+    pub shear_strength: Real,
+    pub mode1_energy: Real,
+    pub mode2_energy: Real,
+    pub stiffness_factor: Real,
+    pub mixed_mode_exponent: Real,
+}
+
+impl CohesiveMaterial {
+    /// Normal penalty stiffness per unit area, $K_n = \alpha E / s$ (Pa/m).
+    pub fn normal_stiffness(&self, element_size: Real) -> Real {
+        self.stiffness_factor * self.youngs_modulus / element_size
+    }
+    /// Tangential penalty stiffness per unit area, $K_t = \alpha G / s$ (Pa/m).
+    pub fn shear_stiffness(&self, element_size: Real) -> Real {
+        self.stiffness_factor * self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+            / element_size
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteelMaterial {
+    pub density: Real,
+    pub youngs_modulus: Real,
+    pub poisson_ratio: Real,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Materials {
+    pub ice: IceMaterial,
+    pub cohesive: CohesiveMaterial,
+    pub propeller: SteelMaterial,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactSpec {
+    pub propeller_ice_friction: Real,
+    pub ice_ice_friction: Real,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Motion {
+    pub rotation_rps: Real,
+    pub advance_mps: Real,
+}
+
+/// The effects a scene names. What is not named is not built and not run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Effects {
+    pub crushing: bool,
+    pub erosion: bool,
+    pub fracture: bool,
+    pub propeller_contact: bool,
+    pub friction: bool,
+    pub ice_ice_contact: bool,
+    pub gravity: bool,
+}
+
+impl Effects {
+    /// All effect names, as written in a scene.
+    pub const NAMES: [&'static str; 7] = [
+        "crushing",
+        "erosion",
+        "fracture",
+        "propeller_contact",
+        "friction",
+        "ice_ice_contact",
+        "gravity",
+    ];
+
+    pub fn flag_mut(&mut self, name: &str) -> Option<&mut bool> {
+        Some(match name {
+            "crushing" => &mut self.crushing,
+            "erosion" => &mut self.erosion,
+            "fracture" => &mut self.fracture,
+            "propeller_contact" => &mut self.propeller_contact,
+            "friction" => &mut self.friction,
+            "ice_ice_contact" => &mut self.ice_ice_contact,
+            "gravity" => &mut self.gravity,
+            _ => return None,
+        })
+    }
+
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut copy = *self;
+        Self::NAMES
+            .iter()
+            .copied()
+            .filter(|n| *copy.flag_mut(n).unwrap())
+            .collect()
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeSpec {
+    pub end: Real,
+    pub output_interval: Real,
+    pub field_interval: Real,
+    pub checkpoint_interval: Real,
+    pub dt_safety: Real,
+    pub mass_scaling_dt: Option<Real>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct PostSpec {
+    pub window: [Real; 2],
+}
+
+/// A validated scene. Every field is in range and in SI units.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub name: String,
+    /// The file it was read from.
+    pub file: PathBuf,
+    pub propeller: PropellerSpec,
+    pub ice: IceSpec,
+    pub mesh: MeshSpec,
+    pub materials: Materials,
+    pub contact: ContactSpec,
+    pub motion: Motion,
+    pub effects: Effects,
+    pub time: TimeSpec,
+    pub post: PostSpec,
+    /// The raw scene after overrides and defaults, for writing into a run directory.
+    pub raw: raw::RawScene,
+}
+
+impl Scene {
+    /// Read, override and validate a scene file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+            file: path.display().to_string(),
+            source,
+        })?;
+        Scene::from_str(&text, path, overrides)
+    }
+
+    /// Parse a scene from text; `path` names it in errors and anchors relative paths.
+    pub fn from_str(text: &str, path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
+        let file = path.display().to_string();
+        let mut value: yaml_serde::Value =
+            yaml_serde::from_str(text).map_err(|e| SceneError::Syntax {
+                location: match e.location() {
+                    Some(l) => format!("{file}:{}", l.line()),
+                    None => file.clone(),
+                },
+                message: e.to_string(),
+            })?;
+        if value.is_null() {
+            value = yaml_serde::Value::Mapping(Default::default());
+        }
+        let mut overridden = Vec::new();
+        for arg in overrides {
+            let p = apply_override(&mut value, arg)?;
+            overridden.push(p);
+        }
+        let locate = |field: &str| -> String {
+            let bare = field.split('[').next().unwrap_or(field);
+            if overridden
+                .iter()
+                .any(|o| bare == o || bare.starts_with(&format!("{o}.")))
+            {
+                return format!("{file} (--set)");
+            }
+            match find_line(text, bare) {
+                Some(n) => format!("{file}:{n}"),
+                None => file.clone(),
+            }
+        };
+        let raw: raw::RawScene = serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            let message = e.into_inner().to_string();
+            SceneError::Fields(vec![FieldError {
+                location: locate(&path),
+                path: if path == "." { "(top level)".into() } else { path },
+                value: String::new(),
+                allowed: message,
+            }])
+        })?;
+        resolve(raw, path, &locate).map_err(SceneError::Fields)
+    }
+}
+
+/// Apply one `PATH=VALUE` override to the YAML tree; VALUE is parsed as YAML.
+/// Returns the path.
+fn apply_override(root: &mut yaml_serde::Value, arg: &str) -> Result<String, SceneError> {
+    let bad = |message: &str| SceneError::Override {
+        arg: arg.to_string(),
+        message: message.to_string(),
+    };
+    let (path, text) = arg
+        .split_once('=')
+        .ok_or_else(|| bad("expected PATH=VALUE, e.g. motion.rotation_rps=6"))?;
+    let path = path.trim();
+    if path.is_empty() || path.split('.').any(|k| k.is_empty()) {
+        return Err(bad("the path must be dotted field names, e.g. ice.cutting_depth_mm"));
+    }
+    let value: yaml_serde::Value = yaml_serde::from_str(text)
+        .map_err(|e| bad(&format!("the value is not valid YAML: {e}")))?;
+    let mut node = root;
+    let keys: Vec<&str> = path.split('.').collect();
+    for (i, key) in keys.iter().enumerate() {
+        if node.is_null() {
+            *node = yaml_serde::Value::Mapping(Default::default());
+        }
+        let map = node.as_mapping_mut().ok_or_else(|| {
+            bad(&format!(
+                "`{}` is not a section, so it has no field `{key}`",
+                keys[..i].join(".")
+            ))
+        })?;
+        let k = yaml_serde::Value::String((*key).to_string());
+        if i + 1 == keys.len() {
+            map.insert(k, value);
+            break;
+        }
+        if !map.contains_key(&k) {
+            map.insert(k.clone(), yaml_serde::Value::Null);
+        }
+        node = map.get_mut(&k).expect("just inserted");
+    }
+    Ok(path.to_string())
+}
+
+/// Line (1-based) where a dotted field path is written in block-style YAML, if it is.
+fn find_line(text: &str, path: &str) -> Option<usize> {
+    let want: Vec<&str> = path.split('.').collect();
+    let mut stack: Vec<(usize, String)> = Vec::new();
+    let mut best = None;
+    for (n, line) in text.lines().enumerate() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('#') || trimmed.is_empty() {
+            continue;
+        }
+        let indent = line.len() - trimmed.len();
+        let Some((key, _)) = trimmed.split_once(':') else {
+            continue;
+        };
+        if key.is_empty() || !key.chars().all(|c| c.is_alphanumeric() || c == '_') {
+            continue;
+        }
+        while stack.last().is_some_and(|(i, _)| *i >= indent) {
+            stack.pop();
+        }
+        stack.push((indent, key.to_string()));
+        let depth = stack.len();
+        if depth <= want.len() && stack.iter().zip(&want).all(|((_, k), w)| k == w) {
+            // The deepest prefix of the path that is written in the file.
+            if best.is_none_or(|(d, _)| depth > d) {
+                best = Some((depth, n + 1));
+            }
+            if depth == want.len() {
+                return Some(n + 1);
+            }
+        }
+    }
+    best.map(|(_, n)| n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn find_line_follows_nesting() {
+        let text = "a:\n  b: 1\nc:\n  b: 2\n  d:\n    e: 3\n";
+        assert_eq!(find_line(text, "a.b"), Some(2));
+        assert_eq!(find_line(text, "c.b"), Some(4));
+        assert_eq!(find_line(text, "c.d.e"), Some(6));
+        // A missing leaf points at its section.
+        assert_eq!(find_line(text, "c.d.zz"), Some(5));
+    }
+}

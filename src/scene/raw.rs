@@ -1,0 +1,328 @@
+//! The scene file as written: serde structs that mirror the YAML one to one.
+//!
+//! Every field's doc gives its unit and default. Unknown keys are rejected. Fields that a
+//! run cannot do without (`mesh.size`, `motion.*`, `ice.cutting_depth_mm`, `time.end_s`,
+//! `effects`) have no default; everything else defaults to SPEC.md's values.
+//! [`super::resolve`] turns this into the trusted [`super::Scene`].
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawScene {
+    /// Free-text name of the scene (default: the file stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free-text description.
+    #[serde(default)]
+    pub description: Option<String>,
+    #[serde(default)]
+    pub propeller: RawPropeller,
+    #[serde(default)]
+    pub ice: RawIce,
+    #[serde(default)]
+    pub mesh: RawMesh,
+    #[serde(default)]
+    pub materials: RawMaterials,
+    #[serde(default)]
+    pub contact: RawContact,
+    #[serde(default)]
+    pub motion: RawMotion,
+    /// The physical effects this scene simulates (required). What is not named costs nothing.
+    #[serde(default)]
+    pub effects: Option<Vec<String>>,
+    #[serde(default)]
+    pub time: RawTime,
+    #[serde(default)]
+    pub post: RawPost,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawPropeller {
+    /// Number of blades Z. Default 4.
+    pub blades: u32,
+    /// Diameter D in mm. Default 300.
+    pub diameter_mm: f64,
+    /// Hub radius over tip radius r_h/R. Default 0.3.
+    pub hub_ratio: f64,
+    /// `right` (clockwise seen from behind) or `left`. Default `right`.
+    pub hand: String,
+    /// Parametric blade generator; the default when `stl` is not given.
+    pub generator: Option<RawGenerator>,
+    /// A user's own propeller surface instead of the generator.
+    pub stl: Option<RawStl>,
+}
+
+impl Default for RawPropeller {
+    fn default() -> Self {
+        RawPropeller {
+            blades: 4,
+            diameter_mm: 300.0,
+            hub_ratio: 0.3,
+            hand: "right".into(),
+            generator: None,
+            stl: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawGenerator {
+    /// Chord-weighted mean pitch ratio P/D. Default 0.76.
+    pub pitch_ratio: f64,
+    /// Expanded blade area ratio. Default 0.669.
+    pub ear: f64,
+    /// Factor on the table's maximum thickness (ice-class thickening). Default 1.5.
+    pub thickness_scale: f64,
+    /// Leading-edge thickness in mm. Default 1.0.
+    pub leading_edge_thickness_mm: f64,
+    /// Trailing-edge thickness in mm. Default 1.0.
+    pub trailing_edge_thickness_mm: f64,
+    /// Rake angle in degrees (positive aft). Default 0.
+    pub rake_deg: f64,
+    /// Extra skew at the tip in degrees, growing as ((r - r_h)/(R - r_h))^2. Default 0.
+    pub skew_deg: f64,
+    /// Radial tables in the format of `assets/reference/bseries_z4.yaml`; default: the
+    /// built-in Wageningen B-series (Z >= 4).
+    pub tables: Option<String>,
+    /// Radial sections from hub to tip. Default 48.
+    pub radial_sections: u32,
+    /// Points along each side of a section. Default 36.
+    pub chordwise_points: u32,
+    /// Segments around the hub. Default 96.
+    pub hub_segments: u32,
+}
+
+impl Default for RawGenerator {
+    fn default() -> Self {
+        RawGenerator {
+            pitch_ratio: 0.76,
+            ear: 0.669,
+            thickness_scale: 1.5,
+            leading_edge_thickness_mm: 1.0,
+            trailing_edge_thickness_mm: 1.0,
+            rake_deg: 0.0,
+            skew_deg: 0.0,
+            tables: None,
+            radial_sections: 48,
+            chordwise_points: 36,
+            hub_segments: 96,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStl {
+    /// Path to a closed STL surface in the propeller frame (axis along x, back facing -x),
+    /// relative to the scene file.
+    pub path: String,
+    /// Length unit of the STL coordinates: `mm` or `m`. Default `mm`.
+    #[serde(default = "default_stl_unit")]
+    pub unit: String,
+}
+
+fn default_stl_unit() -> String {
+    "mm".into()
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawIce {
+    /// Block length along global Y, tangential to the blade path, in mm. Default 300.
+    pub length_y_mm: f64,
+    /// Block thickness along global X, the advance direction, in mm. Default 70.
+    pub thickness_x_mm: f64,
+    /// Block height along global Z, radial, in mm. Default 70.
+    pub height_z_mm: f64,
+    /// Radial overlap of the propeller disc with the block in mm (required).
+    pub cutting_depth_mm: Option<f64>,
+    /// Axial gap between the propeller's swept disc and the ice face at t = 0, in mm. Default 1.
+    pub clearance_mm: f64,
+}
+
+impl Default for RawIce {
+    fn default() -> Self {
+        RawIce {
+            length_y_mm: 300.0,
+            thickness_x_mm: 70.0,
+            height_z_mm: 70.0,
+            cutting_depth_mm: None,
+            clearance_mm: 1.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawMesh {
+    /// Hex edge length: `S1`..`S4` (d/120, d/100, d/80, d/70), `d/N`, or a number in mm (required).
+    #[serde(default)]
+    pub size: Option<yaml_serde::Value>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawMaterials {
+    pub ice: RawIceMaterial,
+    pub cohesive: RawCohesive,
+    pub propeller: RawSteel,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawIceMaterial {
+    /// Default 910 kg/m3.
+    pub density_kgpm3: f64,
+    /// Default 5 GPa.
+    pub youngs_modulus_gpa: f64,
+    /// Default 0.3.
+    pub poisson_ratio: f64,
+    /// Compressive strength sigma_Y, default 200 kPa.
+    pub yield_stress_kpa: f64,
+    /// Effective plastic strain at the end of softening, default 0.35.
+    pub crushed_strain: f64,
+    /// Effective plastic strain at erosion, default 0.5.
+    pub failure_strain: f64,
+    /// Residual yield stress of crushed ice over sigma_Y, default 0.05.
+    pub residual_yield_ratio: f64,
+}
+
+impl Default for RawIceMaterial {
+    fn default() -> Self {
+        RawIceMaterial {
+            density_kgpm3: 910.0,
+            youngs_modulus_gpa: 5.0,
+            poisson_ratio: 0.3,
+            yield_stress_kpa: 200.0,
+            crushed_strain: 0.35,
+            failure_strain: 0.5,
+            residual_yield_ratio: 0.05,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawCohesive {
+    /// Modulus the penalty stiffness is built from, default 5 GPa.
+    pub youngs_modulus_gpa: f64,
+    /// Poisson ratio for the shear penalty, default 0.3.
+    pub poisson_ratio: f64,
+    /// Mode I peak traction T0, default 500 kPa.
+    pub tensile_strength_kpa: f64,
+    /// Mode II peak traction S0, default 100 kPa.
+    pub shear_strength_kpa: f64,
+    /// G_IC, default 30 J/m2.
+    pub mode1_energy_jpm2: f64,
+    /// G_IIC, default 30 J/m2.
+    pub mode2_energy_jpm2: f64,
+    /// alpha in K_n = alpha E / s, K_t = alpha G / s. Default 20.
+    pub stiffness_factor: f64,
+    /// Exponent of the power-law mixed-mode criterion, default 1 (linear).
+    pub mixed_mode_exponent: f64,
+}
+
+impl Default for RawCohesive {
+    fn default() -> Self {
+        RawCohesive {
+            youngs_modulus_gpa: 5.0,
+            poisson_ratio: 0.3,
+            tensile_strength_kpa: 500.0,
+            shear_strength_kpa: 100.0,
+            mode1_energy_jpm2: 30.0,
+            mode2_energy_jpm2: 30.0,
+            stiffness_factor: 20.0,
+            mixed_mode_exponent: 1.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawSteel {
+    /// Default 7850 kg/m3.
+    pub density_kgpm3: f64,
+    /// Default 200 GPa.
+    pub youngs_modulus_gpa: f64,
+    /// Default 0.3.
+    pub poisson_ratio: f64,
+}
+
+impl Default for RawSteel {
+    fn default() -> Self {
+        RawSteel {
+            density_kgpm3: 7850.0,
+            youngs_modulus_gpa: 200.0,
+            poisson_ratio: 0.3,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawContact {
+    /// Coulomb friction propeller-ice, default 0.2.
+    pub propeller_ice_friction: f64,
+    /// Coulomb friction ice-ice, default 0.1.
+    pub ice_ice_friction: f64,
+}
+
+impl Default for RawContact {
+    fn default() -> Self {
+        RawContact {
+            propeller_ice_friction: 0.2,
+            ice_ice_friction: 0.1,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawMotion {
+    /// Propeller rotation in revolutions per second (required).
+    #[serde(default)]
+    pub rotation_rps: Option<f64>,
+    /// Advance speed along global -X in m/s (required).
+    #[serde(default)]
+    pub advance_mps: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawTime {
+    /// Simulated time from t = 0 in s (required).
+    pub end_s: Option<f64>,
+    /// Interval of load and energy rows in s. Default 1e-4.
+    pub output_interval_s: f64,
+    /// Interval of VTK field frames in s. Default 5e-3.
+    pub field_interval_s: f64,
+    /// Interval of checkpoints in s. Default 0.01.
+    pub checkpoint_interval_s: f64,
+    /// Safety factor on the stable time step. Default 0.9.
+    pub dt_safety: f64,
+    /// Target time step for mass scaling in s; off (null) by default.
+    pub mass_scaling_dt_s: Option<f64>,
+}
+
+impl Default for RawTime {
+    fn default() -> Self {
+        RawTime {
+            end_s: None,
+            output_interval_s: 1e-4,
+            field_interval_s: 5e-3,
+            checkpoint_interval_s: 0.01,
+            dt_safety: 0.9,
+            mass_scaling_dt_s: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawPost {
+    /// Analysis window [start, end] in s. Default: the whole run.
+    pub window_s: Option<Vec<f64>>,
+}

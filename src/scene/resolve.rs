@@ -1,0 +1,536 @@
+//! Validation of a [`RawScene`] into a [`Scene`]: ranges, units, required fields and the
+//! relations between fields. All problems are collected, not just the first.
+
+use std::path::Path;
+
+use super::raw::RawScene;
+use super::*;
+
+struct Check<'a> {
+    errors: Vec<FieldError>,
+    locate: &'a dyn Fn(&str) -> String,
+}
+
+impl Check<'_> {
+    fn fail(&mut self, path: &str, value: impl fmt::Display, allowed: impl Into<String>) {
+        self.errors.push(FieldError {
+            location: (self.locate)(path),
+            path: path.to_string(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        });
+    }
+
+    fn missing(&mut self, path: &str, what: &str) {
+        self.errors.push(FieldError {
+            location: (self.locate)(path),
+            path: path.to_string(),
+            value: String::new(),
+            allowed: format!("missing required field ({what})"),
+        });
+    }
+
+    /// `lo < v <= hi` when `open_lo`, else `lo <= v <= hi`; always finite.
+    fn range(&mut self, path: &str, v: f64, lo: f64, hi: f64, open_lo: bool, unit: &str) -> f64 {
+        let ok = v.is_finite() && if open_lo { v > lo } else { v >= lo } && v <= hi;
+        if !ok {
+            let b = if open_lo { '(' } else { '[' };
+            self.fail(path, v, format!("must be in {b}{lo}, {hi}] {unit}").trim_end().to_string());
+        }
+        v
+    }
+
+    fn required(&mut self, path: &str, v: Option<f64>, what: &str) -> f64 {
+        match v {
+            Some(v) => v,
+            None => {
+                self.missing(path, what);
+                f64::NAN
+            }
+        }
+    }
+}
+
+/// Validate a raw scene. `file` anchors relative paths; `locate` turns a field path into
+/// `file:line` for messages.
+pub fn resolve(
+    raw: RawScene,
+    file: &Path,
+    locate: &dyn Fn(&str) -> String,
+) -> Result<Scene, Vec<FieldError>> {
+    let mut c = Check {
+        errors: Vec::new(),
+        locate,
+    };
+    let base = file.parent().unwrap_or(Path::new("."));
+
+    // --- propeller
+    let p = &raw.propeller;
+    if !(2..=12).contains(&p.blades) {
+        c.fail("propeller.blades", p.blades, "must be a whole number from 2 to 12");
+    }
+    let diameter =
+        c.range("propeller.diameter_mm", p.diameter_mm, 10.0, 20_000.0, false, "mm") * 1e-3;
+    let hub_ratio = c.range("propeller.hub_ratio", p.hub_ratio, 0.15, 0.5, false, "");
+    let hand = match p.hand.as_str() {
+        "right" => Hand::Right,
+        "left" => Hand::Left,
+        other => {
+            c.fail(
+                "propeller.hand",
+                format!("\"{other}\""),
+                "must be `right` (clockwise seen from behind) or `left`",
+            );
+            Hand::Right
+        }
+    };
+    let source = match (&p.generator, &p.stl) {
+        (Some(_), Some(_)) => {
+            c.fail(
+                "propeller.stl",
+                "(given)",
+                "give either `propeller.generator` or `propeller.stl`, not both",
+            );
+            None
+        }
+        (_, Some(stl)) => {
+            let unit_m = match stl.unit.as_str() {
+                "mm" => 1e-3,
+                "m" => 1.0,
+                other => {
+                    c.fail("propeller.stl.unit", format!("\"{other}\""), "must be `mm` or `m`");
+                    1.0
+                }
+            };
+            let path = base.join(&stl.path);
+            if !path.is_file() {
+                c.fail(
+                    "propeller.stl.path",
+                    format!("\"{}\"", stl.path),
+                    format!("no such file ({} relative to the scene)", path.display()),
+                );
+            }
+            Some(PropellerSource::Stl { path, unit_m })
+        }
+        (g, None) => {
+            let g = g.clone().unwrap_or_default();
+            let pre = "propeller.generator";
+            let pitch_ratio =
+                c.range(&format!("{pre}.pitch_ratio"), g.pitch_ratio, 0.3, 2.0, false, "");
+            let ear = c.range(&format!("{pre}.ear"), g.ear, 0.2, 1.5, false, "");
+            let thickness_scale = c.range(
+                &format!("{pre}.thickness_scale"),
+                g.thickness_scale,
+                0.0,
+                5.0,
+                true,
+                "",
+            );
+            let le = c.range(
+                &format!("{pre}.leading_edge_thickness_mm"),
+                g.leading_edge_thickness_mm,
+                0.0,
+                0.05 * p.diameter_mm,
+                true,
+                "mm (0.05 D)",
+            );
+            let te = c.range(
+                &format!("{pre}.trailing_edge_thickness_mm"),
+                g.trailing_edge_thickness_mm,
+                0.0,
+                0.05 * p.diameter_mm,
+                true,
+                "mm (0.05 D)",
+            );
+            let rake = c.range(&format!("{pre}.rake_deg"), g.rake_deg, -30.0, 30.0, false, "deg");
+            let skew = c.range(&format!("{pre}.skew_deg"), g.skew_deg, -60.0, 60.0, false, "deg");
+            for (name, v, lo, hi) in [
+                ("radial_sections", g.radial_sections, 8, 400),
+                ("chordwise_points", g.chordwise_points, 8, 400),
+                ("hub_segments", g.hub_segments, 16, 2000),
+            ] {
+                if !(lo..=hi).contains(&v) {
+                    c.fail(
+                        &format!("{pre}.{name}"),
+                        v,
+                        format!("must be a whole number from {lo} to {hi}"),
+                    );
+                }
+            }
+            let tables = g.tables.as_ref().map(|t| {
+                let path = base.join(t);
+                if !path.is_file() {
+                    c.fail(
+                        &format!("{pre}.tables"),
+                        format!("\"{t}\""),
+                        format!("no such file ({} relative to the scene)", path.display()),
+                    );
+                }
+                path
+            });
+            Some(PropellerSource::Generator(GeneratorParams {
+                pitch_ratio,
+                ear,
+                thickness_scale,
+                leading_edge_thickness: le * 1e-3,
+                trailing_edge_thickness: te * 1e-3,
+                rake: rake.to_radians(),
+                skew: skew.to_radians(),
+                tables,
+                radial_sections: g.radial_sections as usize,
+                chordwise_points: g.chordwise_points as usize,
+                hub_segments: g.hub_segments as usize,
+            }))
+        }
+    };
+
+    // --- ice block
+    let i = &raw.ice;
+    let length_y = c.range("ice.length_y_mm", i.length_y_mm, 0.0, 1e5, true, "mm") * 1e-3;
+    let thickness_x = c.range("ice.thickness_x_mm", i.thickness_x_mm, 0.0, 1e5, true, "mm") * 1e-3;
+    let height_z = c.range("ice.height_z_mm", i.height_z_mm, 0.0, 1e5, true, "mm") * 1e-3;
+    let depth_mm = c.required(
+        "ice.cutting_depth_mm",
+        i.cutting_depth_mm,
+        "radial overlap of the propeller disc with the block, in mm",
+    );
+    let mut cutting_depth = f64::NAN;
+    if depth_mm.is_finite() {
+        let tip_to_hub_mm = 0.5 * p.diameter_mm * (1.0 - hub_ratio);
+        let limit = i.height_z_mm.min(tip_to_hub_mm);
+        cutting_depth = c.range(
+            "ice.cutting_depth_mm",
+            depth_mm,
+            0.0,
+            limit,
+            true,
+            &format!(
+                "mm (at most the block height ice.height_z_mm = {} and the blade span R - r_h = {:.1})",
+                i.height_z_mm, tip_to_hub_mm
+            ),
+        ) * 1e-3;
+    }
+    if !(i.clearance_mm.is_finite() && i.clearance_mm >= 0.0 && i.clearance_mm <= 1000.0) {
+        c.fail(
+            "ice.clearance_mm",
+            i.clearance_mm,
+            "must be in [0, 1000] mm: a negative clearance starts the propeller inside the ice",
+        );
+    }
+    let clearance = i.clearance_mm * 1e-3;
+
+    // --- mesh size
+    let mesh = match &raw.mesh.size {
+        None => {
+            c.missing("mesh.size", "`S1`..`S4`, `d/N` or an edge length in mm");
+            None
+        }
+        Some(v) => match parse_size(v, diameter) {
+            Ok(m) => Some(m),
+            Err(msg) => {
+                c.fail("mesh.size", show_value(v), msg);
+                None
+            }
+        },
+    };
+    if let Some(m) = &mesh {
+        for (name, dim) in [
+            ("ice.length_y_mm", length_y),
+            ("ice.thickness_x_mm", thickness_x),
+            ("ice.height_z_mm", height_z),
+        ] {
+            if dim.is_finite() && (dim / m.size).round() < 2.0 {
+                c.fail(
+                    "mesh.size",
+                    format!("{} ({:.3} mm)", m.label, m.size * 1e3),
+                    format!(
+                        "leaves fewer than 2 elements through {name} = {:.3} mm: use at most {:.3} mm",
+                        dim * 1e3,
+                        dim * 1e3 / 2.0
+                    ),
+                );
+                break;
+            }
+        }
+    }
+
+    // --- materials
+    let m = &raw.materials;
+    let ice = IceMaterial {
+        density: c.range("materials.ice.density_kgpm3", m.ice.density_kgpm3, 0.0, 1e5, true, "kg/m3"),
+        youngs_modulus: c.range(
+            "materials.ice.youngs_modulus_gpa",
+            m.ice.youngs_modulus_gpa,
+            0.0,
+            1e4,
+            true,
+            "GPa",
+        ) * 1e9,
+        poisson_ratio: poisson(&mut c, "materials.ice.poisson_ratio", m.ice.poisson_ratio),
+        yield_stress: c.range(
+            "materials.ice.yield_stress_kpa",
+            m.ice.yield_stress_kpa,
+            0.0,
+            1e7,
+            true,
+            "kPa",
+        ) * 1e3,
+        crushed_strain: c.range("materials.ice.crushed_strain", m.ice.crushed_strain, 0.0, 10.0, true, ""),
+        failure_strain: m.ice.failure_strain,
+        residual_yield_ratio: c.range(
+            "materials.ice.residual_yield_ratio",
+            m.ice.residual_yield_ratio,
+            0.0,
+            1.0,
+            false,
+            "",
+        ),
+    };
+    if !(m.ice.failure_strain.is_finite() && m.ice.failure_strain > m.ice.crushed_strain) {
+        c.fail(
+            "materials.ice.failure_strain",
+            m.ice.failure_strain,
+            format!(
+                "must be larger than materials.ice.crushed_strain = {}",
+                m.ice.crushed_strain
+            ),
+        );
+    }
+    let k = &m.cohesive;
+    let pre = "materials.cohesive";
+    let cohesive = CohesiveMaterial {
+        youngs_modulus: c.range(&format!("{pre}.youngs_modulus_gpa"), k.youngs_modulus_gpa, 0.0, 1e4, true, "GPa")
+            * 1e9,
+        poisson_ratio: poisson(&mut c, &format!("{pre}.poisson_ratio"), k.poisson_ratio),
+        tensile_strength: c.range(&format!("{pre}.tensile_strength_kpa"), k.tensile_strength_kpa, 0.0, 1e7, true, "kPa")
+            * 1e3,
+        shear_strength: c.range(&format!("{pre}.shear_strength_kpa"), k.shear_strength_kpa, 0.0, 1e7, true, "kPa")
+            * 1e3,
+        mode1_energy: c.range(&format!("{pre}.mode1_energy_jpm2"), k.mode1_energy_jpm2, 0.0, 1e7, true, "J/m2"),
+        mode2_energy: c.range(&format!("{pre}.mode2_energy_jpm2"), k.mode2_energy_jpm2, 0.0, 1e7, true, "J/m2"),
+        stiffness_factor: c.range(&format!("{pre}.stiffness_factor"), k.stiffness_factor, 0.0, 1e4, true, ""),
+        mixed_mode_exponent: c.range(
+            &format!("{pre}.mixed_mode_exponent"),
+            k.mixed_mode_exponent,
+            0.5,
+            4.0,
+            false,
+            "",
+        ),
+    };
+    let s = &m.propeller;
+    let steel = SteelMaterial {
+        density: c.range("materials.propeller.density_kgpm3", s.density_kgpm3, 0.0, 1e5, true, "kg/m3"),
+        youngs_modulus: c.range(
+            "materials.propeller.youngs_modulus_gpa",
+            s.youngs_modulus_gpa,
+            0.0,
+            1e4,
+            true,
+            "GPa",
+        ) * 1e9,
+        poisson_ratio: poisson(&mut c, "materials.propeller.poisson_ratio", s.poisson_ratio),
+    };
+    let contact = ContactSpec {
+        propeller_ice_friction: c.range(
+            "contact.propeller_ice_friction",
+            raw.contact.propeller_ice_friction,
+            0.0,
+            2.0,
+            false,
+            "",
+        ),
+        ice_ice_friction: c.range("contact.ice_ice_friction", raw.contact.ice_ice_friction, 0.0, 2.0, false, ""),
+    };
+
+    // --- motion
+    let rps = c.required("motion.rotation_rps", raw.motion.rotation_rps, "revolutions per second");
+    if rps.is_finite() {
+        c.range(
+            "motion.rotation_rps",
+            rps,
+            0.0,
+            100.0,
+            false,
+            "rps (the sense of rotation is `propeller.hand`)",
+        );
+    }
+    let v = c.required("motion.advance_mps", raw.motion.advance_mps, "advance speed along -X in m/s");
+    if v.is_finite() {
+        c.range(
+            "motion.advance_mps",
+            v,
+            0.0,
+            50.0,
+            false,
+            "m/s (the propeller advances along -X into the ice)",
+        );
+    }
+
+    // --- effects
+    let mut effects = Effects::default();
+    match &raw.effects {
+        None => c.missing(
+            "effects",
+            &format!("a list of effects, from: {}", Effects::NAMES.join(", ")),
+        ),
+        Some(list) => {
+            for (n, name) in list.iter().enumerate() {
+                let path = format!("effects[{n}]");
+                match effects.flag_mut(name) {
+                    None => c.fail(
+                        &path,
+                        format!("\"{name}\""),
+                        format!("unknown effect; known: {}", Effects::NAMES.join(", ")),
+                    ),
+                    Some(flag) if *flag => {
+                        c.fail(&path, format!("\"{name}\""), "named twice")
+                    }
+                    Some(flag) => *flag = true,
+                }
+            }
+        }
+    }
+    if effects.friction && !effects.propeller_contact && !effects.ice_ice_contact {
+        c.fail(
+            "effects",
+            "[.., friction, ..]",
+            "`friction` acts in contact: name `propeller_contact` or `ice_ice_contact` too",
+        );
+    }
+
+    // --- time
+    let t = &raw.time;
+    let end = c.required("time.end_s", t.end_s, "simulated time in s, from t = 0");
+    let end = if end.is_finite() {
+        c.range("time.end_s", end, 0.0, 1e3, true, "s")
+    } else {
+        end
+    };
+    let end_or_inf = if end.is_finite() && end > 0.0 { end } else { f64::INFINITY };
+    let output_interval = c.range("time.output_interval_s", t.output_interval_s, 0.0, end_or_inf, true, "s (at most time.end_s)");
+    let field_interval = c.range("time.field_interval_s", t.field_interval_s, 0.0, 1e3, true, "s");
+    let checkpoint_interval =
+        c.range("time.checkpoint_interval_s", t.checkpoint_interval_s, 0.0, 1e3, true, "s");
+    let dt_safety = c.range("time.dt_safety", t.dt_safety, 0.0, 1.0, true, "");
+    let mass_scaling_dt = t
+        .mass_scaling_dt_s
+        .map(|d| c.range("time.mass_scaling_dt_s", d, 0.0, 1e-2, true, "s (or null for no mass scaling)"));
+
+    // --- post
+    let window = match &raw.post.window_s {
+        None => [0.0, end],
+        Some(w) => {
+            if w.len() != 2 || !(w[0] >= 0.0 && w[1] > w[0] && (end.is_nan() || w[1] <= end * (1.0 + 1e-9))) {
+                c.fail(
+                    "post.window_s",
+                    format!("{w:?}"),
+                    format!("must be [start, end] with 0 <= start < end <= time.end_s = {end}"),
+                );
+                [0.0, end]
+            } else {
+                [w[0], w[1]]
+            }
+        }
+    };
+
+    if !c.errors.is_empty() {
+        return Err(c.errors);
+    }
+    let name = raw.name.clone().unwrap_or_else(|| {
+        file.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into())
+    });
+    Ok(Scene {
+        name,
+        file: file.to_path_buf(),
+        propeller: PropellerSpec {
+            blades: p.blades,
+            diameter,
+            hub_ratio,
+            hand,
+            source: source.expect("checked above"),
+        },
+        ice: IceSpec {
+            length_y,
+            thickness_x,
+            height_z,
+            cutting_depth,
+            clearance,
+        },
+        mesh: mesh.expect("checked above"),
+        materials: Materials {
+            ice,
+            cohesive,
+            propeller: steel,
+        },
+        contact,
+        motion: Motion {
+            rotation_rps: rps,
+            advance_mps: v,
+        },
+        effects,
+        time: TimeSpec {
+            end,
+            output_interval,
+            field_interval,
+            checkpoint_interval,
+            dt_safety,
+            mass_scaling_dt,
+        },
+        post: PostSpec { window },
+        raw,
+    })
+}
+
+fn poisson(c: &mut Check, path: &str, v: f64) -> f64 {
+    if !(v.is_finite() && (0.0..0.5).contains(&v)) {
+        c.fail(path, v, "must be in [0, 0.5)");
+    }
+    v
+}
+
+fn show_value(v: &yaml_serde::Value) -> String {
+    match v {
+        yaml_serde::Value::String(s) => format!("\"{s}\""),
+        other => yaml_serde::to_string(other)
+            .map(|s| s.trim().to_string())
+            .unwrap_or_else(|_| "?".into()),
+    }
+}
+
+/// `S1`..`S4`, `d/N` or a number in mm, against the propeller diameter (m).
+fn parse_size(v: &yaml_serde::Value, diameter: f64) -> Result<MeshSpec, String> {
+    const ALLOWED: &str = "must be `S1`..`S4` (d/120, d/100, d/80, d/70), `d/N` with N > 0, or an edge length in mm > 0";
+    if let Some(mm) = v.as_f64() {
+        if mm.is_finite() && mm > 0.0 {
+            return Ok(MeshSpec {
+                label: format!("{mm} mm"),
+                size: mm * 1e-3,
+            });
+        }
+        return Err(ALLOWED.into());
+    }
+    let s = v.as_str().ok_or_else(|| ALLOWED.to_string())?.trim();
+    let divisor = match s {
+        "S1" => 120.0,
+        "S2" => 100.0,
+        "S3" => 80.0,
+        "S4" => 70.0,
+        _ => match s.strip_prefix("d/").or_else(|| s.strip_prefix("D/")) {
+            Some(n) => match n.trim().parse::<f64>() {
+                Ok(n) if n.is_finite() && n > 0.0 => n,
+                _ => return Err(ALLOWED.into()),
+            },
+            None => return Err(ALLOWED.into()),
+        },
+    };
+    if !diameter.is_finite() {
+        return Err("depends on propeller.diameter_mm, which is invalid".into());
+    }
+    Ok(MeshSpec {
+        label: s.to_string(),
+        size: diameter / divisor,
+    })
+}
