@@ -88,11 +88,97 @@ pub fn read_propeller_stl(
     Ok(s)
 }
 
+/// Blade id per triangle.
+///
+/// When the surface is made of separate shells (a hub and one shell per blade, as the
+/// generator writes it), each shell is one part: a shell whose area-weighted centroid lies
+/// within the hub radius is the hub, the others are numbered by the angular sector of
+/// their centroid. A fused surface (blades and hub in one shell) is split per triangle by
+/// angular sector, see [`assign_by_sector`]; near the root, where wide sections overlap in
+/// angle, that split is only approximate, but the ice meets the blades far outboard.
+pub fn assign_blades(s: &TriSurface, blades: u32, r_hub: Real) -> Vec<u32> {
+    let comp = components(s);
+    let ncomp = comp.iter().copied().max().map_or(0, |m| m + 1) as usize;
+    let mut cen = vec![[0.0; 3]; ncomp];
+    let mut area = vec![0.0; ncomp];
+    for t in 0..s.triangles.len() {
+        let [a, b, c] = s.triangle(t);
+        let w = norm(cross(sub(b, a), sub(c, a)));
+        let k = comp[t] as usize;
+        for d in 0..3 {
+            cen[k][d] += w * (a[d] + b[d] + c[d]) / 3.0;
+        }
+        area[k] += w;
+    }
+    let sectors = assign_by_sector(s, blades, r_hub);
+    let mut part_of = vec![blades; ncomp];
+    let mut seen = vec![false; blades as usize];
+    for k in 0..ncomp {
+        let c = [cen[k][0] / area[k], cen[k][1] / area[k], cen[k][2] / area[k]];
+        if c[1].hypot(c[2]) <= r_hub {
+            continue;
+        }
+        // The sector most of the shell's triangles fall in.
+        let mut votes = vec![0usize; blades as usize + 1];
+        for t in 0..s.triangles.len() {
+            if comp[t] as usize == k {
+                votes[sectors[t] as usize] += 1;
+            }
+        }
+        let best = (0..blades as usize)
+            .max_by_key(|&a| votes[a])
+            .unwrap_or(0);
+        if seen[best] {
+            return sectors; // two shells in one sector: not one shell per blade
+        }
+        seen[best] = true;
+        part_of[k] = best as u32;
+    }
+    if seen.iter().all(|&s| s) {
+        comp.iter().map(|&k| part_of[k as usize]).collect()
+    } else {
+        sectors
+    }
+}
+
+/// Connected components of triangles sharing vertices.
+fn components(s: &TriSurface) -> Vec<u32> {
+    let mut parent: Vec<u32> = (0..s.vertices.len() as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    for t in &s.triangles {
+        for k in 1..3 {
+            let (a, b) = (find(&mut parent, t[0]), find(&mut parent, t[k]));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut label = vec![u32::MAX; s.vertices.len()];
+    let mut next = 0;
+    s.triangles
+        .iter()
+        .map(|t| {
+            let r = find(&mut parent, t[0]) as usize;
+            if label[r] == u32::MAX {
+                label[r] = next;
+                next += 1;
+            }
+            label[r]
+        })
+        .collect()
+}
+
 /// Blade id per triangle by angular sector. The sectors are centred on the blades: the
 /// centre of blade 0 is found as the area-weighted circular mean of Z*theta over the
 /// triangles beyond the hub, so the sector boundaries fall between blades whatever the
 /// STL's angular origin.
-pub fn assign_blades(s: &TriSurface, blades: u32, r_hub: Real) -> Vec<u32> {
+pub fn assign_by_sector(s: &TriSurface, blades: u32, r_hub: Real) -> Vec<u32> {
     let z = blades as Real;
     let centroid = |t: usize| {
         let [a, b, c] = s.triangle(t);

@@ -272,7 +272,8 @@ pub struct PropellerChecks {
 /// Measure a propeller surface with `blades` blades, hub radius `r_hub` and axis x.
 pub fn measure_propeller(s: &TriSurface, blades: u32, r_hub: Real) -> PropellerChecks {
     let r_tip = s.max_radius();
-    let tol = 1e-9 * r_tip.max(1.0);
+    // Rings are millimetres apart; 1e-5 R absorbs the f32 rounding of an STL round trip.
+    let tol = 1e-5 * r_tip;
     let blade0 = rings(s, 0, tol);
     let keep: Vec<&Ring> = blade0.iter().filter(|r| r.radius >= r_hub - tol).collect();
     let mut integral = 0.0;

@@ -246,7 +246,7 @@ pub fn resolve(
                     format!(
                         "leaves fewer than 2 elements through {name} = {:.3} mm: use at most {:.3} mm",
                         dim * 1e3,
-                        dim * 1e3 / 2.0
+                        dim * 1e3 / 1.5
                     ),
                 );
                 break;
