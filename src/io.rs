@@ -88,7 +88,11 @@ impl Grid {
         }
     }
 
-    pub fn add_cells<const N: usize>(&mut self, cells: impl Iterator<Item = [u32; N]>, kind: CellType) {
+    pub fn add_cells<const N: usize>(
+        &mut self,
+        cells: impl Iterator<Item = [u32; N]>,
+        kind: CellType,
+    ) {
         for c in cells {
             self.connectivity.extend(c.iter().map(|&v| v as u64));
             self.offsets.push(self.connectivity.len() as u64);
@@ -97,19 +101,23 @@ impl Grid {
     }
 
     pub fn cell_scalar(&mut self, name: &str, data: impl Into<IOBuffer>) {
-        self.cell_data.push(Attribute::scalars(name, 1).with_data(data));
+        self.cell_data
+            .push(Attribute::scalars(name, 1).with_data(data));
     }
 
     pub fn cell_vectors(&mut self, name: &str, data: Vec<f64>) {
-        self.cell_data.push(Attribute::vectors(name).with_data(data));
+        self.cell_data
+            .push(Attribute::vectors(name).with_data(data));
     }
 
     pub fn point_vectors(&mut self, name: &str, data: Vec<f64>) {
-        self.point_data.push(Attribute::vectors(name).with_data(data));
+        self.point_data
+            .push(Attribute::vectors(name).with_data(data));
     }
 
     pub fn point_scalar(&mut self, name: &str, data: impl Into<IOBuffer>) {
-        self.point_data.push(Attribute::scalars(name, 1).with_data(data));
+        self.point_data
+            .push(Attribute::scalars(name, 1).with_data(data));
     }
 
     fn into_vtk(self) -> Vtk {

@@ -93,8 +93,9 @@ fn main() -> ExitCode {
 }
 
 fn is_bad_input(e: &anyhow::Error) -> bool {
-    e.chain()
-        .any(|c| c.downcast_ref::<SceneError>().is_some() || c.downcast_ref::<MeshError>().is_some())
+    e.chain().any(|c| {
+        c.downcast_ref::<SceneError>().is_some() || c.downcast_ref::<MeshError>().is_some()
+    })
 }
 
 fn load(args: &SceneArgs) -> Result<Scene> {
@@ -190,7 +191,16 @@ fn print_summary(s: &Scene, m: &mesh::MeshSet) {
 fn print_sizes(args: &SceneArgs) -> Result<()> {
     println!(
         "{:<5} {:>8} {:>18} {:>9} {:>9} {:>10} {:>11} {:>10} {:>13} {:>8}",
-        "size", "s [mm]", "hexes (nx ny nz)", "nodes", "cohesive", "dt [s]", "dt bulk", "steps", "elem-updates", "MB"
+        "size",
+        "s [mm]",
+        "hexes (nx ny nz)",
+        "nodes",
+        "cohesive",
+        "dt [s]",
+        "dt bulk",
+        "steps",
+        "elem-updates",
+        "MB"
     );
     for label in ["S1", "S2", "S3", "S4"] {
         let mut set = args.set.clone();

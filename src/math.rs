@@ -49,7 +49,10 @@ impl Pchip {
     /// `x` must be strictly increasing with at least two points (checked by the caller's
     /// validation; a violation here is a programming error).
     pub fn new(x: &[Real], y: &[Real]) -> Self {
-        assert!(x.len() >= 2 && x.len() == y.len(), "Pchip needs >= 2 matching points");
+        assert!(
+            x.len() >= 2 && x.len() == y.len(),
+            "Pchip needs >= 2 matching points"
+        );
         let n = x.len();
         let h: Vec<Real> = (0..n - 1).map(|i| x[i + 1] - x[i]).collect();
         let delta: Vec<Real> = (0..n - 1).map(|i| (y[i + 1] - y[i]) / h[i]).collect();

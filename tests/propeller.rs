@@ -24,19 +24,41 @@ fn validation_propeller_passes_the_geometric_checks() {
     let c = &p.checks;
     let g = p.generator.as_ref().unwrap();
     // Maximum radius = D/2.
-    assert!(rel(c.max_radius_m, 0.15) < 1e-9, "max radius {}", c.max_radius_m);
+    assert!(
+        rel(c.max_radius_m, 0.15) < 1e-9,
+        "max radius {}",
+        c.max_radius_m
+    );
     // EAR from the generated chords.
     assert!(rel(c.ear_measured, 0.669) < 0.01, "EAR {}", c.ear_measured);
     // Pitch at 0.7R measured on the face against the distribution's P(0.7R).
-    assert!(rel(c.pitch_07_m, g.pitch_07_m) < 0.01, "P07 {} vs {}", c.pitch_07_m, g.pitch_07_m);
+    assert!(
+        rel(c.pitch_07_m, g.pitch_07_m) < 0.01,
+        "P07 {} vs {}",
+        c.pitch_07_m,
+        g.pitch_07_m
+    );
     // The chord-weighted mean pitch is P/D: P(0.7R) (pitch factor 1 there) is near 0.76 D.
     assert!(rel(g.pitch_07_m, 0.76 * 0.3) < 0.05, "P07 {}", g.pitch_07_m);
     // Closed, outward, positive volume.
-    assert_eq!((c.open_edges, c.nonmanifold_edges, c.misoriented_edges), (0, 0, 0));
+    assert_eq!(
+        (c.open_edges, c.nonmanifold_edges, c.misoriented_edges),
+        (0, 0, 0)
+    );
     assert!(c.enclosed_volume_m3 > 0.0);
     // Projected area: within a few percent of the sections and of Taylor's estimate.
-    assert!(rel(c.projected_area_ratio, g.projected_area_ratio_sections) < 0.03, "PAR {} vs sections {}", c.projected_area_ratio, g.projected_area_ratio_sections);
-    assert!(rel(c.projected_area_ratio, g.projected_area_ratio_taylor) < 0.06, "PAR {} vs Taylor {}", c.projected_area_ratio, g.projected_area_ratio_taylor);
+    assert!(
+        rel(c.projected_area_ratio, g.projected_area_ratio_sections) < 0.03,
+        "PAR {} vs sections {}",
+        c.projected_area_ratio,
+        g.projected_area_ratio_sections
+    );
+    assert!(
+        rel(c.projected_area_ratio, g.projected_area_ratio_taylor) < 0.06,
+        "PAR {} vs Taylor {}",
+        c.projected_area_ratio,
+        g.projected_area_ratio_taylor
+    );
     // Z-fold symmetry.
     assert!(c.symmetry_error_m < 1e-9, "symmetry {}", c.symmetry_error_m);
     // Part ids: Z blades and a hub.
@@ -68,7 +90,10 @@ fn every_blade_is_a_rotated_copy_vertex_by_vertex() {
                             .iter()
                             .map(|&u| {
                                 let z = surf.vertices[u as usize];
-                                ((z[0] - y[0]).powi(2) + (z[1] - y[1]).powi(2) + (z[2] - y[2]).powi(2)).sqrt()
+                                ((z[0] - y[0]).powi(2)
+                                    + (z[1] - y[1]).powi(2)
+                                    + (z[2] - y[2]).powi(2))
+                                .sqrt()
                             })
                             .fold(f64::MAX, f64::min)
                     })
@@ -88,7 +113,11 @@ fn blade_back_faces_the_ice_and_right_hand_turns_clockwise_seen_from_behind() {
     let normals = mesh::surface::vertex_normals(surf);
     let ring = rings(surf, 0, 1e-9)
         .into_iter()
-        .min_by(|a, b| (a.radius - 0.105).abs().total_cmp(&(b.radius - 0.105).abs()))
+        .min_by(|a, b| {
+            (a.radius - 0.105)
+                .abs()
+                .total_cmp(&(b.radius - 0.105).abs())
+        })
         .unwrap();
     // Mean x of the back points (normals toward -x) is below that of the face points.
     let (mut xb, mut nb, mut xf, mut nf) = (0.0, 0, 0.0, 0);
@@ -107,7 +136,11 @@ fn blade_back_faces_the_ice_and_right_hand_turns_clockwise_seen_from_behind() {
     // forward (-x) on the helix, must lie ahead of the trailing edge along v.
     let ring = rings(surf, 0, 1e-9)
         .into_iter()
-        .min_by(|a, b| (a.radius - 0.105).abs().total_cmp(&(b.radius - 0.105).abs()))
+        .min_by(|a, b| {
+            (a.radius - 0.105)
+                .abs()
+                .total_cmp(&(b.radius - 0.105).abs())
+        })
         .unwrap();
     let face: Vec<[f64; 3]> = ring
         .ids
@@ -115,18 +148,34 @@ fn blade_back_faces_the_ice_and_right_hand_turns_clockwise_seen_from_behind() {
         .filter(|&&v| normals[v as usize][0] > 0.0)
         .map(|&v| surf.vertices[v as usize])
         .collect();
-    let fwd = face.iter().copied().min_by(|a, b| a[0].total_cmp(&b[0])).unwrap();
-    let aft = face.iter().copied().max_by(|a, b| a[0].total_cmp(&b[0])).unwrap();
+    let fwd = face
+        .iter()
+        .copied()
+        .min_by(|a, b| a[0].total_cmp(&b[0]))
+        .unwrap();
+    let aft = face
+        .iter()
+        .copied()
+        .max_by(|a, b| a[0].total_cmp(&b[0]))
+        .unwrap();
     let w = 1.0;
     let vel = |p: [f64; 3]| [0.0, w * p[2], -w * p[1]];
     let d = [fwd[0] - aft[0], fwd[1] - aft[1], fwd[2] - aft[2]];
     let v = vel(aft);
-    assert!(d[1] * v[1] + d[2] * v[2] > 0.0, "leading edge does not lead");
+    assert!(
+        d[1] * v[1] + d[2] * v[2] > 0.0,
+        "leading edge does not lead"
+    );
 }
 
 #[test]
 fn hub_ratio_thickness_and_left_hand_are_parameters() {
-    let s = scene(&["propeller.hub_ratio=0.2", "propeller.hand=left", "propeller.generator.ear=0.55", "propeller.generator.pitch_ratio=1.0"]);
+    let s = scene(&[
+        "propeller.hub_ratio=0.2",
+        "propeller.hand=left",
+        "propeller.generator.ear=0.55",
+        "propeller.generator.pitch_ratio=1.0",
+    ]);
     let p = mesh::build_propeller(&s).unwrap();
     let c = &p.checks;
     assert!(rel(c.ear_measured, 0.55) < 0.01, "EAR {}", c.ear_measured);
@@ -134,7 +183,12 @@ fn hub_ratio_thickness_and_left_hand_are_parameters() {
     assert!(c.enclosed_volume_m3 > 0.0);
     assert!(rel(c.pitch_07_m, p.generator.as_ref().unwrap().pitch_07_m) < 0.01);
     // Left hand mirrors y: blade 0's centroid lies at -y of the right-handed one's.
-    let r = mesh::build_propeller(&scene(&["propeller.hub_ratio=0.2", "propeller.generator.ear=0.55", "propeller.generator.pitch_ratio=1.0"])).unwrap();
+    let r = mesh::build_propeller(&scene(&[
+        "propeller.hub_ratio=0.2",
+        "propeller.generator.ear=0.55",
+        "propeller.generator.pitch_ratio=1.0",
+    ]))
+    .unwrap();
     let (cl, _) = p.surface.part_centroid(0);
     let (cr, _) = r.surface.part_centroid(0);
     assert!((cl[1] + cr[1]).abs() < 1e-12 && (cl[0] - cr[0]).abs() < 1e-12);
@@ -143,7 +197,10 @@ fn hub_ratio_thickness_and_left_hand_are_parameters() {
         let p = mesh::build_propeller(&scene(sets)).unwrap().surface;
         p.signed_volume_of(|t| p.part[t] == 0)
     };
-    let (v15, v20) = (blade_volume(&[]), blade_volume(&["propeller.generator.thickness_scale=2.0"]));
+    let (v15, v20) = (
+        blade_volume(&[]),
+        blade_volume(&["propeller.generator.thickness_scale=2.0"]),
+    );
     assert!(v20 > 1.25 * v15 && v20 < 1.4 * v15, "{v15} {v20}");
 }
 
@@ -162,7 +219,11 @@ fn user_stl_round_trips_with_blade_ids_by_sector() {
     // Each blade gets one sector: the same area per blade id, equal to the generated blades'
     // area beyond the hub.
     let checks = measure_propeller(&back, 4, p.hub_radius);
-    assert!(rel(checks.ear_measured, 0.669) < 0.02, "EAR from STL {}", checks.ear_measured);
+    assert!(
+        rel(checks.ear_measured, 0.669) < 0.02,
+        "EAR from STL {}",
+        checks.ear_measured
+    );
     let areas: Vec<f64> = (0..4).map(|k| back.part_centroid(k).1).collect();
     for a in &areas {
         assert!(rel(*a, areas[0]) < 1e-3, "{areas:?}");
@@ -171,7 +232,11 @@ fn user_stl_round_trips_with_blade_ids_by_sector() {
     let text = std::fs::read_to_string("assets/scenes/baseline.yaml").unwrap();
     let start = text.find("  generator:\n").unwrap();
     let end = text.find("\nice:").unwrap();
-    let text = format!("{}  stl: {{path: prop.stl, unit: mm}}\n{}", &text[..start], &text[end..]);
+    let text = format!(
+        "{}  stl: {{path: prop.stl, unit: mm}}\n{}",
+        &text[..start],
+        &text[end..]
+    );
     let scene_path = dir.path().join("user.yaml");
     std::fs::write(&scene_path, &text).unwrap();
     let s = Scene::load(&scene_path, &[]).unwrap();
@@ -190,6 +255,11 @@ fn open_stl_is_refused_with_its_open_edges() {
     let mut f = std::fs::File::create(&path).unwrap();
     stl::write_stl(&mut f, &p, 1e-3).unwrap();
     drop(f);
-    let e = stl::read_propeller_stl(&path, 1e-3, 4, 0.045).unwrap_err().to_string();
-    assert!(e.contains("open.stl") && e.contains("not closed") && e.contains("open edges"), "{e}");
+    let e = stl::read_propeller_stl(&path, 1e-3, 4, 0.045)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("open.stl") && e.contains("not closed") && e.contains("open edges"),
+        "{e}"
+    );
 }

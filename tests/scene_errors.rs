@@ -17,12 +17,19 @@ fn err(text: &str, sets: &[&str]) -> String {
 
 /// Replace exactly one occurrence of `from` in the baseline.
 fn edit(from: &str, to: &str) -> String {
-    assert_eq!(BASELINE.matches(from).count(), 1, "`{from}` must occur once");
+    assert_eq!(
+        BASELINE.matches(from).count(),
+        1,
+        "`{from}` must occur once"
+    );
     BASELINE.replace(from, to)
 }
 
 fn line_of(text: &str, needle: &str) -> usize {
-    text.lines().position(|l| l.contains(needle)).expect("needle") + 1
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle")
+        + 1
 }
 
 fn assert_has(msg: &str, parts: &[&str]) {
@@ -47,14 +54,25 @@ fn set_overrides_are_applied_and_validated() {
     let s = Scene::from_str(
         BASELINE,
         Path::new("b.yaml"),
-        &["mesh.size=d/70".into(), "motion.rotation_rps=7".into(), "post.window_s=[0.05, 0.1]".into()],
+        &[
+            "mesh.size=d/70".into(),
+            "motion.rotation_rps=7".into(),
+            "post.window_s=[0.05, 0.1]".into(),
+        ],
     )
     .unwrap();
     assert!((s.mesh.size - 0.3 / 70.0).abs() < 1e-15);
     assert_eq!(s.motion.rotation_rps, 7.0);
     assert_eq!(s.post.window, [0.05, 0.1]);
     let m = err(BASELINE, &["motion.rotation_rps=-1"]);
-    assert_has(&m, &["bad.yaml (--set)", "`motion.rotation_rps` = -1", "[0, 100] rps"]);
+    assert_has(
+        &m,
+        &[
+            "bad.yaml (--set)",
+            "`motion.rotation_rps` = -1",
+            "[0, 100] rps",
+        ],
+    );
     let m = err(BASELINE, &["motion.rotation_rps"]);
     assert_has(&m, &["bad --set `motion.rotation_rps`", "PATH=VALUE"]);
     let m = err(BASELINE, &["motion.rotation_rps.x=3"]);
@@ -77,75 +95,241 @@ fn twenty_odd_bad_scenes_each_name_file_field_value_and_range() {
     };
     let cases = vec![
         // 1 unknown key
-        c(edit("  clearance_mm: 1.0", "  clearance_mm: 1.0\n  colour: blue"), &["ice.colour", "unknown field `colour`"], Some("colour:")),
+        c(
+            edit("  clearance_mm: 1.0", "  clearance_mm: 1.0\n  colour: blue"),
+            &["ice.colour", "unknown field `colour`"],
+            Some("colour:"),
+        ),
         // 2 missing required mesh size
-        c(edit("  size: S2                 # S1..S4 = d/120, d/100, d/80, d/70; or d/N; or mm\n", ""), &["`mesh.size`", "missing required field"], None),
+        c(
+            edit(
+                "  size: S2                 # S1..S4 = d/120, d/100, d/80, d/70; or d/N; or mm\n",
+                "",
+            ),
+            &["`mesh.size`", "missing required field"],
+            None,
+        ),
         // 3 missing rotation
-        c(edit("  rotation_rps: 5\n", ""), &["`motion.rotation_rps`", "missing required field"], None),
+        c(
+            edit("  rotation_rps: 5\n", ""),
+            &["`motion.rotation_rps`", "missing required field"],
+            None,
+        ),
         // 4 missing cutting depth
-        c(edit("  cutting_depth_mm: 35\n", ""), &["`ice.cutting_depth_mm`", "missing required field"], None),
+        c(
+            edit("  cutting_depth_mm: 35\n", ""),
+            &["`ice.cutting_depth_mm`", "missing required field"],
+            None,
+        ),
         // 5 missing end time
-        c(edit("  end_s: 0.2\n", ""), &["`time.end_s`", "missing required field"], None),
+        c(
+            edit("  end_s: 0.2\n", ""),
+            &["`time.end_s`", "missing required field"],
+            None,
+        ),
         // 6 missing effects
-        c(edit("effects: [crushing, erosion, fracture, propeller_contact, friction, ice_ice_contact]\n", ""), &["`effects`", "missing required field", "crushing"], None),
+        c(
+            edit(
+                "effects: [crushing, erosion, fracture, propeller_contact, friction, ice_ice_contact]\n",
+                "",
+            ),
+            &["`effects`", "missing required field", "crushing"],
+            None,
+        ),
         // 7 unknown effect
-        c(edit("ice_ice_contact]", "ice_ice_contact, melting]"), &["`effects[6]` = \"melting\"", "unknown effect", "fracture"], Some("effects:")),
+        c(
+            edit("ice_ice_contact]", "ice_ice_contact, melting]"),
+            &["`effects[6]` = \"melting\"", "unknown effect", "fracture"],
+            Some("effects:"),
+        ),
         // 8 effect named twice
-        c(edit("[crushing, erosion,", "[crushing, crushing, erosion,"), &["`effects[1]` = \"crushing\"", "named twice"], None),
+        c(
+            edit("[crushing, erosion,", "[crushing, crushing, erosion,"),
+            &["`effects[1]` = \"crushing\"", "named twice"],
+            None,
+        ),
         // 9 friction without contact
-        c(edit("effects: [crushing, erosion, fracture, propeller_contact, friction, ice_ice_contact]", "effects: [crushing, friction]"), &["`effects`", "`friction` acts in contact"], None),
+        c(
+            edit(
+                "effects: [crushing, erosion, fracture, propeller_contact, friction, ice_ice_contact]",
+                "effects: [crushing, friction]",
+            ),
+            &["`effects`", "`friction` acts in contact"],
+            None,
+        ),
         // 10 negative block size
-        c(edit("length_y_mm: 300", "length_y_mm: -300"), &["`ice.length_y_mm` = -300", "must be in (0"], Some("length_y_mm")),
+        c(
+            edit("length_y_mm: 300", "length_y_mm: -300"),
+            &["`ice.length_y_mm` = -300", "must be in (0"],
+            Some("length_y_mm"),
+        ),
         // 11 mesh too coarse for the block
-        c(edit("size: S2 ", "size: 50 "), &["`mesh.size` = 50 mm", "fewer than 2 elements", "ice.thickness_x_mm = 70", "at most 46.667"], Some("size:")),
+        c(
+            edit("size: S2 ", "size: 50 "),
+            &[
+                "`mesh.size` = 50 mm",
+                "fewer than 2 elements",
+                "ice.thickness_x_mm = 70",
+                "at most 46.667",
+            ],
+            Some("size:"),
+        ),
         // 12 unknown size preset
-        c(edit("size: S2 ", "size: S9 "), &["`mesh.size` = \"S9\"", "`S1`..`S4`", "d/N"], Some("size:")),
+        c(
+            edit("size: S2 ", "size: S9 "),
+            &["`mesh.size` = \"S9\"", "`S1`..`S4`", "d/N"],
+            Some("size:"),
+        ),
         // 13 bad d/N
-        c(edit("size: S2 ", "size: d/0 "), &["`mesh.size` = \"d/0\"", "N > 0"], None),
+        c(
+            edit("size: S2 ", "size: d/0 "),
+            &["`mesh.size` = \"d/0\"", "N > 0"],
+            None,
+        ),
         // 14 cutting depth deeper than the block
-        c(edit("cutting_depth_mm: 35", "cutting_depth_mm: 90"), &["`ice.cutting_depth_mm` = 90", "block height ice.height_z_mm = 70"], Some("cutting_depth_mm")),
+        c(
+            edit("cutting_depth_mm: 35", "cutting_depth_mm: 90"),
+            &[
+                "`ice.cutting_depth_mm` = 90",
+                "block height ice.height_z_mm = 70",
+            ],
+            Some("cutting_depth_mm"),
+        ),
         // 15 propeller starts inside the ice
-        c(edit("clearance_mm: 1.0 ", "clearance_mm: -5 "), &["`ice.clearance_mm` = -5", "starts the propeller inside the ice"], Some("clearance_mm")),
+        c(
+            edit("clearance_mm: 1.0 ", "clearance_mm: -5 "),
+            &[
+                "`ice.clearance_mm` = -5",
+                "starts the propeller inside the ice",
+            ],
+            Some("clearance_mm"),
+        ),
         // 16 hub ratio
-        c(edit("hub_ratio: 0.3", "hub_ratio: 0.9"), &["`propeller.hub_ratio` = 0.9", "[0.15, 0.5]"], Some("hub_ratio")),
+        c(
+            edit("hub_ratio: 0.3", "hub_ratio: 0.9"),
+            &["`propeller.hub_ratio` = 0.9", "[0.15, 0.5]"],
+            Some("hub_ratio"),
+        ),
         // 17 blades
-        c(edit("blades: 4", "blades: 1"), &["`propeller.blades` = 1", "from 2 to 12"], Some("blades")),
+        c(
+            edit("blades: 4", "blades: 1"),
+            &["`propeller.blades` = 1", "from 2 to 12"],
+            Some("blades"),
+        ),
         // 18 pitch ratio
-        c(edit("pitch_ratio: 0.76", "pitch_ratio: 7.6"), &["`propeller.generator.pitch_ratio` = 7.6", "[0.3, 2]"], Some("pitch_ratio")),
+        c(
+            edit("pitch_ratio: 0.76", "pitch_ratio: 7.6"),
+            &["`propeller.generator.pitch_ratio` = 7.6", "[0.3, 2]"],
+            Some("pitch_ratio"),
+        ),
         // 19 poisson ratio
-        c(edit("    poisson_ratio: 0.3\n    yield_stress_kpa", "    poisson_ratio: 0.5\n    yield_stress_kpa"), &["`materials.ice.poisson_ratio` = 0.5", "[0, 0.5)"], None),
+        c(
+            edit(
+                "    poisson_ratio: 0.3\n    yield_stress_kpa",
+                "    poisson_ratio: 0.5\n    yield_stress_kpa",
+            ),
+            &["`materials.ice.poisson_ratio` = 0.5", "[0, 0.5)"],
+            None,
+        ),
         // 20 failure before crushing ends
-        c(edit("failure_strain: 0.5", "failure_strain: 0.2"), &["`materials.ice.failure_strain` = 0.2", "larger than materials.ice.crushed_strain = 0.35"], Some("failure_strain")),
+        c(
+            edit("failure_strain: 0.5", "failure_strain: 0.2"),
+            &[
+                "`materials.ice.failure_strain` = 0.2",
+                "larger than materials.ice.crushed_strain = 0.35",
+            ],
+            Some("failure_strain"),
+        ),
         // 21 wrong type
-        c(edit("rotation_rps: 5", "rotation_rps: fast"), &["motion.rotation_rps", "invalid type"], Some("rotation_rps")),
+        c(
+            edit("rotation_rps: 5", "rotation_rps: fast"),
+            &["motion.rotation_rps", "invalid type"],
+            Some("rotation_rps"),
+        ),
         // 22 window outside the run
-        c(edit("window_s: [0.15, 0.20]", "window_s: [0.15, 0.5]"), &["`post.window_s` = [0.15, 0.5]", "end <= time.end_s = 0.2"], Some("window_s")),
+        c(
+            edit("window_s: [0.15, 0.20]", "window_s: [0.15, 0.5]"),
+            &["`post.window_s` = [0.15, 0.5]", "end <= time.end_s = 0.2"],
+            Some("window_s"),
+        ),
         // 23 output interval beyond the run
-        c(edit("output_interval_s: 1.0e-4", "output_interval_s: 3"), &["`time.output_interval_s` = 3", "at most time.end_s"], Some("output_interval_s")),
+        c(
+            edit("output_interval_s: 1.0e-4", "output_interval_s: 3"),
+            &["`time.output_interval_s` = 3", "at most time.end_s"],
+            Some("output_interval_s"),
+        ),
         // 24 safety factor
-        c(edit("dt_safety: 0.9", "dt_safety: 1.5"), &["`time.dt_safety` = 1.5", "(0, 1]"], Some("dt_safety")),
+        c(
+            edit("dt_safety: 0.9", "dt_safety: 1.5"),
+            &["`time.dt_safety` = 1.5", "(0, 1]"],
+            Some("dt_safety"),
+        ),
         // 25 hand
-        c(edit("hand: right ", "hand: clockwise "), &["`propeller.hand` = \"clockwise\"", "`right`"], Some("hand:")),
+        c(
+            edit("hand: right ", "hand: clockwise "),
+            &["`propeller.hand` = \"clockwise\"", "`right`"],
+            Some("hand:"),
+        ),
         // 26 STL that does not exist, and with a generator too
-        c(edit("  generator:\n", "  stl: {path: nowhere.stl}\n  generator:\n"), &["`propeller.stl`", "not both"], None),
+        c(
+            edit(
+                "  generator:\n",
+                "  stl: {path: nowhere.stl}\n  generator:\n",
+            ),
+            &["`propeller.stl`", "not both"],
+            None,
+        ),
         // 27 missing STL file
-        c(edit("  generator:\n    pitch_ratio: 0.76      # chord-weighted mean P/D\n", "  stl: {path: nowhere.stl, unit: mm}\n  unused:\n    pitch_ratio: 0.76\n"), &["propeller.unused", "unknown field"], None),
+        c(
+            edit(
+                "  generator:\n    pitch_ratio: 0.76      # chord-weighted mean P/D\n",
+                "  stl: {path: nowhere.stl, unit: mm}\n  unused:\n    pitch_ratio: 0.76\n",
+            ),
+            &["propeller.unused", "unknown field"],
+            None,
+        ),
         // 28 negative edge thickness
-        c(edit("leading_edge_thickness_mm: 1.0", "leading_edge_thickness_mm: 0"), &["`propeller.generator.leading_edge_thickness_mm` = 0", "(0, 15]"], Some("leading_edge_thickness_mm")),
+        c(
+            edit(
+                "leading_edge_thickness_mm: 1.0",
+                "leading_edge_thickness_mm: 0",
+            ),
+            &[
+                "`propeller.generator.leading_edge_thickness_mm` = 0",
+                "(0, 15]",
+            ],
+            Some("leading_edge_thickness_mm"),
+        ),
         // 29 negative cohesive strength
-        c(edit("tensile_strength_kpa: 500", "tensile_strength_kpa: -500"), &["`materials.cohesive.tensile_strength_kpa` = -500", "kPa"], Some("tensile_strength_kpa")),
+        c(
+            edit("tensile_strength_kpa: 500", "tensile_strength_kpa: -500"),
+            &["`materials.cohesive.tensile_strength_kpa` = -500", "kPa"],
+            Some("tensile_strength_kpa"),
+        ),
         // 30 YAML syntax
-        c(edit("motion:\n", "motion: [\n"), &["bad.yaml:", "YAML syntax error"], None),
+        c(
+            edit("motion:\n", "motion: [\n"),
+            &["bad.yaml:", "YAML syntax error"],
+            None,
+        ),
     ];
     assert!(cases.len() >= 20);
     for (n, case) in cases.iter().enumerate() {
         eprintln!("case {}", n + 1);
         let m = err(&case.text, &[]);
-        assert!(m.starts_with("bad.yaml"), "case {}: no file in `{m}`", n + 1);
+        assert!(
+            m.starts_with("bad.yaml"),
+            "case {}: no file in `{m}`",
+            n + 1
+        );
         assert_has(&m, &case.want);
         if let Some(needle) = case.line_of {
             let line = line_of(&case.text, needle);
-            assert!(m.contains(&format!("bad.yaml:{line}:")), "case {}: no line {line} in `{m}`", n + 1);
+            assert!(
+                m.contains(&format!("bad.yaml:{line}:")),
+                "case {}: no line {line} in `{m}`",
+                n + 1
+            );
         }
     }
 }
@@ -156,7 +340,10 @@ fn all_problems_are_reported_at_once() {
     match Scene::from_str(&text, Path::new("bad.yaml"), &[]) {
         Err(SceneError::Fields(f)) => {
             let paths: Vec<&str> = f.iter().map(|e| e.path.as_str()).collect();
-            assert!(paths.contains(&"propeller.blades") && paths.contains(&"propeller.generator.ear"), "{paths:?}");
+            assert!(
+                paths.contains(&"propeller.blades") && paths.contains(&"propeller.generator.ear"),
+                "{paths:?}"
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -164,12 +351,18 @@ fn all_problems_are_reported_at_once() {
 
 #[test]
 fn missing_stl_file_is_named() {
-    let text = edit("  generator:\n", "  stl: {path: nowhere.stl, unit: mm}\n  generator_off:\n");
+    let text = edit(
+        "  generator:\n",
+        "  stl: {path: nowhere.stl, unit: mm}\n  generator_off:\n",
+    );
     let text = text.replace("  generator_off:\n", "  x_generator:\n");
     // Remove the generator block entirely.
     let start = text.find("  x_generator:\n").unwrap();
     let end = text.find("\nice:").unwrap();
     let text = format!("{}\n{}", &text[..start], &text[end..]);
     let m = err(&text, &[]);
-    assert_has(&m, &["`propeller.stl.path` = \"nowhere.stl\"", "no such file"]);
+    assert_has(
+        &m,
+        &["`propeller.stl.path` = \"nowhere.stl\"", "no such file"],
+    );
 }

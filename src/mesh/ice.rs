@@ -135,9 +135,17 @@ pub fn mesh_block(block: Block, size: Real, cohesive: bool) -> IceMesh {
         block.max[1] - block.min[1],
         block.max[2] - block.min[2],
     ];
-    let dims = [divisions(ext[0], size), divisions(ext[1], size), divisions(ext[2], size)];
+    let dims = [
+        divisions(ext[0], size),
+        divisions(ext[1], size),
+        divisions(ext[2], size),
+    ];
     let [nx, ny, nz] = dims;
-    let h = [ext[0] / nx as Real, ext[1] / ny as Real, ext[2] / nz as Real];
+    let h = [
+        ext[0] / nx as Real,
+        ext[1] / ny as Real,
+        ext[2] / nz as Real,
+    ];
     let ne = nx * ny * nz;
     let coord = |i: usize, j: usize, k: usize| -> Vec3 {
         // Snap the far faces exactly onto the block bounds.
@@ -247,10 +255,20 @@ pub fn mesh_block(block: Block, size: Real, cohesive: bool) -> IceMesh {
         for j in 0..ny {
             for i in 0..nx {
                 let e = hex(i, j, k);
-                let at = [i == 0, i + 1 == nx, j == 0, j + 1 == ny, k == 0, k + 1 == nz];
+                let at = [
+                    i == 0,
+                    i + 1 == nx,
+                    j == 0,
+                    j + 1 == ny,
+                    k == 0,
+                    k + 1 == nz,
+                ];
                 for (f, &b) in at.iter().enumerate() {
                     if b {
-                        boundary.push(BoundaryFace { hex: e, face: f as u8 });
+                        boundary.push(BoundaryFace {
+                            hex: e,
+                            face: f as u8,
+                        });
                     }
                 }
             }

@@ -243,7 +243,10 @@ impl MeshSet {
 pub fn propeller_grid(s: &TriSurface) -> Grid {
     let mut g = Grid::new(&s.vertices);
     g.add_cells(s.triangles.iter().copied(), CellType::Triangle);
-    g.cell_scalar("blade_id", s.part.iter().map(|&p| p as i32).collect::<Vec<i32>>());
+    g.cell_scalar(
+        "blade_id",
+        s.part.iter().map(|&p| p as i32).collect::<Vec<i32>>(),
+    );
     g
 }
 
@@ -251,9 +254,15 @@ pub fn propeller_grid(s: &TriSurface) -> Grid {
 pub fn ice_grid(m: &IceMesh) -> Grid {
     let mut g = Grid::new(&m.nodes);
     g.add_cells(m.hexes.iter().copied(), CellType::Hexahedron);
-    g.cell_scalar("element_id", (0..m.hex_count() as i32).collect::<Vec<i32>>());
+    g.cell_scalar(
+        "element_id",
+        (0..m.hex_count() as i32).collect::<Vec<i32>>(),
+    );
     for (a, name) in ["i", "j", "k"].iter().enumerate() {
-        g.cell_scalar(name, m.ijk.iter().map(|v| v[a] as i32).collect::<Vec<i32>>());
+        g.cell_scalar(
+            name,
+            m.ijk.iter().map(|v| v[a] as i32).collect::<Vec<i32>>(),
+        );
     }
     g.cell_scalar("material", vec![0i32; m.hex_count()]);
     g
@@ -265,8 +274,17 @@ pub fn cohesive_grid(m: &IceMesh) -> Option<Grid> {
     let mut g = Grid::new(&m.nodes);
     g.add_cells(c.side_a.iter().copied(), CellType::Quad);
     g.cell_scalar("cohesive_id", (0..c.len() as i32).collect::<Vec<i32>>());
-    g.cell_scalar("axis", c.axis.iter().map(|&a| a as i32).collect::<Vec<i32>>());
-    g.cell_scalar("hex_a", c.hexes.iter().map(|h| h[0] as i32).collect::<Vec<i32>>());
-    g.cell_scalar("hex_b", c.hexes.iter().map(|h| h[1] as i32).collect::<Vec<i32>>());
+    g.cell_scalar(
+        "axis",
+        c.axis.iter().map(|&a| a as i32).collect::<Vec<i32>>(),
+    );
+    g.cell_scalar(
+        "hex_a",
+        c.hexes.iter().map(|h| h[0] as i32).collect::<Vec<i32>>(),
+    );
+    g.cell_scalar(
+        "hex_b",
+        c.hexes.iter().map(|h| h[1] as i32).collect::<Vec<i32>>(),
+    );
     Some(g)
 }

@@ -99,7 +99,12 @@ impl Blade<'_> {
         let t_max = ((self.t.ar.eval(x) - self.t.br.eval(x) * self.z) * self.d * p.thickness_scale)
             .max(t_edge);
         let u = ((r - self.r_hub) / (self.r_tip - self.r_hub)).max(0.0);
-        let skew = p.skew * u * u + self.t.skew_deg.as_ref().map_or(0.0, |s| s.eval(x).to_radians());
+        let skew = p.skew * u * u
+            + self
+                .t
+                .skew_deg
+                .as_ref()
+                .map_or(0.0, |s| s.eval(x).to_radians());
         let rake = (r - self.r_hub) * p.rake.tan()
             + self.t.rake_mm.as_ref().map_or(0.0, |s| s.eval(x) * 1e-3);
         Station {
@@ -207,7 +212,11 @@ pub fn generate(
         radii.push(r_hub + (r_tip - r_hub) * (0.5 * PI * u).sin());
     }
     let k07 = (2..radii.len())
-        .min_by(|&a, &b| (radii[a] - 0.7 * r_tip).abs().total_cmp(&(radii[b] - 0.7 * r_tip).abs()))
+        .min_by(|&a, &b| {
+            (radii[a] - 0.7 * r_tip)
+                .abs()
+                .total_cmp(&(radii[b] - 0.7 * r_tip).abs())
+        })
         .expect("stations");
     radii[k07] = 0.7 * r_tip;
     let stations: Vec<Station> = radii.iter().map(|&r| blade.station(r)).collect();
@@ -233,16 +242,24 @@ pub fn generate(
         let id = |i: usize, j: usize| base + (i * ring + j % ring) as u32;
         for i in 0..stations.len() - 1 {
             for j in 0..ring {
-                surface.triangles.push([id(i, j), id(i, j + 1), id(i + 1, j + 1)]);
-                surface.triangles.push([id(i, j), id(i + 1, j + 1), id(i + 1, j)]);
+                surface
+                    .triangles
+                    .push([id(i, j), id(i, j + 1), id(i + 1, j + 1)]);
+                surface
+                    .triangles
+                    .push([id(i, j), id(i + 1, j + 1), id(i + 1, j)]);
             }
         }
         // Caps: a ladder between face point j and back point j (ring index 2nc-1-j).
         let last = stations.len() - 1;
         for j in 0..nc - 1 {
             let (a, b, c, d) = (j, j + 1, ring - 2 - j, ring - 1 - j);
-            surface.triangles.push([id(last, a), id(last, b), id(last, c)]);
-            surface.triangles.push([id(last, a), id(last, c), id(last, d)]);
+            surface
+                .triangles
+                .push([id(last, a), id(last, b), id(last, c)]);
+            surface
+                .triangles
+                .push([id(last, a), id(last, c), id(last, d)]);
             surface.triangles.push([id(0, b), id(0, a), id(0, c)]);
             surface.triangles.push([id(0, c), id(0, a), id(0, d)]);
         }
@@ -282,8 +299,12 @@ pub fn generate(
     for q in 0..m {
         surface.triangles.push([base, hid(0, q + 1), hid(0, q)]);
         for p in 0..profile.len() - 1 {
-            surface.triangles.push([hid(p, q), hid(p, q + 1), hid(p + 1, q + 1)]);
-            surface.triangles.push([hid(p, q), hid(p + 1, q + 1), hid(p + 1, q)]);
+            surface
+                .triangles
+                .push([hid(p, q), hid(p, q + 1), hid(p + 1, q + 1)]);
+            surface
+                .triangles
+                .push([hid(p, q), hid(p + 1, q + 1), hid(p + 1, q)]);
         }
         let p = profile.len() - 1;
         surface.triangles.push([base + 1, hid(p, q), hid(p, q + 1)]);

@@ -57,7 +57,13 @@ pub fn read_propeller_stl(
         vertices: mesh
             .vertices
             .iter()
-            .map(|v| [v[0] as Real * unit_m, v[1] as Real * unit_m, v[2] as Real * unit_m])
+            .map(|v| {
+                [
+                    v[0] as Real * unit_m,
+                    v[1] as Real * unit_m,
+                    v[2] as Real * unit_m,
+                ]
+            })
             .collect(),
         triangles: mesh
             .faces
@@ -114,7 +120,11 @@ pub fn assign_blades(s: &TriSurface, blades: u32, r_hub: Real) -> Vec<u32> {
     let mut part_of = vec![blades; ncomp];
     let mut seen = vec![false; blades as usize];
     for k in 0..ncomp {
-        let c = [cen[k][0] / area[k], cen[k][1] / area[k], cen[k][2] / area[k]];
+        let c = [
+            cen[k][0] / area[k],
+            cen[k][1] / area[k],
+            cen[k][2] / area[k],
+        ];
         if c[1].hypot(c[2]) <= r_hub {
             continue;
         }
@@ -125,9 +135,7 @@ pub fn assign_blades(s: &TriSurface, blades: u32, r_hub: Real) -> Vec<u32> {
                 votes[sectors[t] as usize] += 1;
             }
         }
-        let best = (0..blades as usize)
-            .max_by_key(|&a| votes[a])
-            .unwrap_or(0);
+        let best = (0..blades as usize).max_by_key(|&a| votes[a]).unwrap_or(0);
         if seen[best] {
             return sectors; // two shells in one sector: not one shell per blade
         }
@@ -182,7 +190,11 @@ pub fn assign_by_sector(s: &TriSurface, blades: u32, r_hub: Real) -> Vec<u32> {
     let z = blades as Real;
     let centroid = |t: usize| {
         let [a, b, c] = s.triangle(t);
-        [(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0, (a[2] + b[2] + c[2]) / 3.0]
+        [
+            (a[0] + b[0] + c[0]) / 3.0,
+            (a[1] + b[1] + c[1]) / 3.0,
+            (a[2] + b[2] + c[2]) / 3.0,
+        ]
     };
     let (mut sx, mut sy) = (0.0, 0.0);
     for t in 0..s.triangles.len() {
@@ -211,15 +223,29 @@ pub fn assign_by_sector(s: &TriSurface, blades: u32, r_hub: Real) -> Vec<u32> {
 }
 
 /// Binary STL of a surface, coordinates in `unit_m` metres per unit.
-pub fn write_stl(mut w: &mut dyn std::io::Write, s: &TriSurface, unit_m: Real) -> std::io::Result<()> {
-    let to = |v: Vec3| stl_io::Vector::new([(v[0] / unit_m) as f32, (v[1] / unit_m) as f32, (v[2] / unit_m) as f32]);
+pub fn write_stl(
+    mut w: &mut dyn std::io::Write,
+    s: &TriSurface,
+    unit_m: Real,
+) -> std::io::Result<()> {
+    let to = |v: Vec3| {
+        stl_io::Vector::new([
+            (v[0] / unit_m) as f32,
+            (v[1] / unit_m) as f32,
+            (v[2] / unit_m) as f32,
+        ])
+    };
     let tris: Vec<stl_io::Triangle> = (0..s.triangles.len())
         .map(|t| {
             let n = s.area_vector(t);
             let l = norm(n).max(Real::MIN_POSITIVE);
             let [a, b, c] = s.triangle(t);
             stl_io::Triangle {
-                normal: stl_io::Vector::new([(n[0] / l) as f32, (n[1] / l) as f32, (n[2] / l) as f32]),
+                normal: stl_io::Vector::new([
+                    (n[0] / l) as f32,
+                    (n[1] / l) as f32,
+                    (n[2] / l) as f32,
+                ]),
                 vertices: [to(a), to(b), to(c)],
             }
         })

@@ -37,8 +37,12 @@ impl TriSurface {
     pub fn append(&mut self, other: &TriSurface) {
         let off = self.vertices.len() as u32;
         self.vertices.extend_from_slice(&other.vertices);
-        self.triangles
-            .extend(other.triangles.iter().map(|t| [t[0] + off, t[1] + off, t[2] + off]));
+        self.triangles.extend(
+            other
+                .triangles
+                .iter()
+                .map(|t| [t[0] + off, t[1] + off, t[2] + off]),
+        );
         self.part.extend_from_slice(&other.part);
     }
 
@@ -59,7 +63,8 @@ impl TriSurface {
     }
 
     pub fn topology(&self) -> Topology {
-        let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(self.triangles.len() * 3);
+        let mut directed: HashMap<(u32, u32), u32> =
+            HashMap::with_capacity(self.triangles.len() * 3);
         for t in &self.triangles {
             for k in 0..3 {
                 *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
@@ -110,7 +115,9 @@ impl TriSurface {
     }
 
     pub fn area(&self) -> Real {
-        (0..self.triangles.len()).map(|t| norm(self.area_vector(t))).sum()
+        (0..self.triangles.len())
+            .map(|t| norm(self.area_vector(t)))
+            .sum()
     }
 
     /// Largest distance of a vertex from the x axis.
@@ -286,7 +293,11 @@ pub fn measure_propeller(s: &TriSurface, blades: u32, r_hub: Real) -> PropellerC
     let normals = vertex_normals(s);
     let pitch = blade0
         .iter()
-        .min_by(|a, b| (a.radius - 0.7 * r_tip).abs().total_cmp(&(b.radius - 0.7 * r_tip).abs()))
+        .min_by(|a, b| {
+            (a.radius - 0.7 * r_tip)
+                .abs()
+                .total_cmp(&(b.radius - 0.7 * r_tip).abs())
+        })
         .map(|ring| {
             let chord_s: Vec<Real> = ring.unrolled.iter().map(|p| p[0]).collect();
             let (lo, hi) = chord_s
@@ -303,7 +314,9 @@ pub fn measure_propeller(s: &TriSurface, blades: u32, r_hub: Real) -> PropellerC
                 .map(|(_, p)| *p)
                 .collect();
             let n = pts.len() as Real;
-            let (ms, mx) = pts.iter().fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
+            let (ms, mx) = pts
+                .iter()
+                .fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
             let (sxx, sxy) = pts.iter().fold((0.0, 0.0), |(a, b), p| {
                 (a + (p[0] - ms).powi(2), b + (p[0] - ms) * (p[1] - mx))
             });

@@ -112,7 +112,10 @@ impl BladeTables {
         };
         let n = raw.r_over_r.len();
         if n < 3 || raw.r_over_r.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(shape("r_over_R", "needs at least 3 strictly increasing radii".into()));
+            return Err(shape(
+                "r_over_R",
+                "needs at least 3 strictly increasing radii".into(),
+            ));
         }
         for (name, v) in [
             ("chord_coef", &raw.chord_coef),
@@ -123,25 +126,37 @@ impl BladeTables {
             ("pitch_factor_z4", &raw.pitch_factor_z4),
         ] {
             if v.len() != n {
-                return Err(shape(name, format!("has {} values, r_over_R has {n}", v.len())));
+                return Err(shape(
+                    name,
+                    format!("has {} values, r_over_R has {n}", v.len()),
+                ));
             }
         }
         for (name, v) in [("skew_deg", &raw.skew_deg), ("rake_mm", &raw.rake_mm)] {
             if let Some(v) = v
                 && v.len() != n
             {
-                return Err(shape(name, format!("has {} values, r_over_R has {n}", v.len())));
+                return Err(shape(
+                    name,
+                    format!("has {} values, r_over_R has {n}", v.len()),
+                ));
             }
         }
         if raw.p.len() < 3 || raw.p.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(shape("P", "needs at least 3 strictly increasing values from -1 to 1".into()));
+            return Err(shape(
+                "P",
+                "needs at least 3 strictly increasing values from -1 to 1".into(),
+            ));
         }
         let ns = raw.r_over_r_sections.len();
         for (name, rows) in [("V1", &raw.v1), ("V2", &raw.v2)] {
             if rows.len() != ns || rows.iter().any(|r| r.len() != raw.p.len()) {
                 return Err(shape(
                     name,
-                    format!("needs {ns} rows (r_over_R_sections) of {} values (P)", raw.p.len()),
+                    format!(
+                        "needs {ns} rows (r_over_R_sections) of {} values (P)",
+                        raw.p.len()
+                    ),
                 ));
             }
         }
@@ -159,7 +174,10 @@ impl BladeTables {
         // (the tip row of the B-series lists 0): interpolate them over the rows with c > 0.
         let with_chord: Vec<usize> = (0..n).filter(|&i| raw.chord_coef[i] > 0.0).collect();
         if with_chord.len() < 2 {
-            return Err(shape("chord_coef", "needs at least 2 radii with a positive chord".into()));
+            return Err(shape(
+                "chord_coef",
+                "needs at least 2 radii with a positive chord".into(),
+            ));
         }
         let sub = |v: &Vec<Real>| -> (Vec<Real>, Vec<Real>) {
             (
@@ -222,7 +240,12 @@ mod tests {
     #[test]
     fn ragged_table_is_refused_with_the_field() {
         let bad = BSERIES_Z4.replace("Br: [0.004, ", "Br: [");
-        let err = BladeTables::parse(&bad, "t.yaml", None).unwrap_err().to_string();
-        assert!(err.contains("t.yaml") && err.contains("`Br`") && err.contains("8 values"), "{err}");
+        let err = BladeTables::parse(&bad, "t.yaml", None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("t.yaml") && err.contains("`Br`") && err.contains("8 values"),
+            "{err}"
+        );
     }
 }

@@ -174,7 +174,8 @@ impl CohesiveMaterial {
     }
     /// Tangential penalty stiffness per unit area, $K_t = \alpha G / s$ (Pa/m).
     pub fn shear_stiffness(&self, element_size: Real) -> Real {
-        self.stiffness_factor * self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+        self.stiffness_factor * self.youngs_modulus
+            / (2.0 * (1.0 + self.poisson_ratio))
             / element_size
     }
 }
@@ -333,7 +334,11 @@ impl Scene {
             let message = e.into_inner().to_string();
             SceneError::Fields(vec![FieldError {
                 location: locate(&path),
-                path: if path == "." { "(top level)".into() } else { path },
+                path: if path == "." {
+                    "(top level)".into()
+                } else {
+                    path
+                },
                 value: String::new(),
                 allowed: message,
             }])
@@ -354,7 +359,9 @@ fn apply_override(root: &mut yaml_serde::Value, arg: &str) -> Result<String, Sce
         .ok_or_else(|| bad("expected PATH=VALUE, e.g. motion.rotation_rps=6"))?;
     let path = path.trim();
     if path.is_empty() || path.split('.').any(|k| k.is_empty()) {
-        return Err(bad("the path must be dotted field names, e.g. ice.cutting_depth_mm"));
+        return Err(bad(
+            "the path must be dotted field names, e.g. ice.cutting_depth_mm",
+        ));
     }
     let value: yaml_serde::Value = yaml_serde::from_str(text)
         .map_err(|e| bad(&format!("the value is not valid YAML: {e}")))?;

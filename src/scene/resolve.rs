@@ -35,7 +35,13 @@ impl Check<'_> {
         let ok = v.is_finite() && if open_lo { v > lo } else { v >= lo } && v <= hi;
         if !ok {
             let b = if open_lo { '(' } else { '[' };
-            self.fail(path, v, format!("must be in {b}{lo}, {hi}] {unit}").trim_end().to_string());
+            self.fail(
+                path,
+                v,
+                format!("must be in {b}{lo}, {hi}] {unit}")
+                    .trim_end()
+                    .to_string(),
+            );
         }
         v
     }
@@ -67,10 +73,20 @@ pub fn resolve(
     // --- propeller
     let p = &raw.propeller;
     if !(2..=12).contains(&p.blades) {
-        c.fail("propeller.blades", p.blades, "must be a whole number from 2 to 12");
+        c.fail(
+            "propeller.blades",
+            p.blades,
+            "must be a whole number from 2 to 12",
+        );
     }
-    let diameter =
-        c.range("propeller.diameter_mm", p.diameter_mm, 10.0, 20_000.0, false, "mm") * 1e-3;
+    let diameter = c.range(
+        "propeller.diameter_mm",
+        p.diameter_mm,
+        10.0,
+        20_000.0,
+        false,
+        "mm",
+    ) * 1e-3;
     let hub_ratio = c.range("propeller.hub_ratio", p.hub_ratio, 0.15, 0.5, false, "");
     let hand = match p.hand.as_str() {
         "right" => Hand::Right,
@@ -98,7 +114,11 @@ pub fn resolve(
                 "mm" => 1e-3,
                 "m" => 1.0,
                 other => {
-                    c.fail("propeller.stl.unit", format!("\"{other}\""), "must be `mm` or `m`");
+                    c.fail(
+                        "propeller.stl.unit",
+                        format!("\"{other}\""),
+                        "must be `mm` or `m`",
+                    );
                     1.0
                 }
             };
@@ -115,8 +135,14 @@ pub fn resolve(
         (g, None) => {
             let g = g.clone().unwrap_or_default();
             let pre = "propeller.generator";
-            let pitch_ratio =
-                c.range(&format!("{pre}.pitch_ratio"), g.pitch_ratio, 0.3, 2.0, false, "");
+            let pitch_ratio = c.range(
+                &format!("{pre}.pitch_ratio"),
+                g.pitch_ratio,
+                0.3,
+                2.0,
+                false,
+                "",
+            );
             let ear = c.range(&format!("{pre}.ear"), g.ear, 0.2, 1.5, false, "");
             let thickness_scale = c.range(
                 &format!("{pre}.thickness_scale"),
@@ -142,8 +168,22 @@ pub fn resolve(
                 true,
                 "mm (0.05 D)",
             );
-            let rake = c.range(&format!("{pre}.rake_deg"), g.rake_deg, -30.0, 30.0, false, "deg");
-            let skew = c.range(&format!("{pre}.skew_deg"), g.skew_deg, -60.0, 60.0, false, "deg");
+            let rake = c.range(
+                &format!("{pre}.rake_deg"),
+                g.rake_deg,
+                -30.0,
+                30.0,
+                false,
+                "deg",
+            );
+            let skew = c.range(
+                &format!("{pre}.skew_deg"),
+                g.skew_deg,
+                -60.0,
+                60.0,
+                false,
+                "deg",
+            );
             for (name, v, lo, hi) in [
                 ("radial_sections", g.radial_sections, 8, 400),
                 ("chordwise_points", g.chordwise_points, 8, 400),
@@ -257,7 +297,14 @@ pub fn resolve(
     // --- materials
     let m = &raw.materials;
     let ice = IceMaterial {
-        density: c.range("materials.ice.density_kgpm3", m.ice.density_kgpm3, 0.0, 1e5, true, "kg/m3"),
+        density: c.range(
+            "materials.ice.density_kgpm3",
+            m.ice.density_kgpm3,
+            0.0,
+            1e5,
+            true,
+            "kg/m3",
+        ),
         youngs_modulus: c.range(
             "materials.ice.youngs_modulus_gpa",
             m.ice.youngs_modulus_gpa,
@@ -275,7 +322,14 @@ pub fn resolve(
             true,
             "kPa",
         ) * 1e3,
-        crushed_strain: c.range("materials.ice.crushed_strain", m.ice.crushed_strain, 0.0, 10.0, true, ""),
+        crushed_strain: c.range(
+            "materials.ice.crushed_strain",
+            m.ice.crushed_strain,
+            0.0,
+            10.0,
+            true,
+            "",
+        ),
         failure_strain: m.ice.failure_strain,
         residual_yield_ratio: c.range(
             "materials.ice.residual_yield_ratio",
@@ -299,16 +353,55 @@ pub fn resolve(
     let k = &m.cohesive;
     let pre = "materials.cohesive";
     let cohesive = CohesiveMaterial {
-        youngs_modulus: c.range(&format!("{pre}.youngs_modulus_gpa"), k.youngs_modulus_gpa, 0.0, 1e4, true, "GPa")
-            * 1e9,
+        youngs_modulus: c.range(
+            &format!("{pre}.youngs_modulus_gpa"),
+            k.youngs_modulus_gpa,
+            0.0,
+            1e4,
+            true,
+            "GPa",
+        ) * 1e9,
         poisson_ratio: poisson(&mut c, &format!("{pre}.poisson_ratio"), k.poisson_ratio),
-        tensile_strength: c.range(&format!("{pre}.tensile_strength_kpa"), k.tensile_strength_kpa, 0.0, 1e7, true, "kPa")
-            * 1e3,
-        shear_strength: c.range(&format!("{pre}.shear_strength_kpa"), k.shear_strength_kpa, 0.0, 1e7, true, "kPa")
-            * 1e3,
-        mode1_energy: c.range(&format!("{pre}.mode1_energy_jpm2"), k.mode1_energy_jpm2, 0.0, 1e7, true, "J/m2"),
-        mode2_energy: c.range(&format!("{pre}.mode2_energy_jpm2"), k.mode2_energy_jpm2, 0.0, 1e7, true, "J/m2"),
-        stiffness_factor: c.range(&format!("{pre}.stiffness_factor"), k.stiffness_factor, 0.0, 1e4, true, ""),
+        tensile_strength: c.range(
+            &format!("{pre}.tensile_strength_kpa"),
+            k.tensile_strength_kpa,
+            0.0,
+            1e7,
+            true,
+            "kPa",
+        ) * 1e3,
+        shear_strength: c.range(
+            &format!("{pre}.shear_strength_kpa"),
+            k.shear_strength_kpa,
+            0.0,
+            1e7,
+            true,
+            "kPa",
+        ) * 1e3,
+        mode1_energy: c.range(
+            &format!("{pre}.mode1_energy_jpm2"),
+            k.mode1_energy_jpm2,
+            0.0,
+            1e7,
+            true,
+            "J/m2",
+        ),
+        mode2_energy: c.range(
+            &format!("{pre}.mode2_energy_jpm2"),
+            k.mode2_energy_jpm2,
+            0.0,
+            1e7,
+            true,
+            "J/m2",
+        ),
+        stiffness_factor: c.range(
+            &format!("{pre}.stiffness_factor"),
+            k.stiffness_factor,
+            0.0,
+            1e4,
+            true,
+            "",
+        ),
         mixed_mode_exponent: c.range(
             &format!("{pre}.mixed_mode_exponent"),
             k.mixed_mode_exponent,
@@ -320,7 +413,14 @@ pub fn resolve(
     };
     let s = &m.propeller;
     let steel = SteelMaterial {
-        density: c.range("materials.propeller.density_kgpm3", s.density_kgpm3, 0.0, 1e5, true, "kg/m3"),
+        density: c.range(
+            "materials.propeller.density_kgpm3",
+            s.density_kgpm3,
+            0.0,
+            1e5,
+            true,
+            "kg/m3",
+        ),
         youngs_modulus: c.range(
             "materials.propeller.youngs_modulus_gpa",
             s.youngs_modulus_gpa,
@@ -340,11 +440,22 @@ pub fn resolve(
             false,
             "",
         ),
-        ice_ice_friction: c.range("contact.ice_ice_friction", raw.contact.ice_ice_friction, 0.0, 2.0, false, ""),
+        ice_ice_friction: c.range(
+            "contact.ice_ice_friction",
+            raw.contact.ice_ice_friction,
+            0.0,
+            2.0,
+            false,
+            "",
+        ),
     };
 
     // --- motion
-    let rps = c.required("motion.rotation_rps", raw.motion.rotation_rps, "revolutions per second");
+    let rps = c.required(
+        "motion.rotation_rps",
+        raw.motion.rotation_rps,
+        "revolutions per second",
+    );
     if rps.is_finite() {
         c.range(
             "motion.rotation_rps",
@@ -355,7 +466,11 @@ pub fn resolve(
             "rps (the sense of rotation is `propeller.hand`)",
         );
     }
-    let v = c.required("motion.advance_mps", raw.motion.advance_mps, "advance speed along -X in m/s");
+    let v = c.required(
+        "motion.advance_mps",
+        raw.motion.advance_mps,
+        "advance speed along -X in m/s",
+    );
     if v.is_finite() {
         c.range(
             "motion.advance_mps",
@@ -383,9 +498,7 @@ pub fn resolve(
                         format!("\"{name}\""),
                         format!("unknown effect; known: {}", Effects::NAMES.join(", ")),
                     ),
-                    Some(flag) if *flag => {
-                        c.fail(&path, format!("\"{name}\""), "named twice")
-                    }
+                    Some(flag) if *flag => c.fail(&path, format!("\"{name}\""), "named twice"),
                     Some(flag) => *flag = true,
                 }
             }
@@ -407,21 +520,54 @@ pub fn resolve(
     } else {
         end
     };
-    let end_or_inf = if end.is_finite() && end > 0.0 { end } else { f64::INFINITY };
-    let output_interval = c.range("time.output_interval_s", t.output_interval_s, 0.0, end_or_inf, true, "s (at most time.end_s)");
-    let field_interval = c.range("time.field_interval_s", t.field_interval_s, 0.0, 1e3, true, "s");
-    let checkpoint_interval =
-        c.range("time.checkpoint_interval_s", t.checkpoint_interval_s, 0.0, 1e3, true, "s");
+    let end_or_inf = if end.is_finite() && end > 0.0 {
+        end
+    } else {
+        f64::INFINITY
+    };
+    let output_interval = c.range(
+        "time.output_interval_s",
+        t.output_interval_s,
+        0.0,
+        end_or_inf,
+        true,
+        "s (at most time.end_s)",
+    );
+    let field_interval = c.range(
+        "time.field_interval_s",
+        t.field_interval_s,
+        0.0,
+        1e3,
+        true,
+        "s",
+    );
+    let checkpoint_interval = c.range(
+        "time.checkpoint_interval_s",
+        t.checkpoint_interval_s,
+        0.0,
+        1e3,
+        true,
+        "s",
+    );
     let dt_safety = c.range("time.dt_safety", t.dt_safety, 0.0, 1.0, true, "");
-    let mass_scaling_dt = t
-        .mass_scaling_dt_s
-        .map(|d| c.range("time.mass_scaling_dt_s", d, 0.0, 1e-2, true, "s (or null for no mass scaling)"));
+    let mass_scaling_dt = t.mass_scaling_dt_s.map(|d| {
+        c.range(
+            "time.mass_scaling_dt_s",
+            d,
+            0.0,
+            1e-2,
+            true,
+            "s (or null for no mass scaling)",
+        )
+    });
 
     // --- post
     let window = match &raw.post.window_s {
         None => [0.0, end],
         Some(w) => {
-            if w.len() != 2 || !(w[0] >= 0.0 && w[1] > w[0] && (end.is_nan() || w[1] <= end * (1.0 + 1e-9))) {
+            if w.len() != 2
+                || !(w[0] >= 0.0 && w[1] > w[0] && (end.is_nan() || w[1] <= end * (1.0 + 1e-9)))
+            {
                 c.fail(
                     "post.window_s",
                     format!("{w:?}"),

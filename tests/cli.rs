@@ -1,0 +1,210 @@
+//! End-to-end: the real `icemill` binary in temporary directories.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use vtkio::model::{Attribute, DataSet, IOBuffer, Piece, Vtk};
+
+fn icemill(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_icemill"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run icemill")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn read_grid(path: &Path) -> vtkio::model::UnstructuredGridPiece {
+    let vtk = Vtk::import(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    match vtk.data {
+        DataSet::UnstructuredGrid { mut pieces, .. } => match pieces.remove(0) {
+            Piece::Inline(p) => *p,
+            _ => panic!("not inline"),
+        },
+        _ => panic!("not an unstructured grid"),
+    }
+}
+
+fn cell_i32(piece: &vtkio::model::UnstructuredGridPiece, name: &str) -> Vec<i32> {
+    for a in &piece.data.cell {
+        if let Attribute::DataArray(d) = a
+            && d.name == name
+            && let IOBuffer::I32(v) = &d.data
+        {
+            return v.clone();
+        }
+    }
+    panic!("no cell array {name}");
+}
+
+#[test]
+fn mesh_writes_every_file_and_they_read_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m");
+    let o = icemill(&[
+        "mesh",
+        "assets/scenes/baseline.yaml",
+        "--set",
+        "mesh.size=10",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("mesh.json")).unwrap()).unwrap();
+    let ice = &summary["ice"];
+    assert_eq!(ice["elements_per_axis"], serde_json::json!([7, 30, 7]));
+    let hexes = ice["hexes"].as_u64().unwrap() as usize;
+    let cohesive = ice["cohesive_elements"].as_u64().unwrap() as usize;
+    assert_eq!(hexes, 7 * 30 * 7);
+    assert_eq!(cohesive, 6 * 30 * 7 + 7 * 29 * 7 + 7 * 30 * 6);
+    assert!((ice["mass_kg"].as_f64().unwrap() - 0.3 * 0.07 * 0.07 * 910.0).abs() < 1e-9);
+    let est = &summary["estimate"];
+    assert!(est["dt_s"].as_f64().unwrap() < est["dt_bulk_s"].as_f64().unwrap());
+    assert!(est["steps"].as_u64().unwrap() > 0);
+
+    // ice.vtu: hexes with ids, through vtkio.
+    let g = read_grid(&out.join("ice.vtu"));
+    assert_eq!(g.cells.types.len(), hexes);
+    assert_eq!(g.points.len(), 3 * 8 * hexes);
+    let ids = cell_i32(&g, "element_id");
+    assert_eq!(ids, (0..hexes as i32).collect::<Vec<_>>());
+    let k = cell_i32(&g, "k");
+    assert_eq!(*k.iter().max().unwrap(), 6);
+    // cohesive.vtu: one quad per cohesive element.
+    let c = read_grid(&out.join("cohesive.vtu"));
+    assert_eq!(c.cells.types.len(), cohesive);
+    // propeller.vtu and .stl agree.
+    let p = read_grid(&out.join("propeller.vtu"));
+    let tris = summary["propeller"]["triangles"].as_u64().unwrap() as usize;
+    assert_eq!(p.cells.types.len(), tris);
+    let blade = cell_i32(&p, "blade_id");
+    assert_eq!(*blade.iter().max().unwrap(), 4);
+    let mut f = std::fs::File::open(out.join("propeller.stl")).unwrap();
+    let stl = stl_io::read_stl(&mut f).unwrap();
+    assert_eq!(stl.faces.len(), tris);
+    // No temporary files are left behind.
+    for e in std::fs::read_dir(&out).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        assert!(!name.contains(".tmp-"), "{name}");
+    }
+
+    // An independent reader: Python's meshio (CI installs it; required there).
+    let probe = Command::new("python3")
+        .args(["-c", "import meshio"])
+        .output();
+    let have_meshio = probe.map(|o| o.status.success()).unwrap_or(false);
+    if std::env::var_os("CI").is_some() {
+        assert!(have_meshio, "CI must have Python's meshio (see .ci/run)");
+    }
+    if have_meshio {
+        let script = format!(
+            "import meshio, sys\n\
+             m = meshio.read('{d}/ice.vtu'); assert m.cells_dict['hexahedron'].shape == ({h}, 8), m\n\
+             assert sorted(m.cell_data_dict['element_id']['hexahedron']) == list(range({h}))\n\
+             c = meshio.read('{d}/cohesive.vtu'); assert c.cells_dict['quad'].shape == ({c}, 4)\n\
+             p = meshio.read('{d}/propeller.vtu'); assert p.cells_dict['triangle'].shape == ({t}, 3)\n\
+             s = meshio.read('{d}/propeller.stl'); assert len(s.cells_dict['triangle']) == {t}\n\
+             print('meshio ok')",
+            d = out.display(),
+            h = hexes,
+            c = cohesive,
+            t = tris
+        );
+        let o = Command::new("python3")
+            .args(["-c", &script])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "meshio: {}{}",
+            text(&o.stdout),
+            text(&o.stderr)
+        );
+    } else {
+        eprintln!("note: Python's meshio is not installed here; checked with vtkio only");
+    }
+}
+
+#[test]
+fn without_fracture_there_is_no_cohesive_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m");
+    let o = icemill(&[
+        "mesh",
+        "assets/scenes/baseline.yaml",
+        "--set",
+        "mesh.size=10",
+        "--set",
+        "effects=[crushing, erosion, propeller_contact, friction]",
+        "-o",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(o.stdout.is_empty(), "--quiet printed {}", text(&o.stdout));
+    assert!(!out.join("cohesive.vtu").exists());
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("mesh.json")).unwrap()).unwrap();
+    assert_eq!(summary["ice"]["cohesive_elements"], 0);
+    assert_eq!(summary["ice"]["nodes"], 8 * 31 * 8);
+    assert!(summary["estimate"]["dt_cohesive_s"].is_null());
+    assert_eq!(
+        summary["estimate"]["dt_s"],
+        summary["estimate"]["dt_bulk_s"]
+    );
+}
+
+#[test]
+fn bad_scene_exits_2_names_the_field_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m");
+    let o = icemill(&[
+        "mesh",
+        "assets/scenes/baseline.yaml",
+        "--set",
+        "ice.cutting_depth_mm=500",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("`ice.cutting_depth_mm` = 500") && err.contains("(0, 70]"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let o = icemill(&["check", "no/such/scene.yaml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("no/such/scene.yaml"));
+    let o = icemill(&["check", "assets/scenes/baseline.yaml"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("ok"));
+}
+
+#[test]
+fn sizes_table_lists_s1_to_s4_with_falling_cost() {
+    let o = icemill(&["mesh", "assets/scenes/baseline.yaml", "--sizes"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    let rows: Vec<Vec<&str>> = out
+        .lines()
+        .filter(|l| l.starts_with('S'))
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    assert_eq!(
+        rows.iter().map(|r| r[0]).collect::<Vec<_>>(),
+        ["S1", "S2", "S3", "S4"]
+    );
+    let hexes: Vec<u64> = rows.iter().map(|r| r[2].parse().unwrap()).collect();
+    assert_eq!(hexes[0], 28 * 120 * 28);
+    assert!(hexes.windows(2).all(|w| w[0] > w[1]));
+    let updates: Vec<f64> = rows
+        .iter()
+        .map(|r| r[r.len() - 2].parse().unwrap())
+        .collect();
+    assert!(updates.windows(2).all(|w| w[0] > w[1]));
+}
