@@ -14,3 +14,4 @@ pub mod io;
 pub mod math;
 pub mod mesh;
 pub mod scene;
+pub mod solve;

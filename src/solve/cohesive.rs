@@ -1,0 +1,198 @@
+//! Zero-thickness cohesive elements: bilinear traction–separation in mode I and II with
+//! power-law mixed-mode damage (SPEC §5), integrated at the four node pairs.
+//!
+//! # Kinematics
+//! The mid-plane of the element is the quad through the midpoints of its node pairs; its
+//! unit normal $\mathbf n$ is the normalised cross product of the mid-plane diagonals
+//! (pointing from side a to side b). At node pair $p$ the gap is
+//! $\boldsymbol\Delta_p = \mathbf x_{b,p} - \mathbf x_{a,p}$, split into the normal opening
+//! $\delta_n = \boldsymbol\Delta\cdot\mathbf n$ and the tangential slip
+//! $\boldsymbol\delta_t = \boldsymbol\Delta - \delta_n\mathbf n$: the current mid-plane frame.
+//!
+//! # Law
+//! Penalty stiffnesses $K_n = \alpha E/h$, $K_t = \alpha G/h$ ($h$ the edge across the face,
+//! $\alpha$ = `stiffness_factor`, default 20: the layers add $\approx 1/\alpha$ compliance).
+//! Onset and full-separation openings per mode: $\delta_{n1} = T_0/K_n$,
+//! $\delta_{nf} = 2G_{IC}/T_0$, $\delta_{t1} = S_0/K_t$, $\delta_{tf} = 2G_{IIC}/S_0$ (so the
+//! area under each curve is its $G_c$). Mixed mode with $\delta_I = \langle\delta_n\rangle$,
+//! $\delta_{II} = |\boldsymbol\delta_t|$, $\delta_m = \sqrt{\delta_I^2+\delta_{II}^2}$,
+//! $\beta = \delta_{II}/\delta_I$ (LS-DYNA `*MAT_COHESIVE_MIXED_MODE`, Camanho & Dávila):
+//! quadratic-traction onset
+//! $$\delta_0 = \delta_{n1}\delta_{t1}\sqrt{\frac{1+\beta^2}{\delta_{t1}^2 + \beta^2\delta_{n1}^2}},$$
+//! and the **power-law** propagation criterion $(G_I/G_{IC})^a + (G_{II}/G_{IIC})^a = 1$
+//! (`mixed_mode_exponent` a = 1), which gives the full-separation opening
+//! $$\delta_F = \frac{2(1+\beta^2)}{\delta_0}\Big[\Big(\frac{K_n}{G_{IC}}\Big)^a + \Big(\frac{K_t\beta^2}{G_{IIC}}\Big)^a\Big]^{-1/a}.$$
+//! Damage $d = \frac{\delta_F(\delta_m - \delta_0)}{\delta_m(\delta_F - \delta_0)}$ clipped to
+//! [0, 1] and never decreasing (irreversible: unloading returns to the origin on the damaged
+//! secant). Tractions $T_n = (1-d)K_n\delta_n$ in opening, $T_n = K_n\delta_n$ in compression
+//! (no damage from compression: a penalty), $\mathbf T_t = (1-d)K_t\boldsymbol\delta_t$.
+//!
+//! # Energy
+//! Stored: $\tfrac12 A_p[(1-d)(K_n\delta_I^2 + K_t\delta_{II}^2) + K_n\langle-\delta_n\rangle^2]$.
+//! Dissipated (fracture): $\tfrac12 A_p (K_n\delta_I^2 + K_t\delta_{II}^2)\,\Delta d$, the exact
+//! dissipation rate $-\partial\Psi/\partial d\,\dot d$ of the law. An element whose four
+//! pairs are fully damaged is deleted; its faces become free surface.
+
+use crate::math::{Real, Vec3, cross, dot, norm, sub};
+use crate::scene::CohesiveMaterial;
+
+/// Per-element constants of the law (built from the face's edge across).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CohesiveLaw {
+    pub k_n: Real,
+    pub k_t: Real,
+    pub delta_n1: Real,
+    pub delta_t1: Real,
+    pub delta_t_f: Real,
+    pub g1: Real,
+    pub g2: Real,
+    pub exponent: Real,
+}
+
+impl CohesiveLaw {
+    pub fn new(m: &CohesiveMaterial, h_across: Real) -> Self {
+        let k_n = m.normal_stiffness(h_across);
+        let k_t = m.shear_stiffness(h_across);
+        CohesiveLaw {
+            k_n,
+            k_t,
+            delta_n1: m.tensile_strength / k_n,
+            delta_t1: m.shear_strength / k_t,
+            delta_t_f: 2.0 * m.mode2_energy / m.shear_strength,
+            g1: m.mode1_energy,
+            g2: m.mode2_energy,
+            exponent: m.mixed_mode_exponent,
+        }
+    }
+
+    /// Damage for openings (delta_I >= 0, delta_II >= 0), before the history max.
+    #[inline]
+    pub fn damage(&self, d_i: Real, d_ii: Real) -> Real {
+        let dm2 = d_i * d_i + d_ii * d_ii;
+        if dm2 == 0.0 {
+            return 0.0;
+        }
+        let dm = dm2.sqrt();
+        let (d0, df) = if d_i > 0.0 {
+            let b2 = (d_ii / d_i).powi(2);
+            let (n1, t1) = (self.delta_n1, self.delta_t1);
+            let d0 = n1 * t1 * ((1.0 + b2) / (t1 * t1 + b2 * n1 * n1)).sqrt();
+            let a = self.exponent;
+            let s = (self.k_n / self.g1).powf(a) + (self.k_t * b2 / self.g2).powf(a);
+            (d0, 2.0 * (1.0 + b2) / d0 * s.powf(-1.0 / a))
+        } else {
+            (self.delta_t1, self.delta_t_f)
+        };
+        if dm <= d0 {
+            0.0
+        } else if dm >= df {
+            1.0
+        } else {
+            df * (dm - d0) / (dm * (df - d0))
+        }
+    }
+}
+
+/// Result of one element update.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CohesiveOut {
+    /// Forces on side a (pairs 0..4) and side b (pairs 4..8).
+    pub force: [Vec3; 8],
+    pub stored_energy: Real,
+    pub dissipated: Real,
+    /// All four pairs fully damaged.
+    pub separated: bool,
+}
+
+/// Update one cohesive element: gaps in the current mid-plane frame, damage, tractions
+/// and forces. `area` is the reference face area (a quarter per pair).
+#[inline]
+pub fn update(
+    xa: &[Vec3; 4],
+    xb: &[Vec3; 4],
+    area: Real,
+    law: &CohesiveLaw,
+    damage: &mut [Real; 4],
+) -> CohesiveOut {
+    let mid = |p: usize| -> Vec3 {
+        [
+            0.5 * (xa[p][0] + xb[p][0]),
+            0.5 * (xa[p][1] + xb[p][1]),
+            0.5 * (xa[p][2] + xb[p][2]),
+        ]
+    };
+    let mut n = cross(sub(mid(2), mid(0)), sub(mid(3), mid(1)));
+    let ln = norm(n);
+    n = [n[0] / ln, n[1] / ln, n[2] / ln];
+    let ap = 0.25 * area;
+    let mut out = CohesiveOut::default();
+    let mut all = true;
+    for p in 0..4 {
+        let gap = sub(xb[p], xa[p]);
+        let dn = dot(gap, n);
+        let dt = [gap[0] - dn * n[0], gap[1] - dn * n[1], gap[2] - dn * n[2]];
+        let d_i = dn.max(0.0);
+        let d_ii = norm(dt);
+        let d_old = damage[p];
+        let d = law.damage(d_i, d_ii).max(d_old);
+        damage[p] = d;
+        all &= d >= 1.0;
+        let keep = 1.0 - d;
+        let tn = if dn > 0.0 {
+            keep * law.k_n * dn
+        } else {
+            law.k_n * dn
+        };
+        let tt = keep * law.k_t;
+        let t = [
+            tn * n[0] + tt * dt[0],
+            tn * n[1] + tt * dt[1],
+            tn * n[2] + tt * dt[2],
+        ];
+        for k in 0..3 {
+            out.force[p][k] = ap * t[k];
+            out.force[4 + p][k] = -ap * t[k];
+        }
+        let open2 = law.k_n * d_i * d_i + law.k_t * d_ii * d_ii;
+        let closed = (-dn).max(0.0);
+        out.stored_energy += 0.5 * ap * (keep * open2 + law.k_n * closed * closed);
+        out.dissipated += 0.5 * ap * open2 * (d - d_old);
+    }
+    out.separated = all;
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn law() -> CohesiveLaw {
+        let m = CohesiveMaterial {
+            youngs_modulus: 5e9,
+            poisson_ratio: 0.3,
+            tensile_strength: 500e3,
+            shear_strength: 100e3,
+            mode1_energy: 30.0,
+            mode2_energy: 30.0,
+            stiffness_factor: 20.0,
+            mixed_mode_exponent: 1.0,
+        };
+        CohesiveLaw::new(&m, 0.003)
+    }
+
+    #[test]
+    fn pure_modes_have_the_spec_onset_and_separation() {
+        let l = law();
+        assert_eq!(l.damage(0.999 * l.delta_n1, 0.0), 0.0);
+        assert!(l.damage(1.001 * l.delta_n1, 0.0) > 0.0);
+        let nf = 2.0 * 30.0 / 500e3;
+        assert!(l.damage(0.999 * nf, 0.0) < 1.0);
+        assert_eq!(l.damage(nf, 0.0), 1.0);
+        assert_eq!(l.damage(0.0, 0.999 * l.delta_t1), 0.0);
+        assert_eq!(l.damage(0.0, l.delta_t_f), 1.0);
+        // Just-positive opening with large slip tends to pure mode II.
+        let d = l.damage(1e-15, 0.5 * (l.delta_t1 + l.delta_t_f));
+        let e = l.damage(0.0, 0.5 * (l.delta_t1 + l.delta_t_f));
+        assert!((d - e).abs() < 1e-6);
+    }
+}

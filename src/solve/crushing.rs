@@ -1,0 +1,224 @@
+//! Bulk ice: isotropic hypoelasticity with the Jaumann rate, and (with the `crushing`
+//! effect) von Mises plasticity with linear softening (SPEC §4).
+//!
+//! # Stress update
+//! Objective (Jaumann) rate with the spin $\mathbf W = \mathrm{skew}\,\mathbf L$:
+//! $$\boldsymbol\sigma^{tr} = \boldsymbol\sigma_n + \Delta t\,(\mathbf W\boldsymbol\sigma_n - \boldsymbol\sigma_n\mathbf W)
+//!   + \Delta t\,(\lambda\,\mathrm{tr}\,\mathbf d\,\mathbf I + 2G\,\mathbf d),\quad \mathbf d = \mathrm{sym}\,\mathbf L,$$
+//! so a chip that spins carries its stress with it and rigid rotation creates none.
+//!
+//! # Crushing law
+//! Yield on the von Mises stress $q = \sqrt{\tfrac32\,\mathbf s:\mathbf s}$ against
+//! $$\sigma_y(\bar\varepsilon_p) = \begin{cases}\sigma_Y - (\sigma_Y - \sigma_r)\,\bar\varepsilon_p/\varepsilon_c & \bar\varepsilon_p < \varepsilon_c\\ \sigma_r & \bar\varepsilon_p \ge \varepsilon_c\end{cases}$$
+//! with $\sigma_Y$ = 200 kPa, $\varepsilon_c$ = 0.35 and the residual $\sigma_r = r\,\sigma_Y$
+//! (`residual_yield_ratio` r = 0.05: crushed ice carries pressure but little shear). Radial
+//! return, exact for each linear piece: $\Delta\bar\varepsilon_p = (q^{tr} - \sigma_y)/(3G + H)$
+//! with $H = d\sigma_y/d\bar\varepsilon_p$, then the plateau if the step crosses $\varepsilon_c$.
+//! The pressure stays elastic ($p = -K\,\varepsilon_v$). The element erodes at
+//! $\bar\varepsilon_p \ge \varepsilon_f$ = 0.5 (see `erosion`).
+//!
+//! The plastic dissipation per unit volume of a step is $\tfrac12(\sigma_y^n + \sigma_y^{n+1})\Delta\bar\varepsilon_p$;
+//! the stored elastic energy density is $p^2/2K + q^2/6G$.
+
+use crate::math::Real;
+use crate::scene::IceMaterial;
+use crate::solve::hex8::Voigt;
+
+/// Linear-softening crush law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrushLaw {
+    pub yield_stress: Real,
+    pub residual_stress: Real,
+    pub crushed_strain: Real,
+    pub failure_strain: Real,
+}
+
+impl CrushLaw {
+    pub fn from_material(m: &IceMaterial) -> Self {
+        CrushLaw {
+            yield_stress: m.yield_stress,
+            residual_stress: m.residual_yield_ratio * m.yield_stress,
+            crushed_strain: m.crushed_strain,
+            failure_strain: m.failure_strain,
+        }
+    }
+
+    /// $\sigma_y(\bar\varepsilon_p)$.
+    #[inline]
+    pub fn flow_stress(&self, eps_p: Real) -> Real {
+        if eps_p >= self.crushed_strain {
+            self.residual_stress
+        } else {
+            self.yield_stress
+                - (self.yield_stress - self.residual_stress) * eps_p / self.crushed_strain
+        }
+    }
+}
+
+/// Elastic constants and (optionally) the crush law of the bulk ice.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BulkMaterial {
+    pub density: Real,
+    pub lambda: Real,
+    pub shear: Real,
+    pub bulk: Real,
+    /// Dilatational wave speed.
+    pub wave_speed: Real,
+    pub crush: Option<CrushLaw>,
+}
+
+impl BulkMaterial {
+    pub fn new(m: &IceMaterial, crushing: bool) -> Self {
+        let (e, nu) = (m.youngs_modulus, m.poisson_ratio);
+        let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        let shear = e / (2.0 * (1.0 + nu));
+        BulkMaterial {
+            density: m.density,
+            lambda,
+            shear,
+            bulk: lambda + 2.0 * shear / 3.0,
+            wave_speed: m.dilatational_wave_speed(),
+            crush: crushing.then(|| CrushLaw::from_material(m)),
+        }
+    }
+
+    /// Stored elastic energy per unit volume of a stress state.
+    #[inline]
+    pub fn elastic_energy_density(&self, s: &Voigt) -> Real {
+        let p = (s[0] + s[1] + s[2]) / 3.0;
+        let q2 = von_mises_sq(s);
+        p * p / (2.0 * self.bulk) + q2 / (6.0 * self.shear)
+    }
+}
+
+/// $q^2 = \tfrac32\,\mathbf s:\mathbf s$.
+#[inline]
+pub fn von_mises_sq(s: &Voigt) -> Real {
+    let p = (s[0] + s[1] + s[2]) / 3.0;
+    let (a, b, c) = (s[0] - p, s[1] - p, s[2] - p);
+    1.5 * (a * a + b * b + c * c + 2.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5]))
+}
+
+/// Advance the stress by one step with velocity gradient `l`. Returns the plastic
+/// dissipation per unit volume of the step; updates `eps_p`.
+#[inline]
+pub fn update_stress(
+    s: &mut Voigt,
+    eps_p: &mut Real,
+    l: &[[Real; 3]; 3],
+    dt: Real,
+    mat: &BulkMaterial,
+) -> Real {
+    // d = sym L, w = skew L.
+    let d = [
+        l[0][0],
+        l[1][1],
+        l[2][2],
+        0.5 * (l[0][1] + l[1][0]),
+        0.5 * (l[1][2] + l[2][1]),
+        0.5 * (l[0][2] + l[2][0]),
+    ];
+    let w01 = 0.5 * (l[0][1] - l[1][0]);
+    let w12 = 0.5 * (l[1][2] - l[2][1]);
+    let w02 = 0.5 * (l[0][2] - l[2][0]);
+    // W sigma - sigma W for symmetric sigma and antisymmetric W (W_ij = w_ij, W_ji = -w_ij).
+    let [sxx, syy, szz, sxy, syz, sxz] = *s;
+    let rot = [
+        2.0 * (w01 * sxy + w02 * sxz),
+        2.0 * (-w01 * sxy + w12 * syz),
+        2.0 * (-w02 * sxz - w12 * syz),
+        w01 * (syy - sxx) + w02 * syz + w12 * sxz,
+        -w01 * sxz + w12 * (szz - syy) - w02 * sxy,
+        w02 * (szz - sxx) + w01 * syz - w12 * sxy,
+    ];
+    let tr = d[0] + d[1] + d[2];
+    let (lam, g2) = (mat.lambda, 2.0 * mat.shear);
+    for k in 0..3 {
+        s[k] += dt * (rot[k] + lam * tr + g2 * d[k]);
+    }
+    for k in 3..6 {
+        s[k] += dt * (rot[k] + g2 * d[k]);
+    }
+    let Some(law) = &mat.crush else {
+        return 0.0;
+    };
+    let q_tr = von_mises_sq(s).sqrt();
+    let sy0 = law.flow_stress(*eps_p);
+    if q_tr <= sy0 {
+        return 0.0;
+    }
+    let g3 = 3.0 * mat.shear;
+    let mut de = 0.0;
+    if *eps_p < law.crushed_strain {
+        let h = -(law.yield_stress - law.residual_stress) / law.crushed_strain;
+        de = (q_tr - sy0) / (g3 + h);
+        if *eps_p + de > law.crushed_strain {
+            de = -1.0; // crosses into the plateau
+        }
+    }
+    if de < 0.0 || *eps_p >= law.crushed_strain {
+        de = (q_tr - law.residual_stress) / g3;
+    }
+    let sy1 = q_tr - g3 * de;
+    let ratio = sy1 / q_tr;
+    let p = (s[0] + s[1] + s[2]) / 3.0;
+    for k in 0..3 {
+        s[k] = p + (s[k] - p) * ratio;
+    }
+    for k in 3..6 {
+        s[k] *= ratio;
+    }
+    *eps_p += de;
+    0.5 * (sy0 + sy1) * de
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ice(crushing: bool) -> BulkMaterial {
+        let m = IceMaterial {
+            density: 910.0,
+            youngs_modulus: 5e9,
+            poisson_ratio: 0.3,
+            yield_stress: 200e3,
+            crushed_strain: 0.35,
+            failure_strain: 0.5,
+            residual_yield_ratio: 0.05,
+        };
+        BulkMaterial::new(&m, crushing)
+    }
+
+    #[test]
+    fn rigid_spin_rotates_stress_without_changing_its_invariants() {
+        let mat = ice(false);
+        let mut s = [3.0e5, -1.0e5, 2.0e5, 0.5e5, 0.0, -0.7e5];
+        let (q0, p0) = (von_mises_sq(&s), s[0] + s[1] + s[2]);
+        // Spin about z at 1 rad/s for 1 s in many small steps.
+        let l = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]];
+        let mut e = 0.0;
+        for _ in 0..100_000 {
+            update_stress(&mut s, &mut e, &l, 1e-5, &mat);
+        }
+        assert!(((von_mises_sq(&s) - q0) / q0).abs() < 1e-4);
+        assert!(((s[0] + s[1] + s[2]) - p0).abs() < 1e-6 * p0.abs());
+        assert!(e == 0.0);
+    }
+
+    #[test]
+    fn softening_then_plateau() {
+        let mat = ice(true);
+        let law = mat.crush.unwrap();
+        assert_eq!(law.flow_stress(0.0), 200e3);
+        assert!((law.flow_stress(0.175) - 105e3).abs() < 1e-6);
+        assert_eq!(law.flow_stress(0.4), 10e3);
+        // A deviatoric step of equivalent strain 0.3 from eps_p = 0.1 crosses eps_c and
+        // lands on the plateau exactly.
+        let mut s = [0.0; 6];
+        let mut e = 0.1;
+        let l = [[1.0, 0.0, 0.0], [0.0, -0.5, 0.0], [0.0, 0.0, -0.5]];
+        update_stress(&mut s, &mut e, &l, 0.3, &mat);
+        assert!(e > 0.35 && e < 0.41, "{e}");
+        assert!((von_mises_sq(&s).sqrt() - 10e3).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,107 @@
+//! Flanagan–Belytschko viscous hourglass control (LS-DYNA `IHQ = 3` in kind).
+//!
+//! The one-point hex cannot see the four hourglass modes. With the base vectors
+//! $\Gamma_\alpha$ (below), the FB hourglass shape vectors are orthogonalised against the
+//! linear field,
+//! $$\gamma_{\alpha I} = \Gamma_{\alpha I} - \frac1V \Big(\sum_J \Gamma_{\alpha J}\,\mathbf x_J\Big)\cdot\mathbf b_I ,$$
+//! so rigid motion and every linear velocity field produce no hourglass force (objective
+//! for spinning chips). The hourglass rates $\mathbf q_\alpha = \sum_I \gamma_{\alpha I}\mathbf v_I$
+//! are resisted by
+//! $$\mathbf f_I = -a_h \sum_\alpha \gamma_{\alpha I}\, \mathbf q_\alpha,\qquad a_h = \tfrac14\, Q_{hg}\,\rho\, c\, V^{2/3},$$
+//! with $Q_{hg} = 0.1$ (LS-DYNA's default `QH`). The dissipated power $a_h \sum_\alpha |\mathbf q_\alpha|^2 \ge 0$
+//! is booked as hourglass energy.
+
+use crate::math::{Real, Vec3};
+
+/// Hourglass base vectors (VTK / LS-DYNA node order).
+const GAMMA: [[Real; 8]; 4] = [
+    [1.0, 1.0, -1.0, -1.0, -1.0, -1.0, 1.0, 1.0],
+    [1.0, -1.0, -1.0, 1.0, -1.0, 1.0, 1.0, -1.0],
+    [1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0],
+    [-1.0, 1.0, -1.0, 1.0, 1.0, -1.0, 1.0, -1.0],
+];
+
+/// Default hourglass coefficient.
+pub const QH_DEFAULT: Real = 0.1;
+
+/// Add the viscous hourglass forces to `f`; returns the dissipated power (W).
+#[inline]
+pub fn add_forces(
+    x: &[Vec3; 8],
+    v: &[Vec3; 8],
+    b: &[Vec3; 8],
+    volume: Real,
+    a_h: Real,
+    f: &mut [Vec3; 8],
+) -> Real {
+    let inv_v = 1.0 / volume;
+    let mut power = 0.0;
+    for g in &GAMMA {
+        // h = sum_J Gamma_J x_J
+        let mut h = [0.0; 3];
+        for j in 0..8 {
+            for k in 0..3 {
+                h[k] += g[j] * x[j][k];
+            }
+        }
+        let mut gamma = [0.0; 8];
+        for i in 0..8 {
+            gamma[i] = g[i] - inv_v * (h[0] * b[i][0] + h[1] * b[i][1] + h[2] * b[i][2]);
+        }
+        let mut q = [0.0; 3];
+        for i in 0..8 {
+            for k in 0..3 {
+                q[k] += gamma[i] * v[i][k];
+            }
+        }
+        for i in 0..8 {
+            for k in 0..3 {
+                f[i][k] -= a_h * gamma[i] * q[k];
+            }
+        }
+        power += a_h * (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+    }
+    power
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solve::hex8::{b_vectors, tests::distorted, volume_from_b};
+
+    #[test]
+    fn no_force_for_rigid_or_linear_motion_of_a_distorted_hex() {
+        let x = distorted();
+        let b = b_vectors(&x);
+        let vol = volume_from_b(&x, &b);
+        // Rigid spin about an arbitrary axis plus translation, and a linear stretch.
+        let w = [0.3, -1.1, 0.7];
+        let v: [Vec3; 8] = x.map(|p| {
+            let c = crate::math::cross(w, p);
+            [
+                c[0] + 1.0 + 0.2 * p[0],
+                c[1] - 0.5 + 0.1 * p[2],
+                c[2] + 0.3 * p[1],
+            ]
+        });
+        let mut f = [[0.0; 3]; 8];
+        let p = add_forces(&x, &v, &b, vol, 1.0, &mut f);
+        assert!(p.abs() < 1e-24, "{p}");
+        for fi in f {
+            assert!(fi.iter().all(|c| c.abs() < 1e-12));
+        }
+    }
+
+    #[test]
+    fn an_hourglass_mode_is_resisted_and_dissipates() {
+        let x = crate::mesh::ice::HEX_CORNERS.map(|c| [c[0] as Real, c[1] as Real, c[2] as Real]);
+        let b = b_vectors(&x);
+        let v: [Vec3; 8] = std::array::from_fn(|i| [GAMMA[0][i], 0.0, 0.0]);
+        let mut f = [[0.0; 3]; 8];
+        let p = add_forces(&x, &v, &b, 1.0, 1.0, &mut f);
+        assert!(p > 0.0);
+        // Force opposes the mode: f . v < 0.
+        let fv: Real = (0..8).map(|i| f[i][0] * v[i][0]).sum();
+        assert!((fv + p).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,16 @@
+//! `icemill solve`: explicit dynamics of the ice block (SPEC §4, §5, §7, §8).
+//!
+//! One file per physical effect: [`hex8`] (uniform-strain hexahedron), [`hourglass`]
+//! (Flanagan–Belytschko control), [`crushing`] (elasticity and the softening crush law),
+//! [`cohesive`] (traction–separation), [`energy`] (the ledger), and [`model`] (the state and
+//! the central-difference step, with erosion and the stable time step).
+
+pub mod cohesive;
+pub mod crushing;
+pub mod energy;
+pub mod hex8;
+pub mod hourglass;
+pub mod model;
+
+pub use energy::Ledger;
+pub use model::{Model, SolveError, SolverOptions};

@@ -1,0 +1,1006 @@
+//! The explicit model: state in structure-of-arrays form and the central-difference step.
+//!
+//! # The step (reads as the physics)
+//! With $\mathbf x_n$, $\mathbf v_{n-1/2}$ and the element states at $t_n$:
+//! 1. **bulk**: per hex, the uniform-strain B-vectors at $\mathbf x_n$, the velocity
+//!    gradient from $\mathbf v_{n-1/2}$, the stress update over $\Delta t_{n-1/2}$
+//!    (`crushing`), bulk viscosity and FB hourglass forces (`hourglass`), the element's
+//!    stable frequency; erosion flags (`erosion`);
+//! 2. **erosion**: flagged hexes leave the model with their mass, their energy and their
+//!    cohesive faces;
+//! 3. **cohesive** (with `fracture`): the six colour groups in turn, each in parallel;
+//! 4. **nodes**: $\mathbf a_n = \mathbf f_n / m + \mathbf g$,
+//!    $\mathbf v_{n+1/2} = \mathbf v_{n-1/2} + \Delta t_n \mathbf a_n$ with
+//!    $\Delta t_n = \tfrac12(\Delta t_{n-1/2} + \Delta t_{n+1/2})$, boundary conditions,
+//!    $\mathbf x_{n+1} = \mathbf x_n + \Delta t_{n+1/2}\mathbf v_{n+1/2}$;
+//! 5. **time step**: $\Delta t_{n+1/2}$ from step 1's element frequencies (see `timestep`).
+//!
+//! # Layout and determinism
+//! Nodal fields are flat arrays. With fracture every node belongs to one hex (node
+//! `8e + c`), so the hex kernel writes its 8 nodal forces directly (`par_chunks_exact_mut(8)`).
+//! Without fracture, nodes are shared: forces go to a per-corner buffer and each node
+//! sums its corners in a fixed order (LULESH). Cohesive faces of one colour group share
+//! no node, so a group scatters in parallel without races. Sums of energies are taken per
+//! fixed-size chunk and then in chunk order, so results are bitwise the same for any
+//! number of threads. Per-element state is a small struct per hex (all of it is read by
+//! the kernel together); nothing is allocated in the time loop.
+
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+
+use crate::math::{Real, Vec3};
+use crate::mesh::ice::IceMesh;
+use crate::scene::{Effects, Materials};
+use crate::solve::cohesive::{self, CohesiveLaw};
+use crate::solve::crushing::{self, BulkMaterial};
+use crate::solve::energy::Ledger;
+use crate::solve::hex8::{self, Voigt};
+use crate::solve::hourglass;
+
+/// Chunk size of deterministic reductions.
+const CHUNK: usize = 4096;
+/// LS-DYNA's default bulk-viscosity coefficients (quadratic, linear).
+const BV_Q1: Real = 1.5;
+const BV_Q2: Real = 0.06;
+/// Largest growth of the time step from one step to the next.
+const DT_GROWTH: Real = 1.1;
+/// A hex whose stable step falls below this fraction of its initial one is eroded.
+const DT_COLLAPSE: Real = 0.1;
+
+/// Why a run stopped. How to fix: the message names the element, step and time; look at
+/// the last frames before it (and consider `erosion`, a smaller `time.dt_safety`, or a
+/// finer mesh).
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum SolveError {
+    #[error(
+        "hex {element} inverted (volume {volume:.3e} m3) at step {step}, t = {time:.6e} s; name the `erosion` effect to delete such elements"
+    )]
+    Inverted {
+        element: usize,
+        volume: Real,
+        step: u64,
+        time: Real,
+    },
+    #[error("non-finite state in {what} {index} at step {step}, t = {time:.6e} s")]
+    NonFinite {
+        what: &'static str,
+        index: usize,
+        step: u64,
+        time: Real,
+    },
+    #[error(
+        "the time step collapsed to {dt:.3e} s (element {element}) at step {step}, t = {time:.6e} s"
+    )]
+    TimeStepCollapse {
+        dt: Real,
+        element: usize,
+        step: u64,
+        time: Real,
+    },
+}
+
+/// Options of the solver that are not physics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverOptions {
+    pub dt_safety: Real,
+    /// Mass-scale every hex whose stable step is below this (s).
+    pub mass_scaling_dt: Option<Real>,
+    /// Hourglass coefficient Q_hg.
+    pub hourglass_qh: Real,
+    /// Gravity vector (m/s2), applied when the scene names `gravity`.
+    pub gravity: Vec3,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions {
+            dt_safety: 0.9,
+            mass_scaling_dt: None,
+            hourglass_qh: hourglass::QH_DEFAULT,
+            gravity: [0.0, 0.0, -9.81],
+        }
+    }
+}
+
+/// Boundary condition of a node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NodeBc {
+    Free,
+    Fixed,
+    /// Index into the prescribed-velocity list.
+    Velocity(u32),
+}
+
+/// State of one hex that the bulk kernel reads and writes.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HexState {
+    pub stress: Voigt,
+    pub eps_p: Real,
+    pub volume: Real,
+    /// Cumulative plastic, hourglass and bulk-viscosity dissipation (J).
+    pub plastic: Real,
+    pub hourglass: Real,
+    pub viscous: Real,
+    /// Stable angular frequency squared of the last update (1/s2).
+    pub omega2: Real,
+    pub alive: bool,
+    /// Set by the kernel, consumed by erosion.
+    pub flag: u8,
+}
+
+/// Per-hex constants.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HexConst {
+    /// Lumped mass per corner (kg), mass scaling included.
+    pub corner_mass: Real,
+    /// Density including mass scaling.
+    pub density: Real,
+    /// omega^2 of the cohesive springs on its nodes (mass scaling included).
+    pub omega2_cohesive: Real,
+    /// Initial stable step of the hex alone.
+    pub dt0: Real,
+}
+
+pub const FLAG_NONE: u8 = 0;
+pub const FLAG_FAILED: u8 = 1;
+pub const FLAG_INVERTED: u8 = 2;
+pub const FLAG_DT: u8 = 3;
+pub const FLAG_NONFINITE: u8 = 4;
+
+/// State of one cohesive element.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CohState {
+    pub damage: [Real; 4],
+    pub dissipated: Real,
+    pub stored: Real,
+    pub alive: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct CohesiveModel {
+    pub side_a: Vec<[u32; 4]>,
+    pub side_b: Vec<[u32; 4]>,
+    pub hexes: Vec<[u32; 2]>,
+    pub axis: Vec<u8>,
+    pub area: Vec<Real>,
+    pub groups: [std::ops::Range<usize>; 6],
+    pub laws: [CohesiveLaw; 3],
+    pub state: Vec<CohState>,
+    /// Cohesive ids on each hex's faces (u32::MAX for none), -x,+x,-y,+y,-z,+z.
+    pub hex_faces: Vec<[u32; 6]>,
+}
+
+/// Wall time per stage of the step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Counters {
+    pub steps: u64,
+    pub bulk: Duration,
+    pub cohesive: Duration,
+    pub erosion: Duration,
+    pub nodes: Duration,
+    /// Kernel invocations (a disabled effect's stay at zero).
+    pub bulk_calls: u64,
+    pub cohesive_calls: u64,
+    pub plastic_calls: u64,
+    pub eroded_hexes: u64,
+    pub deleted_cohesive: u64,
+}
+
+/// A raw pointer to the nodal forces for the colour-group scatter.
+#[derive(Clone, Copy)]
+struct ForcePtr(*mut Vec3);
+// SAFETY: used only inside one colour group, whose elements touch pairwise disjoint nodes
+// (the mesher's colouring, tested in tests/ice_mesh.rs), so no two threads write one node.
+unsafe impl Send for ForcePtr {}
+unsafe impl Sync for ForcePtr {}
+impl ForcePtr {
+    /// # Safety
+    /// No other thread may access node `i` during the call.
+    #[inline]
+    unsafe fn add(&self, i: u32, f: Vec3) {
+        unsafe {
+            let p = &mut *self.0.add(i as usize);
+            p[0] += f[0];
+            p[1] += f[1];
+            p[2] += f[2];
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub effects: Effects,
+    pub options: SolverOptions,
+    pub material: BulkMaterial,
+    // Nodes.
+    pub x0: Vec<Vec3>,
+    pub x: Vec<Vec3>,
+    pub v: Vec<Vec3>,
+    pub f: Vec<Vec3>,
+    pub mass: Vec<Real>,
+    pub bc: Vec<NodeBc>,
+    /// (node, velocity, component mask).
+    pub prescribed: Vec<(u32, Vec3, [bool; 3])>,
+    // Hexes.
+    pub conn: Vec<[u32; 8]>,
+    /// Every node belongs to exactly one hex (the fractured mesh).
+    pub disjoint: bool,
+    pub hex: Vec<HexState>,
+    pub hex_const: Vec<HexConst>,
+    /// Shared mesh: per-corner forces and the node -> corner table (CSR).
+    corner_f: Vec<[Vec3; 8]>,
+    node_corner_start: Vec<u32>,
+    node_corners: Vec<u32>,
+    pub cohesive: Option<CohesiveModel>,
+    // Time.
+    pub time: Real,
+    pub step: u64,
+    /// Delta t_{n-1/2}: the step that led to the current positions.
+    pub dt_prev: Real,
+    /// Delta t_{n+1/2}: the step about to be taken (estimated at construction, then set
+    /// by each update).
+    pub dt: Real,
+    /// Hex that set the last time step.
+    pub dt_element: usize,
+    // Energy bookkeeping outside the elements.
+    pub initial_energy: Real,
+    pub external_work: Real,
+    pub eroded_energy: Real,
+    pub gravity_work_eroded: Real,
+    pub added_mass: Real,
+    pub counters: Counters,
+    scratch: Vec<Real>,
+    chunk_sums: Vec<Real>,
+}
+
+impl Model {
+    /// Build the model of an ice mesh. Effects pick what is allocated: without `fracture`
+    /// there are no cohesive arrays (the mesh has shared nodes), without `crushing` the
+    /// bulk law is elastic.
+    pub fn new(
+        mesh: &IceMesh,
+        materials: &Materials,
+        effects: Effects,
+        options: SolverOptions,
+    ) -> Self {
+        let material = BulkMaterial::new(&materials.ice, effects.crushing);
+        let nn = mesh.node_count();
+        let ne = mesh.hex_count();
+        let disjoint = mesh.cohesive.is_some();
+        let mut hex = vec![HexState::default(); ne];
+        let mut hex_const = vec![HexConst::default(); ne];
+        let mut mass = vec![0.0; nn];
+        let c = material.wave_speed;
+        for e in 0..ne {
+            let xe = mesh.hexes[e].map(|n| mesh.nodes[n as usize]);
+            let b = hex8::b_vectors(&xe);
+            let vol = hex8::volume_from_b(&xe, &b);
+            let l = hex8::characteristic_length(&xe, vol);
+            hex[e] = HexState {
+                volume: vol,
+                alive: true,
+                omega2: (2.0 * c / l).powi(2),
+                ..Default::default()
+            };
+            hex_const[e] = HexConst {
+                corner_mass: material.density * vol / 8.0,
+                density: material.density,
+                omega2_cohesive: 0.0,
+                dt0: 0.0,
+            };
+        }
+        let cohesive = mesh
+            .cohesive
+            .as_ref()
+            .filter(|_| effects.fracture)
+            .map(|set| {
+                let laws = [0, 1, 2].map(|a| CohesiveLaw::new(&materials.cohesive, mesh.h[a]));
+                let mut hex_faces = vec![[u32::MAX; 6]; ne];
+                for q in 0..set.len() {
+                    let a = set.axis[q] as usize;
+                    let [ha, hb] = set.hexes[q];
+                    hex_faces[ha as usize][2 * a + 1] = q as u32;
+                    hex_faces[hb as usize][2 * a] = q as u32;
+                }
+                CohesiveModel {
+                    side_a: set.side_a.clone(),
+                    side_b: set.side_b.clone(),
+                    hexes: set.hexes.clone(),
+                    axis: set.axis.clone(),
+                    area: set.area.clone(),
+                    groups: set.groups.clone(),
+                    laws,
+                    state: vec![
+                        CohState {
+                            alive: true,
+                            ..Default::default()
+                        };
+                        set.len()
+                    ],
+                    hex_faces,
+                }
+            });
+        // Cohesive springs' frequency per hex: a node pair across face q with k = K A/4,
+        // moving against each other, omega^2 = 2 sum k / m in the stiffest direction.
+        if let Some(coh) = &cohesive {
+            for e in 0..ne {
+                let m = hex_const[e].corner_mass;
+                let mut k_dir = [0.0; 3];
+                for (slot, &q) in coh.hex_faces[e].iter().enumerate() {
+                    if q == u32::MAX {
+                        continue;
+                    }
+                    let axis = slot / 2;
+                    let law = &coh.laws[axis];
+                    let ap = 0.25 * coh.area[q as usize];
+                    for (d, k) in k_dir.iter_mut().enumerate() {
+                        *k += if d == axis {
+                            law.k_n * ap
+                        } else {
+                            law.k_t * ap
+                        };
+                    }
+                }
+                // Each node of the hex sees at most one face per axis; bound by the sum.
+                let kmax = k_dir.iter().copied().fold(0.0, Real::max);
+                hex_const[e].omega2_cohesive = 2.0 * kmax / m;
+            }
+        }
+        // Mass scaling: scale each hex's density so that its stable step reaches the target.
+        let mut added_mass = 0.0;
+        if let Some(target) = options.mass_scaling_dt {
+            for e in 0..ne {
+                let w2 = hex[e].omega2 + hex_const[e].omega2_cohesive;
+                let dt = options.dt_safety * 2.0 / w2.sqrt();
+                if dt < target {
+                    let s = (target / dt).powi(2);
+                    added_mass += (s - 1.0) * 8.0 * hex_const[e].corner_mass;
+                    hex_const[e].corner_mass *= s;
+                    hex_const[e].density *= s;
+                    hex_const[e].omega2_cohesive /= s;
+                    hex[e].omega2 /= s;
+                }
+            }
+        }
+        for e in 0..ne {
+            hex_const[e].dt0 = 2.0 / (hex[e].omega2 + hex_const[e].omega2_cohesive).sqrt();
+        }
+        for e in 0..ne {
+            for &n in &mesh.hexes[e] {
+                mass[n as usize] += hex_const[e].corner_mass;
+            }
+        }
+        let (node_corner_start, node_corners) = if disjoint {
+            (Vec::new(), Vec::new())
+        } else {
+            let mut count = vec![0u32; nn + 1];
+            for h in &mesh.hexes {
+                for &n in h {
+                    count[n as usize + 1] += 1;
+                }
+            }
+            for i in 0..nn {
+                count[i + 1] += count[i];
+            }
+            let mut fill = count.clone();
+            let mut corners = vec![0u32; 8 * ne];
+            for (e, h) in mesh.hexes.iter().enumerate() {
+                for (c, &n) in h.iter().enumerate() {
+                    corners[fill[n as usize] as usize] = (8 * e + c) as u32;
+                    fill[n as usize] += 1;
+                }
+            }
+            (count, corners)
+        };
+        let mut m = Model {
+            effects,
+            options,
+            material,
+            x0: mesh.nodes.clone(),
+            x: mesh.nodes.clone(),
+            v: vec![[0.0; 3]; nn],
+            f: vec![[0.0; 3]; nn],
+            mass,
+            bc: vec![NodeBc::Free; nn],
+            prescribed: Vec::new(),
+            conn: mesh.hexes.clone(),
+            disjoint,
+            hex,
+            hex_const,
+            corner_f: if disjoint {
+                Vec::new()
+            } else {
+                vec![[[0.0; 3]; 8]; ne]
+            },
+            node_corner_start,
+            node_corners,
+            cohesive,
+            time: 0.0,
+            step: 0,
+            dt_prev: 0.0,
+            dt: 0.0,
+            dt_element: 0,
+            initial_energy: 0.0,
+            external_work: 0.0,
+            eroded_energy: 0.0,
+            gravity_work_eroded: 0.0,
+            added_mass,
+            counters: Counters::default(),
+            scratch: vec![0.0; nn.max(ne)],
+            chunk_sums: vec![0.0; nn.max(ne).div_ceil(CHUNK)],
+        };
+        m.dt = m.stable_dt().0;
+        m
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.x.len()
+    }
+    pub fn hex_count(&self) -> usize {
+        self.conn.len()
+    }
+
+    pub fn fix_nodes(&mut self, nodes: &[u32]) {
+        for &n in nodes {
+            self.bc[n as usize] = NodeBc::Fixed;
+            self.v[n as usize] = [0.0; 3];
+        }
+    }
+
+    /// Prescribe velocity components (where `mask` is true) on `nodes`.
+    pub fn prescribe_velocity(&mut self, nodes: &[u32], velocity: Vec3, mask: [bool; 3]) {
+        for &n in nodes {
+            let k = self.prescribed.len() as u32;
+            self.prescribed.push((n, velocity, mask));
+            self.bc[n as usize] = NodeBc::Velocity(k);
+            for d in 0..3 {
+                if mask[d] {
+                    self.v[n as usize][d] = velocity[d];
+                }
+            }
+        }
+    }
+
+    /// Set an initial velocity (before the first step).
+    pub fn set_velocity(&mut self, nodes: &[u32], velocity: Vec3) {
+        for &n in nodes {
+            self.v[n as usize] = velocity;
+        }
+    }
+
+    /// Stable step from the elements' last frequencies: (dt, element).
+    fn stable_dt(&self) -> (Real, usize) {
+        let safety = self.options.dt_safety;
+        let (w2, e) = self
+            .hex
+            .par_iter()
+            .zip(&self.hex_const)
+            .enumerate()
+            .filter(|(_, (h, _))| h.alive)
+            .map(|(e, (h, c))| (h.omega2 + c.omega2_cohesive, e))
+            .reduce(
+                || (0.0, usize::MAX),
+                |a, b| {
+                    if a.0 > b.0 || (a.0 == b.0 && a.1 < b.1) {
+                        a
+                    } else {
+                        b
+                    }
+                },
+            );
+        if e == usize::MAX {
+            return (Real::INFINITY, 0);
+        }
+        (safety * 2.0 / w2.sqrt(), e)
+    }
+
+    /// Advance one step.
+    pub fn step(&mut self) -> Result<(), SolveError> {
+        self.advance(false).map(|_| ())
+    }
+
+    /// Advance one step and return the ledger at the step's start time $t_n$, with the
+    /// kinetic energy $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$ that leapfrog
+    /// conserves exactly for linear problems.
+    pub fn step_with_ledger(&mut self) -> Result<Ledger, SolveError> {
+        self.advance(true).map(|l| l.expect("ledger requested"))
+    }
+
+    fn advance(&mut self, want_ledger: bool) -> Result<Option<Ledger>, SolveError> {
+        if self.step == 0 {
+            self.initial_energy = self.kinetic_energy_plain();
+        }
+        let t0 = Instant::now();
+        let eroding = self.bulk_update();
+        let t1 = Instant::now();
+        self.counters.bulk += t1 - t0;
+        if eroding > 0 {
+            self.process_erosion()?;
+        }
+        let t2 = Instant::now();
+        self.counters.erosion += t2 - t1;
+        if self.cohesive.is_some() {
+            self.cohesive_update();
+        }
+        let t3 = Instant::now();
+        self.counters.cohesive += t3 - t2;
+        // The step for the coming interval, its growth limited.
+        let (dt_stable, e) = self.stable_dt();
+        let mut dt = dt_stable;
+        if self.step > 0 {
+            dt = dt.min(DT_GROWTH * self.dt_prev);
+        }
+        if !(dt.is_finite() && dt > 0.0)
+            || dt < 1e-3 * self.options.dt_safety * self.hex_const[e].dt0
+        {
+            return Err(SolveError::TimeStepCollapse {
+                dt,
+                element: e,
+                step: self.step,
+                time: self.time,
+            });
+        }
+        self.dt = dt;
+        self.dt_element = e;
+        self.node_update(want_ledger);
+        self.counters.nodes += t3.elapsed();
+        let ledger = if want_ledger {
+            let kinetic = det_sum(&self.scratch[..self.x.len()], &mut self.chunk_sums);
+            if !kinetic.is_finite() {
+                let index = self
+                    .v
+                    .iter()
+                    .position(|w| !w.iter().all(|c| c.is_finite()))
+                    .unwrap_or(0);
+                return Err(SolveError::NonFinite {
+                    what: "node",
+                    index,
+                    step: self.step,
+                    time: self.time,
+                });
+            }
+            // Positions are at x_{n+1} already; the ledger is at t_n.
+            Some(self.ledger_with_kinetic_at(kinetic, true))
+        } else {
+            None
+        };
+        self.time += dt;
+        self.dt_prev = dt;
+        self.step += 1;
+        self.counters.steps += 1;
+        Ok(ledger)
+    }
+
+    /// Step 1: stress update and internal forces of every live hex. Returns how many
+    /// hexes were flagged for erosion.
+    fn bulk_update(&mut self) -> usize {
+        let dt = self.dt_prev;
+        let mat = self.material;
+        let qh = self.options.hourglass_qh;
+        let erosion = self.effects.erosion;
+        let x = &self.x;
+        let v = &self.v;
+        let kernel = |e: usize,
+                      conn: &[u32; 8],
+                      h: &mut HexState,
+                      c: &HexConst,
+                      out: &mut [Vec3; 8]|
+         -> u8 {
+            if !h.alive {
+                *out = [[0.0; 3]; 8];
+                return FLAG_NONE;
+            }
+            let xe = conn.map(|n| x[n as usize]);
+            let ve = conn.map(|n| v[n as usize]);
+            hex_kernel(e, &xe, &ve, h, c, &mat, qh, dt, erosion, out)
+        };
+        let flags: usize = if self.disjoint {
+            self.f
+                .par_chunks_exact_mut(8)
+                .zip(self.hex.par_iter_mut())
+                .zip(self.hex_const.par_iter())
+                .zip(self.conn.par_iter())
+                .enumerate()
+                .map(|(e, (((f, h), c), conn))| {
+                    let out: &mut [Vec3; 8] = f.try_into().expect("8 corners");
+                    (kernel(e, conn, h, c, out) != FLAG_NONE) as usize
+                })
+                .sum()
+        } else {
+            let n = self
+                .corner_f
+                .par_iter_mut()
+                .zip(self.hex.par_iter_mut())
+                .zip(self.hex_const.par_iter())
+                .zip(self.conn.par_iter())
+                .enumerate()
+                .map(|(e, (((f, h), c), conn))| (kernel(e, conn, h, c, f) != FLAG_NONE) as usize)
+                .sum();
+            let cf = &self.corner_f;
+            let start = &self.node_corner_start;
+            let corners = &self.node_corners;
+            self.f.par_iter_mut().enumerate().for_each(|(node, f)| {
+                let mut s = [0.0; 3];
+                for &c in &corners[start[node] as usize..start[node + 1] as usize] {
+                    let v = cf[c as usize / 8][c as usize % 8];
+                    s[0] += v[0];
+                    s[1] += v[1];
+                    s[2] += v[2];
+                }
+                *f = s;
+            });
+            n
+        };
+        self.counters.bulk_calls += 1;
+        if self.material.crush.is_some() {
+            self.counters.plastic_calls += 1;
+        }
+        flags
+    }
+
+    /// Step 2: remove flagged hexes (sequential; erosion is rare).
+    fn process_erosion(&mut self) -> Result<(), SolveError> {
+        for e in 0..self.hex.len() {
+            let flag = self.hex[e].flag;
+            if flag == FLAG_NONE {
+                continue;
+            }
+            match flag {
+                FLAG_NONFINITE => {
+                    return Err(SolveError::NonFinite {
+                        what: "hex",
+                        index: e,
+                        step: self.step,
+                        time: self.time,
+                    });
+                }
+                FLAG_INVERTED if !self.effects.erosion => {
+                    return Err(SolveError::Inverted {
+                        element: e,
+                        volume: self.hex[e].volume,
+                        step: self.step,
+                        time: self.time,
+                    });
+                }
+                _ => {}
+            }
+            self.erode_hex(e);
+        }
+        Ok(())
+    }
+
+    /// Delete hex `e`: its stored energy and the kinetic energy of its mass are booked as
+    /// eroded, its nodal mass share leaves, its cohesive faces are removed.
+    pub fn erode_hex(&mut self, e: usize) {
+        let h = self.hex[e];
+        if !h.alive {
+            return;
+        }
+        let stored = self.material.elastic_energy_density(&h.stress) * h.volume;
+        self.eroded_energy += stored;
+        let dm = self.hex_const[e].corner_mass;
+        let g = if self.effects.gravity {
+            self.options.gravity
+        } else {
+            [0.0; 3]
+        };
+        for &n in &self.conn[e] {
+            let n = n as usize;
+            let v = self.v[n];
+            let take = dm.min(self.mass[n]);
+            self.eroded_energy += 0.5 * take * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            let du = crate::math::sub(self.x[n], self.x0[n]);
+            self.gravity_work_eroded += take * crate::math::dot(g, du);
+            self.mass[n] -= take;
+            if self.mass[n] <= 1e-12 * dm {
+                self.mass[n] = 0.0;
+                self.v[n] = [0.0; 3];
+            }
+        }
+        self.hex[e].alive = false;
+        self.hex[e].flag = FLAG_NONE;
+        self.hex[e].stress = [0.0; 6];
+        self.counters.eroded_hexes += 1;
+        if let Some(coh) = &mut self.cohesive {
+            for q in coh.hex_faces[e] {
+                if q != u32::MAX && coh.state[q as usize].alive {
+                    let s = &mut coh.state[q as usize];
+                    self.eroded_energy += s.stored;
+                    s.stored = 0.0;
+                    s.alive = false;
+                    self.counters.deleted_cohesive += 1;
+                }
+            }
+        }
+    }
+
+    /// Step 3: cohesive forces, colour group by colour group.
+    fn cohesive_update(&mut self) {
+        let Some(coh) = &mut self.cohesive else {
+            return;
+        };
+        let x = &self.x;
+        let fp = ForcePtr(self.f.as_mut_ptr());
+        let mut separated = 0u64;
+        for g in 0..6 {
+            let range = coh.groups[g].clone();
+            let (sa, sb, area, axis) = (&coh.side_a, &coh.side_b, &coh.area, &coh.axis);
+            let laws = &coh.laws;
+            separated += coh.state[range.clone()]
+                .par_iter_mut()
+                .enumerate()
+                .map(|(i, s)| {
+                    let q = range.start + i;
+                    if !s.alive {
+                        return 0;
+                    }
+                    let xa = sa[q].map(|n| x[n as usize]);
+                    let xb = sb[q].map(|n| x[n as usize]);
+                    let out =
+                        cohesive::update(&xa, &xb, area[q], &laws[axis[q] as usize], &mut s.damage);
+                    s.dissipated += out.dissipated;
+                    s.stored = out.stored_energy;
+                    for p in 0..4 {
+                        // SAFETY: see ForcePtr; nodes of one colour group are disjoint.
+                        unsafe {
+                            fp.add(sa[q][p], out.force[p]);
+                            fp.add(sb[q][p], out.force[4 + p]);
+                        }
+                    }
+                    if out.separated {
+                        s.alive = false;
+                        s.stored = 0.0;
+                        1
+                    } else {
+                        0
+                    }
+                })
+                .sum::<u64>();
+        }
+        self.counters.cohesive_calls += 1;
+        self.counters.deleted_cohesive += separated;
+    }
+
+    /// Step 4: accelerations, velocities (with boundary conditions), positions. With
+    /// `energy`, leaves $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$ per node in `scratch`.
+    fn node_update(&mut self, energy: bool) {
+        let dt_n = 0.5 * (self.dt_prev + self.dt);
+        let dt = self.dt;
+        let g = if self.effects.gravity {
+            self.options.gravity
+        } else {
+            [0.0; 3]
+        };
+        let scratch = &mut self.scratch[..self.x.len()];
+        self.x
+            .par_iter_mut()
+            .zip(self.v.par_iter_mut())
+            .zip(self.f.par_iter())
+            .zip(self.mass.par_iter())
+            .zip(self.bc.par_iter())
+            .zip(scratch.par_iter_mut())
+            .for_each(|(((((x, v), f), &m), bc), ke)| {
+                let old = *v;
+                if m > 0.0 && *bc != NodeBc::Fixed {
+                    let inv = 1.0 / m;
+                    for k in 0..3 {
+                        v[k] += dt_n * (f[k] * inv + g[k]);
+                    }
+                } else {
+                    *v = [0.0; 3];
+                }
+                if energy {
+                    *ke = 0.5 * m * (old[0] * v[0] + old[1] * v[1] + old[2] * v[2]);
+                }
+                if !matches!(bc, NodeBc::Velocity(_)) {
+                    for k in 0..3 {
+                        x[k] += dt * v[k];
+                    }
+                }
+            });
+        // Prescribed velocities: the constraint force R = m (v_p - v_free)/dt_n does work
+        // R . (v_old + v_p)/2 dt_n.
+        for &(n, vp, mask) in &self.prescribed {
+            let n = n as usize;
+            let m = self.mass[n];
+            let mut vnew = self.v[n];
+            for k in 0..3 {
+                if mask[k] {
+                    let free = vnew[k];
+                    let old = vp[k];
+                    let r = m * (vp[k] - free) / dt_n.max(Real::MIN_POSITIVE);
+                    self.external_work += r * 0.5 * (old + vp[k]) * dt_n;
+                    vnew[k] = vp[k];
+                }
+            }
+            self.v[n] = vnew;
+            for k in 0..3 {
+                self.x[n][k] += dt * vnew[k];
+            }
+        }
+    }
+
+    fn kinetic_energy_plain(&mut self) -> Real {
+        let mass = &self.mass;
+        let v = &self.v;
+        let s = &mut self.scratch[..v.len()];
+        s.par_iter_mut().enumerate().for_each(|(i, k)| {
+            let w = v[i];
+            *k = 0.5 * mass[i] * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+        });
+        det_sum(s, &mut self.chunk_sums)
+    }
+
+    /// The energy ledger at the current time. Costs one pass over nodes and elements.
+    pub fn ledger(&mut self) -> Ledger {
+        // Kinetic energy with the leapfrog-consistent average: we only have v_{n+1/2}
+        // here, so use (v_{n+1/2})^2; the step's own ledger (`step_with_ledger`) uses the
+        // product form.
+        let kinetic = self.kinetic_energy_plain();
+        self.ledger_with_kinetic(kinetic)
+    }
+
+    fn ledger_with_kinetic(&mut self, kinetic: Real) -> Ledger {
+        self.ledger_with_kinetic_at(kinetic, false)
+    }
+
+    fn ledger_with_kinetic_at(&mut self, kinetic: Real, shifted: bool) -> Ledger {
+        let mat = self.material;
+        let n = self.hex.len();
+        let s = &mut self.scratch[..n];
+        let hex = &self.hex;
+        let sum =
+            |s: &mut [Real], chunks: &mut Vec<Real>, f: &(dyn Fn(&HexState) -> Real + Sync)| {
+                s.par_iter_mut()
+                    .zip(hex.par_iter())
+                    .for_each(|(o, h)| *o = f(h));
+                det_sum(s, chunks)
+            };
+        let elastic_bulk = sum(s, &mut self.chunk_sums, &|h| {
+            if h.alive {
+                mat.elastic_energy_density(&h.stress) * h.volume
+            } else {
+                0.0
+            }
+        });
+        let plastic = sum(s, &mut self.chunk_sums, &|h| h.plastic);
+        let hourglass = sum(s, &mut self.chunk_sums, &|h| h.hourglass);
+        let bulk_viscosity = sum(s, &mut self.chunk_sums, &|h| h.viscous);
+        let (mut elastic_cohesive, mut fracture) = (0.0, 0.0);
+        if let Some(coh) = &self.cohesive {
+            let m = coh.state.len();
+            let s = &mut self.scratch[..m];
+            s.par_iter_mut()
+                .zip(coh.state.par_iter())
+                .for_each(|(o, c)| *o = c.stored);
+            elastic_cohesive = det_sum(s, &mut self.chunk_sums);
+            s.par_iter_mut()
+                .zip(coh.state.par_iter())
+                .for_each(|(o, c)| *o = c.dissipated);
+            fracture = det_sum(s, &mut self.chunk_sums);
+        }
+        // Gravity: work = sum m g . (x - x0) over live mass, plus what left with erosion.
+        let mut gravity_work = self.gravity_work_eroded;
+        if self.effects.gravity {
+            let g = self.options.gravity;
+            let nn = self.x.len();
+            let s = &mut self.scratch[..nn];
+            let (x, x0, v, mass) = (&self.x, &self.x0, &self.v, &self.mass);
+            let dt = self.dt;
+            s.par_iter_mut().enumerate().for_each(|(i, o)| {
+                let mut xi = x[i];
+                if shifted {
+                    for k in 0..3 {
+                        xi[k] -= dt * v[i][k];
+                    }
+                }
+                *o = mass[i] * crate::math::dot(g, crate::math::sub(xi, x0[i]));
+            });
+            gravity_work += det_sum(s, &mut self.chunk_sums);
+        }
+        Ledger {
+            time: self.time,
+            kinetic,
+            elastic_bulk,
+            elastic_cohesive,
+            plastic,
+            fracture,
+            hourglass,
+            bulk_viscosity,
+            friction: 0.0,
+            contact: 0.0,
+            eroded: self.eroded_energy,
+            external_work: self.external_work + gravity_work,
+            initial: self.initial_energy,
+            added_mass: self.added_mass,
+        }
+    }
+}
+
+/// One hex: B-vectors, volume, velocity gradient, stress update, bulk viscosity,
+/// hourglass, forces and stable frequency. Returns the erosion flag it set.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn hex_kernel(
+    _e: usize,
+    xe: &[Vec3; 8],
+    ve: &[Vec3; 8],
+    h: &mut HexState,
+    c: &HexConst,
+    mat: &BulkMaterial,
+    qh: Real,
+    dt: Real,
+    erosion: bool,
+    out: &mut [Vec3; 8],
+) -> u8 {
+    let b = hex8::b_vectors(xe);
+    let vol = hex8::volume_from_b(xe, &b);
+    if !(vol > 0.0) {
+        h.volume = vol;
+        h.flag = if vol.is_finite() {
+            FLAG_INVERTED
+        } else {
+            FLAG_NONFINITE
+        };
+        *out = [[0.0; 3]; 8];
+        return h.flag;
+    }
+    h.volume = vol;
+    let l = hex8::velocity_gradient(ve, &b, vol);
+    let dwp = crushing::update_stress(&mut h.stress, &mut h.eps_p, &l, dt, mat);
+    h.plastic += dwp * vol;
+    // Bulk viscosity in compression: q = rho l (Q1 l e_v^2 - Q2 c e_v).
+    let ev = l[0][0] + l[1][1] + l[2][2];
+    let len = hex8::characteristic_length(xe, vol);
+    // Current density and wave speed (mass scaling lowers c by sqrt(rho0 / rho_scaled)).
+    let rho = 8.0 * c.corner_mass / vol;
+    let cw = mat.wave_speed * (mat.density / c.density).sqrt();
+    let (q, qlin) = if ev < 0.0 {
+        let q = rho * len * (BV_Q1 * len * ev * ev - BV_Q2 * cw * ev);
+        (q, BV_Q2 * cw + BV_Q1 * len * ev.abs())
+    } else {
+        (0.0, 0.0)
+    };
+    h.viscous += -q * ev * vol * dt;
+    let s = &h.stress;
+    let sv = [s[0] - q, s[1] - q, s[2] - q, s[3], s[4], s[5]];
+    hex8::stress_forces(&sv, &b, out);
+    let a_h = 0.25 * qh * rho * cw * vol.powf(2.0 / 3.0);
+    let p = hourglass::add_forces(xe, ve, &b, vol, a_h, out);
+    h.hourglass += p * dt;
+    // Stable frequency of the hex: omega = 2 (Q + sqrt(Q^2 + c^2)) / l.
+    let w = 2.0 * (qlin + (qlin * qlin + cw * cw).sqrt()) / len;
+    h.omega2 = w * w;
+    if !h.stress.iter().all(|v| v.is_finite()) {
+        h.flag = FLAG_NONFINITE;
+        return h.flag;
+    }
+    if erosion {
+        if let Some(law) = &mat.crush
+            && h.eps_p >= law.failure_strain
+        {
+            h.flag = FLAG_FAILED;
+            return h.flag;
+        }
+        let dt_e = 2.0 / (h.omega2 + c.omega2_cohesive).sqrt();
+        if dt_e < DT_COLLAPSE * c.dt0 {
+            h.flag = FLAG_DT;
+            return h.flag;
+        }
+    }
+    FLAG_NONE
+}
+
+/// Deterministic sum: fixed chunks summed in parallel, then in chunk order.
+pub fn det_sum(values: &[Real], chunk_sums: &mut Vec<Real>) -> Real {
+    let n = values.len().div_ceil(CHUNK);
+    if chunk_sums.len() < n {
+        chunk_sums.resize(n, 0.0); // only when the model grew; not in the time loop
+    }
+    chunk_sums[..n]
+        .par_iter_mut()
+        .zip(values.par_chunks(CHUNK))
+        .for_each(|(s, c)| *s = c.iter().sum());
+    chunk_sums[..n].iter().sum()
+}
