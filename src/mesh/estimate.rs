@@ -4,7 +4,8 @@
 //! # Stable time step
 //! Bulk hexahedron (one-point, lumped mass): $\Delta t_b = L_c / c_d$ with the
 //! characteristic length $L_c = V / A_{max}$ (LS-DYNA's choice; the smallest edge for a
-//! box) and $c_d = \sqrt{E(1-\nu)/(\rho(1+\nu)(1-2\nu))}$, i.e. $\omega_b = 2 c_d / L_c$.
+//! box) and $c_d = \sqrt{E(1-\nu)/(\rho(1+\nu)(1-2\nu))}$, with LS-DYNA's linear bulk
+//! viscosity $Q_2 = 0.06$: $\omega_b = 2 (Q_2 c_d + \sqrt{Q_2^2 c_d^2 + c_d^2}) / L_c$.
 //!
 //! Cohesive layer: a node of mass $m = \rho V / 8$ is tied to its partner across each
 //! face by a normal spring $k_n = K_n A/4$ and to the partners on the other two faces by
@@ -46,7 +47,9 @@ pub fn estimate(
 ) -> Estimate {
     let lc = h[0].min(h[1]).min(h[2]);
     let c = ice.dilatational_wave_speed();
-    let w_b = 2.0 * c / lc;
+    // The solver's step always allows for the linear bulk-viscosity term Q2 c.
+    let q2 = crate::solve::model::BV_Q2;
+    let w_b = 2.0 * c * (q2 + (1.0 + q2 * q2).sqrt()) / lc;
     let mass = ice.density * h[0] * h[1] * h[2] / 8.0;
     let w_c = cohesive.map(|k| {
         // The penalty of a face normal to axis a is built on the edge h[a] across it.

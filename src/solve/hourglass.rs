@@ -8,8 +8,12 @@
 //! for spinning chips). The hourglass rates $\mathbf q_\alpha = \sum_I \gamma_{\alpha I}\mathbf v_I$
 //! are resisted by
 //! $$\mathbf f_I = -a_h \sum_\alpha \gamma_{\alpha I}\, \mathbf q_\alpha,\qquad a_h = \tfrac14\, Q_{hg}\,\rho\, c\, V^{2/3},$$
-//! with $Q_{hg} = 0.1$ (LS-DYNA's default `QH`). The dissipated power $a_h \sum_\alpha |\mathbf q_\alpha|^2 \ge 0$
-//! is booked as hourglass energy.
+//! with $Q_{hg} = 0.1$ (LS-DYNA's default `QH`). The rates $\mathbf q_\alpha$ are returned so
+//! that the dissipated energy can be booked consistently with the leapfrog kinetic energy
+//! $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$: the force of step n does the work
+//! $-\mathbf f_n\cdot\tfrac12(\mathbf v_{n-1/2} + \mathbf v_{n+1/2})\Delta t$, i.e.
+//! $\tfrac12 a_h\Delta t \sum_\alpha \mathbf q^n_\alpha\cdot(\mathbf q^n_\alpha + \mathbf q^{n+1}_\alpha)$,
+//! the second half booked at the next step (see `model`).
 
 use crate::math::{Real, Vec3};
 
@@ -24,7 +28,8 @@ const GAMMA: [[Real; 8]; 4] = [
 /// Default hourglass coefficient.
 pub const QH_DEFAULT: Real = 0.1;
 
-/// Add the viscous hourglass forces to `f`; returns the dissipated power (W).
+/// Add the viscous hourglass forces to `f` and return the hourglass rates $\mathbf q_\alpha$
+/// (the dissipated power is $a_h \sum_\alpha |\mathbf q_\alpha|^2$).
 #[inline]
 pub fn add_forces(
     x: &[Vec3; 8],
@@ -33,10 +38,10 @@ pub fn add_forces(
     volume: Real,
     a_h: Real,
     f: &mut [Vec3; 8],
-) -> Real {
+) -> [Vec3; 4] {
     let inv_v = 1.0 / volume;
-    let mut power = 0.0;
-    for g in &GAMMA {
+    let mut rates = [[0.0; 3]; 4];
+    for (g, q) in GAMMA.iter().zip(rates.iter_mut()) {
         // h = sum_J Gamma_J x_J
         let mut h = [0.0; 3];
         for j in 0..8 {
@@ -48,7 +53,6 @@ pub fn add_forces(
         for i in 0..8 {
             gamma[i] = g[i] - inv_v * (h[0] * b[i][0] + h[1] * b[i][1] + h[2] * b[i][2]);
         }
-        let mut q = [0.0; 3];
         for i in 0..8 {
             for k in 0..3 {
                 q[k] += gamma[i] * v[i][k];
@@ -59,9 +63,17 @@ pub fn add_forces(
                 f[i][k] -= a_h * gamma[i] * q[k];
             }
         }
-        power += a_h * (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
     }
-    power
+    rates
+}
+
+/// $\sum_\alpha \mathbf a_\alpha\cdot\mathbf b_\alpha$.
+#[inline]
+pub fn rates_dot(a: &[Vec3; 4], b: &[Vec3; 4]) -> Real {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| x[0] * y[0] + x[1] * y[1] + x[2] * y[2])
+        .sum()
 }
 
 #[cfg(test)]
@@ -85,7 +97,8 @@ mod tests {
             ]
         });
         let mut f = [[0.0; 3]; 8];
-        let p = add_forces(&x, &v, &b, vol, 1.0, &mut f);
+        let q = add_forces(&x, &v, &b, vol, 1.0, &mut f);
+        let p = rates_dot(&q, &q);
         assert!(p.abs() < 1e-24, "{p}");
         for fi in f {
             assert!(fi.iter().all(|c| c.abs() < 1e-12));
@@ -98,7 +111,8 @@ mod tests {
         let b = b_vectors(&x);
         let v: [Vec3; 8] = std::array::from_fn(|i| [GAMMA[0][i], 0.0, 0.0]);
         let mut f = [[0.0; 3]; 8];
-        let p = add_forces(&x, &v, &b, 1.0, 1.0, &mut f);
+        let q = add_forces(&x, &v, &b, 1.0, 1.0, &mut f);
+        let p = rates_dot(&q, &q);
         assert!(p > 0.0);
         // Force opposes the mode: f . v < 0.
         let fv: Real = (0..8).map(|i| f[i][0] * v[i][0]).sum();

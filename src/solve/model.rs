@@ -41,8 +41,8 @@ use crate::solve::hourglass;
 /// Chunk size of deterministic reductions.
 const CHUNK: usize = 4096;
 /// LS-DYNA's default bulk-viscosity coefficients (quadratic, linear).
-const BV_Q1: Real = 1.5;
-const BV_Q2: Real = 0.06;
+pub const BV_Q1: Real = 1.5;
+pub const BV_Q2: Real = 0.06;
 /// Largest growth of the time step from one step to the next.
 const DT_GROWTH: Real = 1.1;
 /// A hex whose stable step falls below this fraction of its initial one is eroded.
@@ -86,8 +86,10 @@ pub struct SolverOptions {
     pub dt_safety: Real,
     /// Mass-scale every hex whose stable step is below this (s).
     pub mass_scaling_dt: Option<Real>,
-    /// Hourglass coefficient Q_hg.
+    /// Hourglass coefficient Q_hg (default 0.1).
     pub hourglass_qh: Real,
+    /// Bulk-viscosity coefficients (quadratic Q1, linear Q2), default (1.5, 0.06).
+    pub bulk_viscosity: (Real, Real),
     /// Gravity vector (m/s2), applied when the scene names `gravity`.
     pub gravity: Vec3,
 }
@@ -98,6 +100,7 @@ impl Default for SolverOptions {
             dt_safety: 0.9,
             mass_scaling_dt: None,
             hourglass_qh: hourglass::QH_DEFAULT,
+            bulk_viscosity: (BV_Q1, BV_Q2),
             gravity: [0.0, 0.0, -9.81],
         }
     }
@@ -124,6 +127,13 @@ pub struct HexState {
     pub viscous: Real,
     /// Stable angular frequency squared of the last update (1/s2).
     pub omega2: Real,
+    /// Last step's hourglass rates and coefficient, for the second half of their
+    /// dissipation (booked with the next step's rates, see [`StepTimes`]).
+    pub hg_rates: [Vec3; 4],
+    pub hg_a: Real,
+    /// q V and the volumetric rate of the last step (bulk viscosity).
+    pub bv_qv: Real,
+    pub bv_ev: Real,
     pub alive: bool,
     /// Set by the kernel, consumed by erosion.
     pub flag: u8,
@@ -238,6 +248,8 @@ pub struct Model {
     pub step: u64,
     /// Delta t_{n-1/2}: the step that led to the current positions.
     pub dt_prev: Real,
+    /// Delta t_{n-3/2}.
+    pub dt_prev2: Real,
     /// Delta t_{n+1/2}: the step about to be taken (estimated at construction, then set
     /// by each update).
     pub dt: Real,
@@ -280,7 +292,10 @@ impl Model {
             hex[e] = HexState {
                 volume: vol,
                 alive: true,
-                omega2: (2.0 * c / l).powi(2),
+                omega2: {
+                    let q2 = options.bulk_viscosity.1;
+                    (2.0 * c * (q2 + (1.0 + q2 * q2).sqrt()) / l).powi(2)
+                },
                 ..Default::default()
             };
             hex_const[e] = HexConst {
@@ -326,14 +341,16 @@ impl Model {
         if let Some(coh) = &cohesive {
             for e in 0..ne {
                 let m = hex_const[e].corner_mass;
+                // A node of the hex lies on one face per axis at most: per axis take the
+                // stiffer of the hex's two faces, then sum the axes per direction.
                 let mut k_dir = [0.0; 3];
-                for (slot, &q) in coh.hex_faces[e].iter().enumerate() {
-                    if q == u32::MAX {
-                        continue;
-                    }
-                    let axis = slot / 2;
+                for axis in 0..3 {
                     let law = &coh.laws[axis];
-                    let ap = 0.25 * coh.area[q as usize];
+                    let ap = (0..2)
+                        .map(|side| coh.hex_faces[e][2 * axis + side])
+                        .filter(|&q| q != u32::MAX)
+                        .map(|q| 0.25 * coh.area[q as usize])
+                        .fold(0.0, Real::max);
                     for (d, k) in k_dir.iter_mut().enumerate() {
                         *k += if d == axis {
                             law.k_n * ap
@@ -342,7 +359,6 @@ impl Model {
                         };
                     }
                 }
-                // Each node of the hex sees at most one face per axis; bound by the sum.
                 let kmax = k_dir.iter().copied().fold(0.0, Real::max);
                 hex_const[e].omega2_cohesive = 2.0 * kmax / m;
             }
@@ -419,6 +435,7 @@ impl Model {
             time: 0.0,
             step: 0,
             dt_prev: 0.0,
+            dt_prev2: 0.0,
             dt: 0.0,
             dt_element: 0,
             initial_energy: 0.0,
@@ -566,6 +583,7 @@ impl Model {
             None
         };
         self.time += dt;
+        self.dt_prev2 = self.dt_prev;
         self.dt_prev = dt;
         self.step += 1;
         self.counters.steps += 1;
@@ -575,9 +593,14 @@ impl Model {
     /// Step 1: stress update and internal forces of every live hex. Returns how many
     /// hexes were flagged for erosion.
     fn bulk_update(&mut self) -> usize {
-        let dt = self.dt_prev;
+        let dt = StepTimes {
+            half: self.dt_prev,
+            full_prev: 0.5 * (self.dt_prev2 + self.dt_prev),
+            guess_prev: self.dt_prev2,
+        };
         let mat = self.material;
         let qh = self.options.hourglass_qh;
+        let bv = self.options.bulk_viscosity;
         let erosion = self.effects.erosion;
         let x = &self.x;
         let v = &self.v;
@@ -593,7 +616,7 @@ impl Model {
             }
             let xe = conn.map(|n| x[n as usize]);
             let ve = conn.map(|n| v[n as usize]);
-            hex_kernel(e, &xe, &ve, h, c, &mat, qh, dt, erosion, out)
+            hex_kernel(&xe, &ve, h, c, &mat, qh, bv, dt, erosion, out)
         };
         let flags: usize = if self.disjoint {
             self.f
@@ -918,22 +941,42 @@ impl Model {
     }
 }
 
+/// The step sizes a hex update needs.
+///
+/// A dissipative force $\mathbf f_n$ (hourglass, bulk viscosity), computed from
+/// $\mathbf v_{n-1/2}$, acts over $\Delta t_n = \frac12(\Delta t_{n-1/2} + \Delta t_{n+1/2})$
+/// and does the work $\mathbf f_n\cdot\frac12(\mathbf v_{n-1/2} + \mathbf v_{n+1/2})\Delta t_n$
+/// that keeps the leapfrog energy $\frac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$ in
+/// balance. At step n the first half is booked with the guess $\Delta t_{n-1/2}$; at step
+/// n + 1, with $\mathbf v_{n+1/2}$ and $\Delta t_n$ known, the second half and the guess's
+/// correction.
+#[derive(Debug, Clone, Copy)]
+pub struct StepTimes {
+    /// $\Delta t_{n-1/2}$: the interval of this step's strain increment.
+    pub half: Real,
+    /// $\Delta t_{n-1}$: the interval the previous step's forces acted over.
+    pub full_prev: Real,
+    /// $\Delta t_{n-3/2}$: what the previous step guessed for it.
+    pub guess_prev: Real,
+}
+
 /// One hex: B-vectors, volume, velocity gradient, stress update, bulk viscosity,
 /// hourglass, forces and stable frequency. Returns the erosion flag it set.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn hex_kernel(
-    _e: usize,
     xe: &[Vec3; 8],
     ve: &[Vec3; 8],
     h: &mut HexState,
     c: &HexConst,
     mat: &BulkMaterial,
     qh: Real,
-    dt: Real,
+    (bv_q1, bv_q2): (Real, Real),
+    times: StepTimes,
     erosion: bool,
     out: &mut [Vec3; 8],
 ) -> u8 {
+    let dt = times.half;
     let b = hex8::b_vectors(xe);
     let vol = hex8::volume_from_b(xe, &b);
     if !(vol > 0.0) {
@@ -956,21 +999,36 @@ fn hex_kernel(
     // Current density and wave speed (mass scaling lowers c by sqrt(rho0 / rho_scaled)).
     let rho = 8.0 * c.corner_mass / vol;
     let cw = mat.wave_speed * (mat.density / c.density).sqrt();
-    let (q, qlin) = if ev < 0.0 {
-        let q = rho * len * (BV_Q1 * len * ev * ev - BV_Q2 * cw * ev);
-        (q, BV_Q2 * cw + BV_Q1 * len * ev.abs())
+    let q = if ev < 0.0 {
+        rho * len * (bv_q1 * len * ev * ev - bv_q2 * cw * ev)
     } else {
-        (0.0, 0.0)
+        0.0
     };
-    h.viscous += -q * ev * vol * dt;
+    // Dissipation consistent with the leapfrog kinetic energy (see StepTimes): the last
+    // step's force with the velocity after it (known now), the correction of its guessed
+    // step, and the first half of this step's force.
+    let (full, fix) = (times.full_prev, times.full_prev - times.guess_prev);
+    h.viscous -= 0.5 * h.bv_qv * (full * ev + fix * h.bv_ev) + 0.5 * q * vol * ev * dt;
+    h.bv_qv = q * vol;
+    h.bv_ev = ev;
     let s = &h.stress;
     let sv = [s[0] - q, s[1] - q, s[2] - q, s[3], s[4], s[5]];
     hex8::stress_forces(&sv, &b, out);
     let a_h = 0.25 * qh * rho * cw * vol.powf(2.0 / 3.0);
-    let p = hourglass::add_forces(xe, ve, &b, vol, a_h, out);
-    h.hourglass += p * dt;
-    // Stable frequency of the hex: omega = 2 (Q + sqrt(Q^2 + c^2)) / l.
-    let w = 2.0 * (qlin + (qlin * qlin + cw * cw).sqrt()) / len;
+    let rates = hourglass::add_forces(xe, ve, &b, vol, a_h, out);
+    h.hourglass += 0.5
+        * (h.hg_a
+            * (full * hourglass::rates_dot(&h.hg_rates, &rates)
+                + fix * hourglass::rates_dot(&h.hg_rates, &h.hg_rates))
+            + a_h * dt * hourglass::rates_dot(&rates, &rates));
+    h.hg_rates = rates;
+    h.hg_a = a_h;
+    // Stable frequency of the hex, omega = 2 (Q + sqrt(Q^2 + c^2)) / l with the viscosity
+    // term Q = Q2 c + Q1 l |e_v| taken whatever the sign of e_v: a step that is stable for
+    // either sign does not jump by 6% each time an element turns from tension to
+    // compression (which would spoil the leapfrog energy balance).
+    let qv = bv_q2 * cw + bv_q1 * len * ev.abs();
+    let w = 2.0 * (qv + (qv * qv + cw * cw).sqrt()) / len;
     h.omega2 = w * w;
     if !h.stress.iter().all(|v| v.is_finite()) {
         h.flag = FLAG_NONFINITE;

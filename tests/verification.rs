@@ -1,0 +1,468 @@
+//! Verification of the solver against known answers (tolerances stated per test).
+
+mod common;
+
+use common::*;
+use icemill::math::Real;
+use icemill::solve::crushing::{CrushLaw, von_mises_sq};
+
+/// Patch test: distorted hexes, boundary driven by a linear velocity field, interior
+/// free. Uniform strain must be reproduced exactly: interior nodes stay on the linear
+/// field and every element carries the same stress.
+#[test]
+fn patch_test_distorted_hexes_reproduce_constant_strain() {
+    let h = 0.01;
+    let mut mesh = block([4, 4, 4], h, false);
+    // Move every interior node by up to 30% of h, deterministically.
+    let lim = 4.0 * h;
+    for (i, x) in mesh.nodes.iter_mut().enumerate() {
+        let interior = x.iter().all(|&c| c > 1e-9 && c < lim - 1e-9);
+        if interior {
+            let r = |k: usize| (((i * 7919 + k * 104729) % 1000) as f64 / 1000.0 - 0.5) * 0.6 * h;
+            for k in 0..3 {
+                x[k] += r(k);
+            }
+        }
+    }
+    let mut m = model(&mesh, &[]);
+    let g = [
+        [2e-1, 0.5e-1, 0.0],
+        [0.0, -1e-1, 0.3e-1],
+        [0.2e-1, 0.0, 0.5e-1],
+    ];
+    let field = |x: [f64; 3]| -> [f64; 3] {
+        std::array::from_fn(|i| g[i][0] * x[0] + g[i][1] * x[1] + g[i][2] * x[2])
+    };
+    let boundary: Vec<u32> = (0..m.node_count() as u32)
+        .filter(|&n| {
+            m.x0[n as usize]
+                .iter()
+                .any(|&c| c.abs() < 1e-12 || (c - lim).abs() < 1e-12)
+        })
+        .collect();
+    // Boundary: prescribed v = G x0 (constant); interior: the same as initial velocity.
+    for n in 0..m.node_count() as u32 {
+        let v = field(m.x0[n as usize]);
+        if boundary.contains(&n) {
+            m.prescribe_velocity(&[n], v, [true; 3]);
+        } else {
+            m.set_velocity(&[n], v);
+        }
+    }
+    for _ in 0..200 {
+        m.step().unwrap();
+    }
+    let t = m.time;
+    let mut worst: Real = 0.0;
+    for n in 0..m.node_count() {
+        let x0 = m.x0[n];
+        let v = field(x0);
+        for k in 0..3 {
+            worst = worst.max((m.x[n][k] - (x0[k] + t * v[k])).abs());
+        }
+    }
+    assert!(
+        worst < 1e-12 * h,
+        "interior left the linear field by {worst:e} m"
+    );
+    let s0 = m.hex[0].stress;
+    assert!(s0.iter().any(|v| v.abs() > 1e3));
+    for e in &m.hex {
+        for k in 0..6 {
+            assert!(
+                (e.stress[k] - s0[k]).abs() < 1e-9 * s0[0].abs().max(1.0),
+                "non-uniform stress"
+            );
+        }
+    }
+}
+
+/// A velocity step at one end of a laterally confined bar travels at the dilatational
+/// wave speed (within 2%).
+#[test]
+fn wave_speed_in_a_confined_bar() {
+    let h = 0.005;
+    let n = 160;
+    let mesh = block([n, 1, 1], h, false);
+    let mut m = model(&mesh, &[]);
+    let all: Vec<u32> = (0..m.node_count() as u32).collect();
+    let left = nodes_at(&m, 0, 0.0);
+    for &k in &all {
+        if left.contains(&k) {
+            m.prescribe_velocity(&[k], [0.1, 0.0, 0.0], [true; 3]);
+        } else {
+            m.prescribe_velocity(&[k], [0.0; 3], [false, true, true]);
+        }
+    }
+    let probe = |m: &icemill::solve::Model, frac: f64| -> Vec<u32> {
+        nodes_at(m, 0, (frac * n as f64).round() * h)
+    };
+    let (pa, pb) = (probe(&m, 0.25), probe(&m, 0.75));
+    let (mut ta, mut tb) = (None, None);
+    while tb.is_none() && m.time < 1e-3 {
+        m.step().unwrap();
+        let va = m.v[pa[0] as usize][0];
+        let vb = m.v[pb[0] as usize][0];
+        if ta.is_none() && va >= 0.05 {
+            ta = Some(m.time);
+        }
+        if tb.is_none() && vb >= 0.05 {
+            tb = Some(m.time);
+        }
+    }
+    let dist = (0.75 * n as f64).round() * h - (0.25 * n as f64).round() * h;
+    let c = dist / (tb.unwrap() - ta.unwrap());
+    let cd = m.material.wave_speed;
+    assert!(
+        ((c - cd) / cd).abs() < 0.02,
+        "measured {c:.1} m/s, c_d = {cd:.1} m/s"
+    );
+}
+
+/// Cohesive layers add compliance: with fracture, the confined-bar wave is slower by
+/// sqrt(1 + M / (alpha E)), M = lambda + 2G the constrained modulus; and the stable step
+/// is smaller, as the mesh estimate says.
+#[test]
+fn cohesive_stiffness_costs_compliance_and_time_step_as_documented() {
+    let h = 0.005;
+    let n = 160;
+    let mesh = block([n, 1, 1], h, true);
+    let mut m = model(&mesh, &["fracture"]);
+    let left = nodes_at(&m, 0, 0.0);
+    for k in 0..m.node_count() as u32 {
+        if left.contains(&k) {
+            m.prescribe_velocity(&[k], [0.02, 0.0, 0.0], [true; 3]);
+        } else {
+            m.prescribe_velocity(&[k], [0.0; 3], [false, true, true]);
+        }
+    }
+    // Time step of a 3D block (interior hexes have all six faces) against the estimate
+    // of `icemill mesh`, and against the bulk step.
+    let mats = materials();
+    let cube = model(&block([4, 4, 4], h, true), &["fracture"]);
+    let plain = model(&block([4, 4, 4], h, false), &[]);
+    let est = icemill::mesh::estimate::estimate(
+        [h; 3],
+        &mats.ice,
+        Some(&mats.cohesive),
+        0.9,
+        1.0,
+        (0, 0, 0),
+    );
+    assert!(
+        (cube.dt - est.dt_s).abs() < 1e-3 * est.dt_s,
+        "dt {} vs estimate {}",
+        cube.dt,
+        est.dt_s
+    );
+    assert!((plain.dt - est.dt_bulk_s).abs() < 1e-3 * est.dt_bulk_s);
+    assert!(
+        cube.dt < 0.3 * plain.dt,
+        "cohesive dt {} vs bulk {}",
+        cube.dt,
+        plain.dt
+    );
+    // Wave speed through the layers.
+    let x_at = |frac: f64| (frac * n as f64).round() * h;
+    let probe = |x: f64| -> usize {
+        (0..m.node_count())
+            .find(|&k| (m.x0[k][0] - x).abs() < 1e-12 && m.x0[k][1] == 0.0 && m.x0[k][2] == 0.0)
+            .unwrap()
+    };
+    // In the fractured mesh the node at x belongs to the hex on its right (its corner 0).
+    let (pa, pb) = (probe(x_at(0.25)), probe(x_at(0.75)));
+    let (mut ta, mut tb) = (None, None);
+    while tb.is_none() && m.time < 1e-3 {
+        m.step().unwrap();
+        if ta.is_none() && m.v[pa][0] >= 0.01 {
+            ta = Some(m.time);
+        }
+        if tb.is_none() && m.v[pb][0] >= 0.01 {
+            tb = Some(m.time);
+        }
+    }
+    let c = (x_at(0.75) - x_at(0.25)) / (tb.unwrap() - ta.unwrap());
+    let e = mats.ice.youngs_modulus;
+    let nu = mats.ice.poisson_ratio;
+    let cm = e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let expect = m.material.wave_speed / (1.0 + cm / (20.0 * e)).sqrt();
+    assert!(
+        ((c - expect) / expect).abs() < 0.02,
+        "measured {c:.1} m/s, expected {expect:.1} m/s (c_d {:.1})",
+        m.material.wave_speed
+    );
+}
+
+/// One hex driven through uniaxial-strain compression by prescribing all its nodes: the
+/// axial stress follows the crush law (within 1%) and the element erodes at eps_f.
+#[test]
+fn single_hex_follows_the_crush_law_and_erodes_at_failure_strain() {
+    let h = 0.01;
+    let mesh = block([1, 1, 1], h, false);
+    let mut m = model(&mesh, &["crushing", "erosion"]);
+    let top = nodes_at(&m, 2, h);
+    let bottom = nodes_at(&m, 2, 0.0);
+    m.prescribe_velocity(&top, [0.0, 0.0, -1.0], [true; 3]);
+    m.prescribe_velocity(&bottom, [0.0; 3], [true; 3]);
+    let mat = m.material;
+    let law = CrushLaw::from_material(&materials().ice);
+    let k = (law.yield_stress - law.residual_stress) / law.crushed_strain;
+    let g3 = 3.0 * mat.shear;
+    let mut checked = 0;
+    let mut max_err: Real = 0.0;
+    let mut eroded_at = None;
+    while m.time < 0.009 {
+        m.step().unwrap();
+        if !m.hex[0].alive {
+            // Strain at erosion, from the positions before this step.
+            eroded_at = Some(m.hex[0].eps_p);
+            break;
+        }
+        let height = m.x[top[0] as usize][2] - m.x[bottom[0] as usize][2];
+        // Stress corresponds to the positions of the previous update: use them.
+        let height_prev = height + m.dt * 1.0;
+        let eps = (h / height_prev).ln(); // compressive log strain
+        let eq = 2.0 / 3.0 * eps;
+        // Analytic: elastic q = 3G eq until sigma_Y; then q = (sY - k eq)/(1 - k/3G) while
+        // eps_p < eps_c, then the residual plateau.
+        let q_el = g3 * eq;
+        let q = if q_el <= law.yield_stress {
+            q_el
+        } else {
+            let q1 = (law.yield_stress - k * eq) / (1.0 - k / g3);
+            if eq - q1 / g3 < law.crushed_strain {
+                q1
+            } else {
+                law.residual_stress
+            }
+        };
+        let p = mat.bulk * eps;
+        let szz = -p - 2.0 / 3.0 * q;
+        let got = m.hex[0].stress[2];
+        let qq = von_mises_sq(&m.hex[0].stress).sqrt();
+        if eps > 1e-3 {
+            let err = ((got - szz) / szz)
+                .abs()
+                .max(((qq - q) / q).abs() * (q / szz.abs()));
+            max_err = max_err.max(err);
+            checked += 1;
+        }
+    }
+    assert!(checked > 500, "{checked}");
+    assert!(
+        max_err < 0.01,
+        "axial stress off the crush law by {:.3}%",
+        100.0 * max_err
+    );
+    let ep = eroded_at.expect("the hex must erode");
+    assert!(ep >= 0.5 && ep < 0.5 + 0.01, "eroded at eps_p = {ep}");
+}
+
+/// Drive a single cohesive element by moving the upper hex rigidly. Returns the ledger
+/// and the traction history (opening, traction along the drive direction).
+fn drive_cohesive(
+    dir: [f64; 3],
+    speed: f64,
+    reverse_at: Option<f64>,
+) -> (icemill::solve::Ledger, Vec<(f64, f64)>, f64) {
+    let h = 0.003;
+    let mesh = block([1, 1, 2], h, true);
+    let mut m = model(&mesh, &["fracture"]);
+    let lower: Vec<u32> = (0..8).collect();
+    let upper: Vec<u32> = (8..16).collect();
+    m.prescribe_velocity(&lower, [0.0; 3], [true; 3]);
+    let v = [dir[0] * speed, dir[1] * speed, dir[2] * speed];
+    m.prescribe_velocity(&upper, v, [true; 3]);
+    let area = h * h;
+    let mut curve = Vec::new();
+    let mut ledger = m.step_with_ledger().unwrap();
+    let mut reversed = false;
+    for _ in 0..2_000_000 {
+        ledger = m.step_with_ledger().unwrap();
+        let gap = icemill::math::sub(m.x[8], m.x[4]);
+        let s = icemill::math::dot(gap, dir);
+        // Force on the upper hex along dir, per area = traction resisting the drive.
+        let f: f64 = upper
+            .iter()
+            .map(|&n| icemill::math::dot(m.f[n as usize], dir))
+            .sum();
+        curve.push((s, -f / area));
+        if let Some(r) = reverse_at
+            && !reversed
+            && s >= r
+        {
+            for p in m.prescribed.iter_mut().filter(|p| p.0 >= 8) {
+                p.1 = [-v[0], -v[1], -v[2]];
+            }
+            reversed = true;
+        }
+        if reversed && s <= 0.0 {
+            for p in m.prescribed.iter_mut().filter(|p| p.0 >= 8) {
+                p.1 = v;
+            }
+            reversed = false;
+            // Only once: stop reversing.
+            return finish(m, curve, dir, v, area);
+        }
+        if !m.cohesive.as_ref().unwrap().state[0].alive {
+            break;
+        }
+    }
+    (ledger, curve, area)
+}
+
+fn finish(
+    mut m: icemill::solve::Model,
+    mut curve: Vec<(f64, f64)>,
+    dir: [f64; 3],
+    _v: [f64; 3],
+    area: f64,
+) -> (icemill::solve::Ledger, Vec<(f64, f64)>, f64) {
+    let mut ledger = m.step_with_ledger().unwrap();
+    for _ in 0..2_000_000 {
+        ledger = m.step_with_ledger().unwrap();
+        let gap = icemill::math::sub(m.x[8], m.x[4]);
+        let s = icemill::math::dot(gap, dir);
+        let f: f64 = (8..16).map(|n| icemill::math::dot(m.f[n], dir)).sum();
+        curve.push((s, -f / area));
+        if !m.cohesive.as_ref().unwrap().state[0].alive {
+            break;
+        }
+    }
+    (ledger, curve, area)
+}
+
+#[test]
+fn cohesive_mode_i_dissipates_g_ic_and_peaks_at_t0() {
+    let (l, curve, area) = drive_cohesive([0.0, 0.0, 1.0], 0.05, None);
+    let g = l.fracture / area;
+    assert!((g - 30.0).abs() < 0.3, "G_I = {g} J/m2");
+    // The work of the drive is the same energy (nothing is stored once separated).
+    assert!(
+        (l.external_work / area - 30.0).abs() < 0.3,
+        "work {} J/m2",
+        l.external_work / area
+    );
+    let peak = curve.iter().map(|c| c.1).fold(0.0, f64::max);
+    assert!((peak - 500e3).abs() < 0.01 * 500e3, "peak {peak}");
+    // Separation at delta_nf = 2 G / T0.
+    let last = curve.last().unwrap().0;
+    assert!((last - 1.2e-4).abs() < 0.01 * 1.2e-4, "separated at {last}");
+}
+
+#[test]
+fn cohesive_mode_ii_dissipates_g_iic() {
+    let (l, curve, area) = drive_cohesive([1.0, 0.0, 0.0], 0.02, None);
+    let g = l.fracture / area;
+    assert!((g - 30.0).abs() < 0.3, "G_II = {g} J/m2");
+    let peak = curve.iter().map(|c| c.1).fold(0.0, f64::max);
+    assert!((peak - 100e3).abs() < 0.01 * 100e3, "peak {peak}");
+}
+
+/// Mixed mode at a fixed ratio beta = delta_II / delta_I = 1: the power law with a = 1
+/// gives G = (1 + beta^2) / (K_n / G_IC + K_t beta^2 / G_IIC) * (K_n + K_t beta^2) / (1 + beta^2)
+/// = G_I + G_II with G_I / G_IC + G_II / G_IIC = 1.
+#[test]
+fn cohesive_mixed_mode_follows_the_power_law() {
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let (l, _, area) = drive_cohesive([s, 0.0, s], 0.05, None);
+    let g = l.fracture / area;
+    let mats = materials();
+    let law = icemill::solve::cohesive::CohesiveLaw::new(&mats.cohesive, 0.003);
+    let (kn, kt) = (law.k_n, law.k_t);
+    // Shares of the dissipated energy by mode at beta = 1: G_I : G_II = K_n : K_t.
+    let g_i = g * kn / (kn + kt);
+    let g_ii = g * kt / (kn + kt);
+    let criterion = g_i / 30.0 + g_ii / 30.0;
+    assert!(
+        (criterion - 1.0).abs() < 0.01,
+        "G = {g} J/m2, criterion {criterion}"
+    );
+}
+
+/// Open into the softening branch, close to zero, reopen: the unloading and reloading
+/// follow the damaged secant through the origin.
+#[test]
+fn cohesive_unload_reload_follows_the_damaged_secant() {
+    let (_, curve, _) = drive_cohesive([0.0, 0.0, 1.0], 0.05, Some(4e-5));
+    // The turning point: the first step where the opening decreases.
+    let i_turn = curve
+        .windows(2)
+        .position(|w| w[1].0 < w[0].0)
+        .expect("the drive reverses");
+    let (s_turn, t_turn) = curve[i_turn];
+    let slope = t_turn / s_turn;
+    let mut checked = 0;
+    for &(s, t) in curve
+        .iter()
+        .filter(|c| c.0 > 0.1 * s_turn && c.0 < 0.9 * s_turn)
+    {
+        // On the way down and back up (until the turning opening): on the secant.
+        let on = (t - slope * s).abs() < 0.01 * t_turn;
+        // The first loading branch passes here too, but at the peak traction (above the secant).
+        if on {
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "only {checked} points on the secant");
+    // Damage is irreversible: the peak on reloading never exceeds the traction at the turn.
+    let after: Vec<&(f64, f64)> = curve.iter().skip_while(|c| c.0 < s_turn * 0.999).collect();
+    let reload_peak = curve
+        .iter()
+        .rev()
+        .take_while(|c| c.0 > 0.0)
+        .map(|c| c.1)
+        .fold(0.0, f64::max);
+    assert!(!after.is_empty());
+    assert!(
+        reload_peak <= t_turn * 1.01,
+        "reload {reload_peak} above turn {t_turn}"
+    );
+}
+
+/// Free axial vibration of an elastic block (first free-free mode). With LS-DYNA's
+/// default hourglass and bulk viscosity the ledger closes within 1% over 10,000 steps;
+/// with both switched off the mechanical energy itself stays within 1%.
+#[test]
+fn free_elastic_vibration_conserves_energy() {
+    let h = 0.01;
+    let mesh = block([8, 2, 2], h, false);
+    for damped in [true, false] {
+        let mut opts = icemill::solve::SolverOptions::default();
+        if !damped {
+            opts.hourglass_qh = 0.0;
+            opts.bulk_viscosity = (0.0, 0.0);
+        }
+        let mut m = icemill::solve::Model::new(&mesh, &materials(), effects(&[]), opts);
+        for n in 0..m.node_count() {
+            let x = m.x0[n][0];
+            m.v[n] = [0.1 * (std::f64::consts::PI * x / (8.0 * h)).cos(), 0.0, 0.0];
+        }
+        let mut l = m.step_with_ledger().unwrap();
+        let e0 = l.supplied();
+        let (mut worst, mut worst_mech, mut max_el): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for _ in 0..10_000 {
+            l = m.step_with_ledger().unwrap();
+            worst = worst.max(l.balance_error().abs());
+            worst_mech = worst_mech.max(((l.kinetic + l.elastic_bulk) - e0).abs() / e0);
+            max_el = max_el.max(l.elastic_bulk);
+        }
+        assert!(
+            worst < 0.01,
+            "damped {damped}: balance error {:.3}%",
+            100.0 * worst
+        );
+        // It really vibrated: most of the energy went through the elastic store.
+        assert!(
+            max_el > 0.5 * e0,
+            "damped {damped}: max elastic {max_el} of {e0}"
+        );
+        if !damped {
+            assert!(
+                worst_mech < 0.01,
+                "undamped: mechanical energy drifted {:.3}%",
+                100.0 * worst_mech
+            );
+        }
+    }
+}
