@@ -1,0 +1,252 @@
+//! Hard cases stay finite with a closed ledger; fatal events name element, step and time;
+//! results do not depend on the thread count; effects that a scene does not name cost
+//! nothing.
+
+mod common;
+
+use common::*;
+use icemill::solve::{Model, SolveError};
+
+fn finite(m: &Model) -> bool {
+    m.x.iter()
+        .chain(&m.v)
+        .all(|p| p.iter().all(|c| c.is_finite()))
+        && m.hex.iter().all(|h| h.stress.iter().all(|c| c.is_finite()))
+}
+
+/// A block with a fixed base hit by the rest of itself moving at `speed` (m/s) downward.
+fn impact(mesh: &icemill::mesh::ice::IceMesh, names: &[&str], speed: f64) -> Model {
+    let mut m = model(mesh, names);
+    let base = nodes_at(&m, 2, 0.0);
+    m.fix_nodes(&base);
+    let moving: Vec<u32> = (0..m.node_count() as u32)
+        .filter(|n| !base.contains(n))
+        .collect();
+    m.set_velocity(&moving, [0.0, 0.0, -speed]);
+    m
+}
+
+fn run(m: &mut Model, steps: usize) -> icemill::solve::Ledger {
+    let mut worst: f64 = 0.0;
+    let mut l = m.step_with_ledger().unwrap();
+    for _ in 0..steps {
+        l = m.step_with_ledger().unwrap();
+        worst = worst.max(l.balance_error().abs());
+    }
+    assert!(finite(m), "non-finite state");
+    assert!(
+        worst < 0.05,
+        "energy balance error reached {:.2}%",
+        100.0 * worst
+    );
+    l
+}
+
+#[test]
+fn block_hit_at_20_mps_crushes_fractures_and_erodes_with_a_closed_ledger() {
+    let mesh = block([5, 5, 5], 0.005, true);
+    let mut m = impact(&mesh, &["crushing", "erosion", "fracture"], 20.0);
+    let l = run(&mut m, 4000);
+    assert!(l.plastic > 0.0 && l.fracture > 0.0, "{l:?}");
+    assert!(m.counters.eroded_hexes > 0, "heavy impact must erode");
+    assert!(m.counters.deleted_cohesive > 0);
+    // Bulk viscosity and plasticity take most of the impact energy; nothing is created.
+    assert!(l.kinetic < l.initial);
+}
+
+#[test]
+fn strongly_distorted_mesh_stays_stable() {
+    let h = 0.005;
+    for fracture in [false, true] {
+        let mut mesh = block([5, 5, 5], h, fracture);
+        // Move every node that is not on the base by up to +-25% of h (per hex corner in
+        // the fractured mesh: the corner copies stay coincident as they are moved alike).
+        for x in mesh.nodes.iter_mut() {
+            if x[2] > 1e-9 {
+                let key = ((x[0] / h).round() as usize * 31
+                    + (x[1] / h).round() as usize * 17
+                    + (x[2] / h).round() as usize * 7)
+                    % 97;
+                let r = |k: usize| ((key * (k + 3) * 7919) % 1000) as f64 / 1000.0 - 0.5;
+                for k in 0..3 {
+                    x[k] += 0.5 * h * r(k);
+                }
+            }
+        }
+        let names: &[&str] = if fracture {
+            &["crushing", "erosion", "fracture"]
+        } else {
+            &["crushing", "erosion"]
+        };
+        let mut m = impact(&mesh, names, 5.0);
+        run(&mut m, 3000);
+    }
+}
+
+#[test]
+fn non_finite_state_names_the_element_step_and_time() {
+    let mesh = block([3, 3, 3], 0.01, false);
+    let mut m = model(&mesh, &["crushing"]);
+    for _ in 0..5 {
+        m.step().unwrap();
+    }
+    m.x[13] = [f64::NAN, 0.0, 0.0];
+    match m.step() {
+        Err(SolveError::NonFinite {
+            what, step, time, ..
+        }) => {
+            assert_eq!(what, "hex");
+            assert_eq!(step, 5);
+            assert!(time > 0.0);
+            let msg = m.step().err().map(|e| e.to_string()).unwrap_or_default();
+            let _ = msg;
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn inverted_hex_without_erosion_stops_with_its_id() {
+    let mesh = block([2, 2, 2], 0.01, false);
+    let mut m = model(&mesh, &[]);
+    // Push one corner through the opposite face of hex 0.
+    m.x[0] = [0.02, 0.02, 0.02];
+    let e = m.step().unwrap_err();
+    match &e {
+        SolveError::Inverted { element, step, .. } => {
+            assert_eq!(*element, 0);
+            assert_eq!(*step, 0);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(e.to_string().contains("hex 0 inverted") && e.to_string().contains("erosion"));
+    // With erosion the same element is deleted and the run goes on.
+    let mut m = model(&mesh, &["erosion"]);
+    m.x[0] = [0.02, 0.02, 0.02];
+    m.step().unwrap();
+    assert!(!m.hex[0].alive);
+    assert_eq!(m.counters.eroded_hexes, 1);
+}
+
+#[test]
+fn results_are_bitwise_identical_with_one_and_two_threads() {
+    let mesh = block([6, 4, 5], 0.005, true);
+    let go = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut m = impact(&mesh, &["crushing", "erosion", "fracture"], 20.0);
+                let mut ledgers = Vec::new();
+                for _ in 0..600 {
+                    ledgers.push(m.step_with_ledger().unwrap());
+                }
+                (m, ledgers)
+            })
+    };
+    let (a, la) = go(1);
+    let (b, lb) = go(2);
+    assert_eq!(la, lb, "ledgers differ");
+    assert!(a.x == b.x && a.v == b.v, "nodal state differs");
+    assert!(a.hex == b.hex, "element state differs");
+    assert_eq!(
+        a.cohesive.as_ref().unwrap().state,
+        b.cohesive.as_ref().unwrap().state
+    );
+    assert!(
+        a.counters.eroded_hexes > 0,
+        "the case must exercise erosion"
+    );
+}
+
+#[test]
+fn effects_not_named_allocate_and_run_nothing() {
+    // Without fracture: the plain mesh, no cohesive state, the cohesive kernel never runs.
+    let plain = block([4, 4, 4], 0.005, false);
+    assert!(plain.cohesive.is_none());
+    assert_eq!(plain.node_count(), 5 * 5 * 5);
+    let mut m = impact(&plain, &["crushing"], 20.0);
+    for _ in 0..50 {
+        m.step().unwrap();
+    }
+    assert!(m.cohesive.is_none());
+    assert_eq!(m.counters.cohesive_calls, 0);
+    assert_eq!(m.counters.bulk_calls, 50);
+    // Naming fracture on a plain mesh is a wiring error the model refuses to hide: the
+    // mesher is the one that inserts cohesive elements.
+    // Without crushing: an elastic bulk law, no plastic work however hard the impact.
+    let mut e = impact(&plain, &[], 20.0);
+    for _ in 0..200 {
+        e.step().unwrap();
+    }
+    assert!(e.material.crush.is_none());
+    assert_eq!(e.counters.plastic_calls, 0);
+    assert_eq!(e.ledger().plastic, 0.0);
+    assert!(e.hex.iter().all(|h| h.eps_p == 0.0));
+    // With both: the kernels run every step.
+    let frac = block([4, 4, 4], 0.005, true);
+    let mut f = impact(&frac, &["crushing", "fracture"], 20.0);
+    for _ in 0..50 {
+        f.step().unwrap();
+    }
+    assert_eq!(f.counters.cohesive_calls, 50);
+    assert_eq!(f.counters.plastic_calls, 50);
+    assert!(f.ledger().plastic > 0.0);
+}
+
+/// A bar pulled apart across its cohesive layers breaks when the stress reaches T0, and
+/// the fracture energy booked is the cross-section area times G_IC. The bar is one hex
+/// across, so its lateral motion is held (a one-point hex column has no bending
+/// stiffness and would open the crack as a hinge).
+#[test]
+fn bar_pulled_apart_breaks_at_t0_and_books_area_times_g_ic() {
+    let h = 0.003;
+    let n = 10;
+    let mesh = block([1, 1, n], h, true);
+    let mut m = model(&mesh, &["fracture"]);
+    let base = nodes_at(&m, 2, 0.0);
+    let top = nodes_at(&m, 2, n as f64 * h);
+    m.fix_nodes(&base);
+    let rest: Vec<u32> = (0..m.node_count() as u32)
+        .filter(|k| !base.contains(k) && !top.contains(k))
+        .collect();
+    m.prescribe_velocity(&rest, [0.0; 3], [true, true, false]);
+    let first_top = m.prescribed.len();
+    m.prescribe_velocity(&top, [0.0; 3], [true; 3]);
+    let area = h * h;
+    let (v_max, ramp) = (0.05, 2e-4);
+    let mut peak: f64 = 0.0;
+    let mut l = m.step_with_ledger().unwrap();
+    while m.time < 5e-3 {
+        let v = v_max * (m.time / ramp).min(1.0);
+        for p in m.prescribed[first_top..].iter_mut() {
+            p.1 = [0.0, 0.0, v];
+        }
+        l = m.step_with_ledger().unwrap();
+        // Reaction at the base: minus the internal force on the fixed nodes.
+        let r: f64 = base.iter().map(|&k| -m.f[k as usize][2]).sum();
+        peak = peak.max(-r / area);
+        if m.cohesive.as_ref().unwrap().state.iter().any(|s| !s.alive) {
+            break;
+        }
+    }
+    let broken = m
+        .cohesive
+        .as_ref()
+        .unwrap()
+        .state
+        .iter()
+        .filter(|s| !s.alive)
+        .count();
+    assert_eq!(broken, 1, "one layer separates");
+    assert!(
+        (peak - 500e3).abs() < 0.05 * 500e3,
+        "peak stress {peak:.0} Pa vs T0 500 kPa"
+    );
+    let g = l.fracture / area;
+    assert!(
+        (g - 30.0).abs() < 0.05 * 30.0,
+        "fracture energy {g:.2} J/m2 vs G_IC 30"
+    );
+}
