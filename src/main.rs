@@ -54,6 +54,31 @@ enum Command {
         #[arg(short, long)]
         quiet: bool,
     },
+    /// Run the explicit dynamics of a scene into a run directory (energy.csv, run.log,
+    /// checkpoints, run.json).
+    Solve {
+        /// The scene file (YAML); not needed with --resume.
+        #[arg(required_unless_present = "resume")]
+        scene: Option<PathBuf>,
+        /// Override a scene field (repeatable), as for `mesh`.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+        /// Run directory (default: out/<scene name>/run).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Continue the run in DIR from its last checkpoint (bitwise as if never stopped).
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "output", "set"])]
+        resume: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar and no log lines on the terminal.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Test hook: exit abruptly at this step, as if killed.
+        #[arg(long, hide = true)]
+        abort_at_step: Option<u64>,
+    },
     /// Measure speed and memory (figures for the notes, not tests).
     Bench {
         #[command(subcommand)]
@@ -71,6 +96,19 @@ enum BenchCommand {
         /// Repetitions; the median is reported.
         #[arg(long, default_value_t = 5)]
         repeat: usize,
+    },
+    /// Grind time of the solver on the baseline block: ns per hex per step, by stage,
+    /// with and without fracture.
+    Solve {
+        /// Mesh size: S1..S4, d/N or mm.
+        #[arg(long, default_value = "S2")]
+        size: String,
+        /// Steps to time (after 20 warm-up steps).
+        #[arg(long, default_value_t = 200)]
+        steps: u64,
+        /// Thread counts to compare.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
     },
 }
 
@@ -138,8 +176,55 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Solve {
+            scene,
+            set,
+            output,
+            resume,
+            threads,
+            quiet,
+            abort_at_step,
+        } => {
+            if let Some(n) = threads {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global()
+                    .context("setting the thread count")?;
+            }
+            let quiet = quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let opts = icemill::solve::run::RunOptions {
+                quiet,
+                abort_at_step,
+            };
+            let (s, dir, resuming) = match resume {
+                Some(dir) => (Scene::load(&dir.join("scene.yaml"), &[])?, dir, true),
+                None => {
+                    let path = scene.expect("clap requires a scene");
+                    let s = Scene::load(&path, &set)?;
+                    let dir = output.unwrap_or_else(|| Path::new("out").join(&s.name).join("run"));
+                    (s, dir, false)
+                }
+            };
+            let summary = icemill::solve::run::run(&s, &dir, &opts, resuming)?;
+            println!(
+                "{}: {} steps to t = {:.6} s in {:.2} s, {:.0} ns per hex-step, energy balance {:.3}%; results in {}",
+                summary.scene,
+                summary.steps,
+                summary.end_time_s,
+                summary.wall_s,
+                summary.grind_ns_per_hex,
+                100.0 * summary.final_ledger.balance_error(),
+                dir.display()
+            );
+            Ok(())
+        }
         Command::Bench { what } => match what {
             BenchCommand::Mesh { size, repeat } => bench_mesh(&size, repeat),
+            BenchCommand::Solve {
+                size,
+                steps,
+                threads,
+            } => bench_solve(&size, steps, &threads),
         },
     }
 }
@@ -272,4 +357,61 @@ fn peak_rss_mb() -> Option<f64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
+}
+
+fn bench_solve(size: &str, steps: u64, threads: &[usize]) -> Result<()> {
+    let text = include_str!("../assets/scenes/baseline.yaml");
+    println!(
+        "bench solve {size}: {steps} steps after 20 warm-up; ns per hex per step (bulk, cohesive per cohesive element, nodes per node)"
+    );
+    for fracture in [true, false] {
+        let effects = if fracture {
+            "[crushing, erosion, fracture]"
+        } else {
+            "[crushing, erosion]"
+        };
+        let s = Scene::from_str(
+            text,
+            Path::new("assets/scenes/baseline.yaml"),
+            &[format!("mesh.size={size}"), format!("effects={effects}")],
+        )?;
+        let set = mesh::build(&s)?;
+        for &n in threads {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build()?;
+            let (wall, m) = pool.install(|| -> Result<_> {
+                let mut m = icemill::solve::run::build_model(&s, &set);
+                // Load the block: a downward velocity on its upper half so every kernel works.
+                let zmid = 0.5 * (set.ice.block.min[2] + set.ice.block.max[2]);
+                let upper: Vec<u32> = (0..m.node_count() as u32)
+                    .filter(|&k| m.x0[k as usize][2] > zmid)
+                    .collect();
+                m.set_velocity(&upper, [0.0, 0.0, -1.0]);
+                for _ in 0..20 {
+                    m.step()?;
+                }
+                m.counters = Default::default();
+                let t = Instant::now();
+                for _ in 0..steps {
+                    m.step()?;
+                }
+                Ok((t.elapsed().as_secs_f64(), m))
+            })?;
+            let c = &m.counters;
+            let per = |d: std::time::Duration, count: usize| {
+                d.as_secs_f64() * 1e9 / (steps as f64 * count.max(1) as f64)
+            };
+            let nc = m.cohesive.as_ref().map_or(0, |c| c.state.len());
+            println!(
+                "  {:<22} threads {n}: step {:>7.1} ns/hex  (bulk {:>6.1} ns/hex, cohesive {:>6.1} ns/elem, nodes {:>5.1} ns/node)  {:.2} ms/step",
+                effects,
+                wall * 1e9 / (steps as f64 * m.hex_count() as f64),
+                per(c.bulk, m.hex_count()),
+                per(c.cohesive, nc),
+                per(c.nodes, m.node_count()),
+                wall * 1e3 / steps as f64
+            );
+        }
+    }
+    println!("peak RSS {:.0} MB", peak_rss_mb().unwrap_or(f64::NAN));
+    Ok(())
 }

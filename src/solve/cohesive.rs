@@ -47,6 +47,8 @@ pub struct CohesiveLaw {
     pub g1: Real,
     pub g2: Real,
     pub exponent: Real,
+    /// Below this mixed-mode opening no mode mix can damage (min of the onsets), squared.
+    pub onset_min2: Real,
 }
 
 impl CohesiveLaw {
@@ -62,6 +64,9 @@ impl CohesiveLaw {
             g1: m.mode1_energy,
             g2: m.mode2_energy,
             exponent: m.mixed_mode_exponent,
+            onset_min2: (m.tensile_strength / k_n)
+                .min(m.shear_strength / k_t)
+                .powi(2),
         }
     }
 
@@ -69,7 +74,8 @@ impl CohesiveLaw {
     #[inline]
     pub fn damage(&self, d_i: Real, d_ii: Real) -> Real {
         let dm2 = d_i * d_i + d_ii * d_ii;
-        if dm2 == 0.0 {
+        // The quadratic onset delta_0 lies between the pure-mode onsets.
+        if dm2 <= self.onset_min2 {
             return 0.0;
         }
         let dm = dm2.sqrt();
@@ -78,8 +84,13 @@ impl CohesiveLaw {
             let (n1, t1) = (self.delta_n1, self.delta_t1);
             let d0 = n1 * t1 * ((1.0 + b2) / (t1 * t1 + b2 * n1 * n1)).sqrt();
             let a = self.exponent;
-            let s = (self.k_n / self.g1).powf(a) + (self.k_t * b2 / self.g2).powf(a);
-            (d0, 2.0 * (1.0 + b2) / d0 * s.powf(-1.0 / a))
+            let (u, w) = (self.k_n / self.g1, self.k_t * b2 / self.g2);
+            let inv = if a == 1.0 {
+                1.0 / (u + w)
+            } else {
+                (u.powf(a) + w.powf(a)).powf(-1.0 / a)
+            };
+            (d0, 2.0 * (1.0 + b2) / d0 * inv)
         } else {
             (self.delta_t1, self.delta_t_f)
         };
@@ -106,7 +117,7 @@ pub struct CohesiveOut {
 
 /// Update one cohesive element: gaps in the current mid-plane frame, damage, tractions
 /// and forces. `area` is the reference face area (a quarter per pair).
-#[inline]
+#[inline(always)]
 pub fn update(
     xa: &[Vec3; 4],
     xb: &[Vec3; 4],

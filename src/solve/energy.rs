@@ -87,24 +87,27 @@ impl Ledger {
         )
     }
 
-    /// Warnings an analyst must see (SPEC §7, issue thresholds).
-    pub fn warnings(&self) -> Vec<String> {
+    /// Warnings an analyst must see (SPEC §7): (kind, text).
+    pub fn warnings(&self) -> Vec<(&'static str, String)> {
         let mut w = Vec::new();
         let internal = self.internal();
         if internal > 0.0 && self.hourglass > 0.1 * internal {
-            w.push(format!(
+            w.push(("hourglass", format!(
                 "t = {:.6} s: hourglass energy {:.3e} J is {:.0}% of the internal energy {:.3e} J (over 10%)",
                 self.time,
                 self.hourglass,
                 100.0 * self.hourglass / internal,
                 internal
-            ));
+            )));
         }
         if self.balance_error().abs() > 0.05 {
-            w.push(format!(
-                "t = {:.6} s: energy balance error {:.1}% (over 5%)",
-                self.time,
-                100.0 * self.balance_error()
+            w.push((
+                "balance",
+                format!(
+                    "t = {:.6} s: energy balance error {:.1}% (over 5%)",
+                    self.time,
+                    100.0 * self.balance_error()
+                ),
             ));
         }
         w

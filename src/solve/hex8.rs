@@ -123,6 +123,113 @@ pub fn characteristic_length(x: &[Vec3; 8], volume: Real) -> Real {
     volume / a2max.sqrt()
 }
 
+/// Nodal coordinates (or velocities, forces) of one hex, coordinate-major:
+/// `c[k][I]` is component k of node I. The kernel works in this layout so that every
+/// sum over the 8 nodes is a short vector loop.
+pub type Coords = [[Real; 8]; 3];
+
+/// Gather node-major vectors into [`Coords`].
+#[inline(always)]
+pub fn to_coords(p: &[Vec3; 8]) -> Coords {
+    let mut c = [[0.0; 8]; 3];
+    for i in 0..8 {
+        for k in 0..3 {
+            c[k][i] = p[i][k];
+        }
+    }
+    c
+}
+
+/// One component of dV/dx_I from the two other coordinate rows `p`, `q` and the node's
+/// neighbourhood `n` (the bilinear-face formula of [`volume_derivative`]).
+#[inline(always)]
+fn voluder(p: &[Real; 8], q: &[Real; 8], n: &[usize; 6]) -> Real {
+    let [n0, n1, n2, n3, n4, n5] = *n;
+    (p[n1] + p[n2]) * (q[n0] + q[n1]) - (p[n0] + p[n1]) * (q[n1] + q[n2])
+        + (p[n0] + p[n4]) * (q[n3] + q[n4])
+        - (p[n3] + p[n4]) * (q[n0] + q[n4])
+        - (p[n2] + p[n5]) * (q[n3] + q[n5])
+        + (p[n3] + p[n5]) * (q[n2] + q[n5])
+}
+
+/// [`b_vectors`] in coordinate-major form, `b[k][I]` = dV/dx_kI.
+#[inline(always)]
+pub fn b_coords(c: &Coords) -> Coords {
+    let [x, y, z] = c;
+    let mut b = [[0.0; 8]; 3];
+    const TWELFTH: Real = 1.0 / 12.0;
+    for (i, nb) in NEIGHBOURHOOD.iter().enumerate() {
+        b[0][i] = voluder(y, z, nb) * TWELFTH;
+        b[1][i] = voluder(z, x, nb) * TWELFTH;
+        b[2][i] = voluder(x, y, nb) * TWELFTH;
+    }
+    b
+}
+
+/// Volume from coordinate-major positions and B.
+#[inline(always)]
+pub fn volume_coords(c: &Coords, b: &Coords) -> Real {
+    let mut v = 0.0;
+    for k in 0..3 {
+        for i in 0..8 {
+            v += c[k][i] * b[k][i];
+        }
+    }
+    v / 3.0
+}
+
+/// Velocity gradient from coordinate-major velocities.
+#[inline(always)]
+pub fn velocity_gradient_coords(v: &Coords, b: &Coords, volume: Real) -> [[Real; 3]; 3] {
+    let inv = 1.0 / volume;
+    let mut l = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let mut s = 0.0;
+            for n in 0..8 {
+                s += v[i][n] * b[j][n];
+            }
+            l[i][j] = s * inv;
+        }
+    }
+    l
+}
+
+/// Internal forces of a stress, coordinate-major: $f_{kI} = -\sigma_{kj} b_{jI}$.
+#[inline(always)]
+pub fn stress_forces_coords(s: &Voigt, b: &Coords) -> Coords {
+    let rows = [[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]];
+    let mut f = [[0.0; 8]; 3];
+    for k in 0..3 {
+        for i in 0..8 {
+            f[k][i] = -(rows[k][0] * b[0][i] + rows[k][1] * b[1][i] + rows[k][2] * b[2][i]);
+        }
+    }
+    f
+}
+
+/// [`characteristic_length`] from coordinate-major positions.
+#[inline(always)]
+pub fn characteristic_length_coords(c: &Coords, volume: Real) -> Real {
+    use crate::mesh::ice::HEX_FACES;
+    let mut a2max: Real = 0.0;
+    for f in &HEX_FACES {
+        let d1 = [
+            c[0][f[2]] - c[0][f[0]],
+            c[1][f[2]] - c[1][f[0]],
+            c[2][f[2]] - c[2][f[0]],
+        ];
+        let d2 = [
+            c[0][f[3]] - c[0][f[1]],
+            c[1][f[3]] - c[1][f[1]],
+            c[2][f[3]] - c[2][f[1]],
+        ];
+        let cr = crate::math::cross(d1, d2);
+        a2max = a2max.max(0.25 * crate::math::dot(cr, cr));
+    }
+    volume / a2max.sqrt()
+}
+
 /// Trilinear volume by 2x2x2 Gauss quadrature (exact); used to check [`b_vectors`].
 pub fn gauss_volume(x: &[Vec3; 8]) -> Real {
     use crate::mesh::ice::HEX_CORNERS;
@@ -203,6 +310,33 @@ pub(crate) mod tests {
             }
         }
         assert!((volume_from_b(&x, &b) - gauss_volume(&x)).abs() < 1e-13);
+    }
+
+    #[test]
+    fn coordinate_major_kernels_agree_with_node_major() {
+        let x = distorted();
+        let b = b_vectors(&x);
+        let c = to_coords(&x);
+        let bc = b_coords(&c);
+        for i in 0..8 {
+            for k in 0..3 {
+                assert!((b[i][k] - bc[k][i]).abs() < 1e-15);
+            }
+        }
+        let v1 = volume_from_b(&x, &b);
+        assert!((volume_coords(&c, &bc) - v1).abs() < 1e-15);
+        assert!(
+            (characteristic_length_coords(&c, v1) - characteristic_length(&x, v1)).abs() < 1e-15
+        );
+        let s = [1.0, 2.0, 3.0, 0.5, -0.4, 0.3];
+        let mut f = [[0.0; 3]; 8];
+        stress_forces(&s, &b, &mut f);
+        let fc = stress_forces_coords(&s, &bc);
+        for i in 0..8 {
+            for k in 0..3 {
+                assert!((f[i][k] - fc[k][i]).abs() < 1e-14);
+            }
+        }
     }
 
     #[test]

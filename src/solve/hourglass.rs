@@ -16,6 +16,7 @@
 //! the second half booked at the next step (see `model`).
 
 use crate::math::{Real, Vec3};
+use crate::solve::hex8::Coords;
 
 /// Hourglass base vectors (VTK / LS-DYNA node order).
 const GAMMA: [[Real; 8]; 4] = [
@@ -67,6 +68,46 @@ pub fn add_forces(
     rates
 }
 
+/// [`add_forces`] in coordinate-major form (the solver's kernel).
+#[inline(always)]
+pub fn add_forces_coords(
+    x: &Coords,
+    v: &Coords,
+    b: &Coords,
+    volume: Real,
+    a_h: Real,
+    f: &mut Coords,
+) -> [Vec3; 4] {
+    let inv_v = 1.0 / volume;
+    let mut rates = [[0.0; 3]; 4];
+    for (g, q) in GAMMA.iter().zip(rates.iter_mut()) {
+        let mut h = [0.0; 3];
+        for k in 0..3 {
+            for j in 0..8 {
+                h[k] += g[j] * x[k][j];
+            }
+        }
+        let mut gamma = [0.0; 8];
+        for i in 0..8 {
+            gamma[i] = g[i] - inv_v * (h[0] * b[0][i] + h[1] * b[1][i] + h[2] * b[2][i]);
+        }
+        for k in 0..3 {
+            let mut s = 0.0;
+            for i in 0..8 {
+                s += gamma[i] * v[k][i];
+            }
+            q[k] = s;
+        }
+        for k in 0..3 {
+            let c = a_h * q[k];
+            for i in 0..8 {
+                f[k][i] -= c * gamma[i];
+            }
+        }
+    }
+    rates
+}
+
 /// $\sum_\alpha \mathbf a_\alpha\cdot\mathbf b_\alpha$.
 #[inline]
 pub fn rates_dot(a: &[Vec3; 4], b: &[Vec3; 4]) -> Real {
@@ -102,6 +143,42 @@ mod tests {
         assert!(p.abs() < 1e-24, "{p}");
         for fi in f {
             assert!(fi.iter().all(|c| c.abs() < 1e-12));
+        }
+    }
+
+    #[test]
+    fn coordinate_major_form_agrees() {
+        use crate::solve::hex8::{b_coords, to_coords};
+        let x = distorted();
+        let b = b_vectors(&x);
+        let vol = volume_from_b(&x, &b);
+        let v: [Vec3; 8] = std::array::from_fn(|i| {
+            [
+                0.1 * i as Real,
+                (i * i) as Real * 0.01,
+                -0.3 * (i % 3) as Real,
+            ]
+        });
+        let mut f = [[0.0; 3]; 8];
+        let q = add_forces(&x, &v, &b, vol, 0.7, &mut f);
+        let mut fc = [[0.0; 8]; 3];
+        let qc = add_forces_coords(
+            &to_coords(&x),
+            &to_coords(&v),
+            &b_coords(&to_coords(&x)),
+            vol,
+            0.7,
+            &mut fc,
+        );
+        for a in 0..4 {
+            for k in 0..3 {
+                assert!((q[a][k] - qc[a][k]).abs() < 1e-13);
+            }
+        }
+        for i in 0..8 {
+            for k in 0..3 {
+                assert!((f[i][k] - fc[k][i]).abs() < 1e-13);
+            }
         }
     }
 

@@ -5,12 +5,14 @@
 //! [`cohesive`] (traction–separation), [`energy`] (the ledger), and [`model`] (the state and
 //! the central-difference step, with erosion and the stable time step).
 
+pub mod checkpoint;
 pub mod cohesive;
 pub mod crushing;
 pub mod energy;
 pub mod hex8;
 pub mod hourglass;
 pub mod model;
+pub mod run;
 
 pub use energy::Ledger;
 pub use model::{Model, SolveError, SolverOptions};

@@ -150,6 +150,11 @@ pub struct HexConst {
     pub omega2_cohesive: Real,
     /// Initial stable step of the hex alone.
     pub dt0: Real,
+    /// Initial volume and its cube root (for the hourglass coefficient).
+    pub volume0: Real,
+    pub cbrt_volume0: Real,
+    /// Wave speed with mass scaling, $c\sqrt{\rho_0/\rho_s}$.
+    pub wave_speed: Real,
 }
 
 pub const FLAG_NONE: u8 = 0;
@@ -303,6 +308,9 @@ impl Model {
                 density: material.density,
                 omega2_cohesive: 0.0,
                 dt0: 0.0,
+                volume0: vol,
+                cbrt_volume0: vol.cbrt(),
+                wave_speed: c,
             };
         }
         let cohesive = mesh
@@ -375,6 +383,7 @@ impl Model {
                     hex_const[e].corner_mass *= s;
                     hex_const[e].density *= s;
                     hex_const[e].omega2_cohesive /= s;
+                    hex_const[e].wave_speed /= s.sqrt();
                     hex[e].omega2 /= s;
                 }
             }
@@ -604,12 +613,7 @@ impl Model {
         let erosion = self.effects.erosion;
         let x = &self.x;
         let v = &self.v;
-        let kernel = |e: usize,
-                      conn: &[u32; 8],
-                      h: &mut HexState,
-                      c: &HexConst,
-                      out: &mut [Vec3; 8]|
-         -> u8 {
+        let kernel = |conn: &[u32; 8], h: &mut HexState, c: &HexConst, out: &mut [Vec3; 8]| -> u8 {
             if !h.alive {
                 *out = [[0.0; 3]; 8];
                 return FLAG_NONE;
@@ -618,16 +622,26 @@ impl Model {
             let ve = conn.map(|n| v[n as usize]);
             hex_kernel(&xe, &ve, h, c, &mat, qh, bv, dt, erosion, out)
         };
+        // With fracture the hex's nodes are contiguous: no gather.
+        let kernel_disjoint =
+            |e: usize, h: &mut HexState, c: &HexConst, out: &mut [Vec3; 8]| -> u8 {
+                if !h.alive {
+                    *out = [[0.0; 3]; 8];
+                    return FLAG_NONE;
+                }
+                let xe: &[Vec3; 8] = x[8 * e..8 * e + 8].try_into().expect("8 nodes");
+                let ve: &[Vec3; 8] = v[8 * e..8 * e + 8].try_into().expect("8 nodes");
+                hex_kernel(xe, ve, h, c, &mat, qh, bv, dt, erosion, out)
+            };
         let flags: usize = if self.disjoint {
             self.f
                 .par_chunks_exact_mut(8)
                 .zip(self.hex.par_iter_mut())
                 .zip(self.hex_const.par_iter())
-                .zip(self.conn.par_iter())
                 .enumerate()
-                .map(|(e, (((f, h), c), conn))| {
+                .map(|(e, ((f, h), c))| {
                     let out: &mut [Vec3; 8] = f.try_into().expect("8 corners");
-                    (kernel(e, conn, h, c, out) != FLAG_NONE) as usize
+                    (kernel_disjoint(e, h, c, out) != FLAG_NONE) as usize
                 })
                 .sum()
         } else {
@@ -637,8 +651,7 @@ impl Model {
                 .zip(self.hex.par_iter_mut())
                 .zip(self.hex_const.par_iter())
                 .zip(self.conn.par_iter())
-                .enumerate()
-                .map(|(e, (((f, h), c), conn))| (kernel(e, conn, h, c, f) != FLAG_NONE) as usize)
+                .map(|(((f, h), c), conn)| (kernel(conn, h, c, f) != FLAG_NONE) as usize)
                 .sum();
             let cf = &self.corner_f;
             let start = &self.node_corner_start;
@@ -977,8 +990,10 @@ fn hex_kernel(
     out: &mut [Vec3; 8],
 ) -> u8 {
     let dt = times.half;
-    let b = hex8::b_vectors(xe);
-    let vol = hex8::volume_from_b(xe, &b);
+    let xc = hex8::to_coords(xe);
+    let vc = hex8::to_coords(ve);
+    let b = hex8::b_coords(&xc);
+    let vol = hex8::volume_coords(&xc, &b);
     if !(vol > 0.0) {
         h.volume = vol;
         h.flag = if vol.is_finite() {
@@ -990,15 +1005,15 @@ fn hex_kernel(
         return h.flag;
     }
     h.volume = vol;
-    let l = hex8::velocity_gradient(ve, &b, vol);
+    let l = hex8::velocity_gradient_coords(&vc, &b, vol);
     let dwp = crushing::update_stress(&mut h.stress, &mut h.eps_p, &l, dt, mat);
     h.plastic += dwp * vol;
     // Bulk viscosity in compression: q = rho l (Q1 l e_v^2 - Q2 c e_v).
     let ev = l[0][0] + l[1][1] + l[2][2];
-    let len = hex8::characteristic_length(xe, vol);
+    let len = hex8::characteristic_length_coords(&xc, vol);
     // Current density and wave speed (mass scaling lowers c by sqrt(rho0 / rho_scaled)).
     let rho = 8.0 * c.corner_mass / vol;
-    let cw = mat.wave_speed * (mat.density / c.density).sqrt();
+    let cw = c.wave_speed;
     let q = if ev < 0.0 {
         rho * len * (bv_q1 * len * ev * ev - bv_q2 * cw * ev)
     } else {
@@ -1013,9 +1028,15 @@ fn hex_kernel(
     h.bv_ev = ev;
     let s = &h.stress;
     let sv = [s[0] - q, s[1] - q, s[2] - q, s[3], s[4], s[5]];
-    hex8::stress_forces(&sv, &b, out);
-    let a_h = 0.25 * qh * rho * cw * vol.powf(2.0 / 3.0);
-    let rates = hourglass::add_forces(xe, ve, &b, vol, a_h, out);
+    let mut fc = hex8::stress_forces_coords(&sv, &b);
+    // a_h = Q rho c V^(2/3) / 4 = Q c m V^(-1/3) / 4, with V^(-1/3) linearised about V0
+    // (ice's volume changes by well under 1%: J2 plasticity keeps it elastic).
+    let r = vol / c.volume0;
+    let a_h = 0.25 * qh * cw * (rho * vol) * (1.0 - (r - 1.0) / 3.0).max(0.5) / c.cbrt_volume0;
+    let rates = hourglass::add_forces_coords(&xc, &vc, &b, vol, a_h, &mut fc);
+    for i in 0..8 {
+        out[i] = [fc[0][i], fc[1][i], fc[2][i]];
+    }
     h.hourglass += 0.5
         * (h.hg_a
             * (full * hourglass::rates_dot(&h.hg_rates, &rates)

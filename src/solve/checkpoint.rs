@@ -1,0 +1,261 @@
+//! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
+//! killed run resumes and ends bitwise as an uninterrupted one.
+//!
+//! Format (little endian): the magic `ICEMILL-CKPT-1\n`, a fingerprint of the resolved
+//! scene and mesh (so a checkpoint is never applied to another model), then every field
+//! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly).
+//! Derived data (mesh, constants, boundary conditions) is rebuilt from the scene.
+
+use std::path::Path;
+
+use crate::io::{OutputError, write_atomic};
+use crate::solve::model::{CohState, HexState, Model};
+
+const MAGIC: &[u8] = b"ICEMILL-CKPT-1\n";
+
+/// Why a checkpoint could not be used. How to fix: resume with the run directory the
+/// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("{path}: cannot read the checkpoint: {source}")]
+    Read {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: not an icemill checkpoint, or truncated ({what})")]
+    Corrupt { path: String, what: &'static str },
+    #[error(
+        "{path}: the checkpoint belongs to another scene or mesh (fingerprint {found:016x}, this run {expected:016x})"
+    )]
+    Mismatch {
+        path: String,
+        found: u64,
+        expected: u64,
+    },
+}
+
+/// Extra run state that lives outside the model (output schedule).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Schedule {
+    pub next_output: u64,
+    pub next_field: u64,
+    pub next_checkpoint: u64,
+}
+
+/// FNV-1a over bytes: a stable fingerprint (not a security hash).
+pub fn fingerprint(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+struct Out(Vec<u8>);
+impl Out {
+    fn arr(&mut self, v: impl ExactSizeIterator<Item = f64>) {
+        self.0.extend_from_slice(&(v.len() as u64).to_le_bytes());
+        for x in v {
+            self.0.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+}
+
+fn hex_fields(h: &HexState) -> impl ExactSizeIterator<Item = f64> + '_ {
+    let mut v = Vec::with_capacity(30);
+    v.extend_from_slice(&h.stress);
+    v.extend_from_slice(&[
+        h.eps_p,
+        h.volume,
+        h.plastic,
+        h.hourglass,
+        h.viscous,
+        h.omega2,
+    ]);
+    for r in &h.hg_rates {
+        v.extend_from_slice(r);
+    }
+    v.extend_from_slice(&[
+        h.hg_a,
+        h.bv_qv,
+        h.bv_ev,
+        h.alive as u8 as f64,
+        h.flag as f64,
+    ]);
+    v.into_iter()
+}
+const HEX_FIELDS: usize = 6 + 6 + 12 + 5;
+
+fn coh_fields(c: &CohState) -> [f64; 7] {
+    [
+        c.damage[0],
+        c.damage[1],
+        c.damage[2],
+        c.damage[3],
+        c.dissipated,
+        c.stored,
+        c.alive as u8 as f64,
+    ]
+}
+
+/// Write the model's state and the schedule to `path` atomically.
+pub fn write(
+    path: &Path,
+    model: &Model,
+    schedule: &Schedule,
+    print: u64,
+) -> Result<(), OutputError> {
+    let mut o = Out(Vec::with_capacity(
+        64 * model.node_count() + 256 * model.hex_count(),
+    ));
+    o.0.extend_from_slice(MAGIC);
+    o.0.extend_from_slice(&print.to_le_bytes());
+    let flat = |v: &[[f64; 3]]| {
+        v.iter()
+            .flat_map(|p| p.iter().copied())
+            .collect::<Vec<f64>>()
+    };
+    o.arr(flat(&model.x).into_iter());
+    o.arr(flat(&model.v).into_iter());
+    o.arr(model.mass.iter().copied());
+    o.arr(
+        model
+            .hex
+            .iter()
+            .flat_map(hex_fields)
+            .collect::<Vec<_>>()
+            .into_iter(),
+    );
+    match &model.cohesive {
+        Some(c) => o.arr(
+            c.state
+                .iter()
+                .flat_map(coh_fields)
+                .collect::<Vec<_>>()
+                .into_iter(),
+        ),
+        None => o.arr(std::iter::empty::<f64>().collect::<Vec<_>>().into_iter()),
+    }
+    let scalars = [
+        model.time,
+        model.step as f64,
+        model.dt_prev,
+        model.dt_prev2,
+        model.dt,
+        model.dt_element as f64,
+        model.initial_energy,
+        model.external_work,
+        model.eroded_energy,
+        model.gravity_work_eroded,
+        model.counters.eroded_hexes as f64,
+        model.counters.deleted_cohesive as f64,
+        schedule.next_output as f64,
+        schedule.next_field as f64,
+        schedule.next_checkpoint as f64,
+    ];
+    o.arr(scalars.into_iter());
+    write_atomic(path, |w| w.write_all(&o.0))
+}
+
+/// Read a checkpoint into `model` (built from the same scene). Returns the schedule.
+pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, CheckpointError> {
+    let p = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Read {
+        path: p.clone(),
+        source,
+    })?;
+    let corrupt = |what| CheckpointError::Corrupt {
+        path: p.clone(),
+        what,
+    };
+    if !bytes.starts_with(MAGIC) {
+        return Err(corrupt("magic"));
+    }
+    let mut at = MAGIC.len();
+    let u64_at = |at: &mut usize| -> Option<u64> {
+        let b = bytes.get(*at..*at + 8)?;
+        *at += 8;
+        Some(u64::from_le_bytes(b.try_into().ok()?))
+    };
+    let found = u64_at(&mut at).ok_or_else(|| corrupt("fingerprint"))?;
+    if found != print {
+        return Err(CheckpointError::Mismatch {
+            path: p.clone(),
+            found,
+            expected: print,
+        });
+    }
+    let mut arr = |what: &'static str, n: usize| -> Result<Vec<f64>, CheckpointError> {
+        let len = u64_at(&mut at).ok_or_else(|| corrupt(what))? as usize;
+        if len != n {
+            return Err(corrupt(what));
+        }
+        let b = bytes.get(at..at + 8 * len).ok_or_else(|| corrupt(what))?;
+        at += 8 * len;
+        Ok(b.chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect())
+    };
+    let nn = model.node_count();
+    let ne = model.hex_count();
+    let x = arr("positions", 3 * nn)?;
+    let v = arr("velocities", 3 * nn)?;
+    let mass = arr("masses", nn)?;
+    let hex = arr("hexes", HEX_FIELDS * ne)?;
+    let nc = model.cohesive.as_ref().map_or(0, |c| c.state.len());
+    let coh = arr("cohesive", 7 * nc)?;
+    let s = arr("scalars", 15)?;
+    for i in 0..nn {
+        model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
+        model.v[i] = [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
+    }
+    model.mass.copy_from_slice(&mass);
+    for (e, h) in model.hex.iter_mut().enumerate() {
+        let f = &hex[HEX_FIELDS * e..HEX_FIELDS * (e + 1)];
+        h.stress.copy_from_slice(&f[0..6]);
+        [
+            h.eps_p,
+            h.volume,
+            h.plastic,
+            h.hourglass,
+            h.viscous,
+            h.omega2,
+        ] = f[6..12].try_into().unwrap();
+        for a in 0..4 {
+            h.hg_rates[a] = [f[12 + 3 * a], f[13 + 3 * a], f[14 + 3 * a]];
+        }
+        h.hg_a = f[24];
+        h.bv_qv = f[25];
+        h.bv_ev = f[26];
+        h.alive = f[27] != 0.0;
+        h.flag = f[28] as u8;
+    }
+    if let Some(c) = &mut model.cohesive {
+        for (q, st) in c.state.iter_mut().enumerate() {
+            let f = &coh[7 * q..7 * q + 7];
+            st.damage = [f[0], f[1], f[2], f[3]];
+            st.dissipated = f[4];
+            st.stored = f[5];
+            st.alive = f[6] != 0.0;
+        }
+    }
+    model.time = s[0];
+    model.step = s[1] as u64;
+    model.dt_prev = s[2];
+    model.dt_prev2 = s[3];
+    model.dt = s[4];
+    model.dt_element = s[5] as usize;
+    model.initial_energy = s[6];
+    model.external_work = s[7];
+    model.eroded_energy = s[8];
+    model.gravity_work_eroded = s[9];
+    model.counters.eroded_hexes = s[10] as u64;
+    model.counters.deleted_cohesive = s[11] as u64;
+    Ok(Schedule {
+        next_output: s[12] as u64,
+        next_field: s[13] as u64,
+        next_checkpoint: s[14] as u64,
+    })
+}

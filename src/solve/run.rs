@@ -1,0 +1,372 @@
+//! A run of a scene into a run directory: mesh, model, time loop, outputs, checkpoints.
+//!
+//! The run directory holds `scene.yaml` (the resolved scene: defaults and overrides
+//! filled in), `mesh.json`, `energy.csv` (one row per output interval, appended and
+//! flushed as the run goes), `run.log`, `checkpoint.bin` (at `time.checkpoint_interval_s`)
+//! and, at the end, `run.json` (steps, wall time, grind times, counters).
+//! `--resume DIR` rebuilds the model from `DIR/scene.yaml`, loads the checkpoint, cuts
+//! `energy.csv` back to the checkpoint's time and continues; the result is bitwise the
+//! same as an uninterrupted run.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::io::{self, OutputError};
+use crate::mesh::{self, MeshError, MeshSet};
+use crate::scene::{Scene, SceneError};
+use crate::solve::checkpoint::{self, CheckpointError, Schedule};
+use crate::solve::energy::Ledger;
+use crate::solve::model::{Model, SolveError, SolverOptions};
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// The run stopped on a numerical event; everything written so far is intact.
+    #[error("{source} (outputs up to t = {time:.6e} s are in {dir})")]
+    Solve {
+        #[source]
+        source: SolveError,
+        time: f64,
+        dir: String,
+    },
+    #[error("{dir}: cannot resume: {message}")]
+    Resume { dir: String, message: String },
+}
+
+/// How to run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub quiet: bool,
+    /// Test hook: exit the process abruptly (as a kill would) when this step is reached.
+    pub abort_at_step: Option<u64>,
+}
+
+/// What a finished run reports (also written as `run.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    pub scene: String,
+    pub effects: Vec<&'static str>,
+    pub hexes: usize,
+    pub cohesive_elements: usize,
+    pub nodes: usize,
+    pub steps: u64,
+    pub end_time_s: f64,
+    pub wall_s: f64,
+    /// Wall time per hex per step, whole step and by stage (ns).
+    pub grind_ns_per_hex: f64,
+    pub bulk_ns_per_hex: f64,
+    pub cohesive_ns_per_element: f64,
+    pub nodes_ns_per_node: f64,
+    pub eroded_hexes: u64,
+    pub deleted_cohesive: u64,
+    pub added_mass_kg: f64,
+    pub final_ledger: Ledger,
+    pub warnings: Vec<String>,
+    pub resumed_from_step: Option<u64>,
+}
+
+/// The model of a scene: the ice block with its lateral ends fixed.
+pub fn build_model(scene: &Scene, set: &MeshSet) -> Model {
+    let options = SolverOptions {
+        dt_safety: scene.time.dt_safety,
+        mass_scaling_dt: scene.time.mass_scaling_dt,
+        ..SolverOptions::default()
+    };
+    let mut m = Model::new(&set.ice, &scene.materials, scene.effects, options);
+    m.fix_nodes(&set.ice.fixed_nodes);
+    m
+}
+
+fn fingerprint(scene_yaml: &str, m: &Model) -> u64 {
+    let mut bytes = scene_yaml.as_bytes().to_vec();
+    bytes.extend_from_slice(&(m.node_count() as u64).to_le_bytes());
+    bytes.extend_from_slice(&(m.hex_count() as u64).to_le_bytes());
+    checkpoint::fingerprint(&bytes)
+}
+
+/// Run a scene into `dir` (fresh), or resume the run in `dir`.
+pub fn run(
+    scene: &Scene,
+    dir: &Path,
+    opts: &RunOptions,
+    resume: bool,
+) -> Result<RunSummary, RunError> {
+    io::create_dir(dir)?;
+    let scene_yaml = resolved_yaml(scene);
+    let set = mesh::build(scene)?;
+    let mut model = build_model(scene, &set);
+    let print = fingerprint(&scene_yaml, &model);
+    let energy_path = dir.join("energy.csv");
+    let ckpt_path = dir.join("checkpoint.bin");
+    let log_path = dir.join("run.log");
+    let mut schedule = Schedule {
+        next_output: 0,
+        next_field: 0,
+        next_checkpoint: 1,
+    };
+    let mut resumed_from = None;
+    if resume {
+        schedule = checkpoint::read(&ckpt_path, &mut model, print)?;
+        resumed_from = Some(model.step);
+        truncate_rows(&energy_path, model.time).map_err(|e| RunError::Resume {
+            dir: dir.display().to_string(),
+            message: format!("energy.csv: {e}"),
+        })?;
+    } else {
+        io::write_atomic(&dir.join("scene.yaml"), |w| {
+            w.write_all(scene_yaml.as_bytes())
+        })?;
+        let json = serde_json::to_vec_pretty(&set.summary(scene)).expect("summary serialises");
+        io::write_atomic(&dir.join("mesh.json"), |w| w.write_all(&json))?;
+        io::write_atomic(&energy_path, |w| writeln!(w, "{}", Ledger::CSV_HEADER))?;
+        io::write_atomic(&log_path, |_| Ok(()))?;
+    }
+    let open_append = |p: &Path| -> Result<File, RunError> {
+        OpenOptions::new().append(true).open(p).map_err(|source| {
+            RunError::Output(OutputError::Io {
+                path: p.to_path_buf(),
+                source,
+            })
+        })
+    };
+    let mut energy = open_append(&energy_path)?;
+    let mut log = open_append(&log_path)?;
+    let io_err = |p: &PathBuf| {
+        let p = p.clone();
+        move |source| RunError::Output(OutputError::Io { path: p, source })
+    };
+    let note = |log: &mut File, quiet: bool, text: &str| -> Result<(), RunError> {
+        if !quiet {
+            eprintln!("{text}");
+        }
+        writeln!(log, "{text}").map_err(io_err(&log_path))
+    };
+    if resume {
+        note(
+            &mut log,
+            opts.quiet,
+            &format!("resumed at step {} (t = {:.6e} s)", model.step, model.time),
+        )?;
+    } else {
+        note(
+            &mut log,
+            opts.quiet,
+            &format!(
+                "scene {}: {} hexes, {} cohesive, {} nodes; dt {:.3e} s (hex {}); effects [{}]",
+                scene.name,
+                model.hex_count(),
+                model.cohesive.as_ref().map_or(0, |c| c.state.len()),
+                model.node_count(),
+                model.dt,
+                model.dt_element,
+                scene.effects.names().join(", ")
+            ),
+        )?;
+        if model.added_mass > 0.0 {
+            note(
+                &mut log,
+                opts.quiet,
+                &format!("mass scaling adds {:.4e} kg", model.added_mass),
+            )?;
+        }
+        if scene.effects.propeller_contact
+            || scene.effects.ice_ice_contact
+            || scene.effects.friction
+        {
+            note(
+                &mut log,
+                opts.quiet,
+                "note: contact (propeller_contact, ice_ice_contact, friction) is not in this solver yet; the ice runs without the propeller",
+            )?;
+        }
+    }
+
+    let t = &scene.time;
+    let end = t.end;
+    let bar = progress(opts.quiet, end);
+    let wall = Instant::now();
+    let mut warned = std::collections::BTreeSet::new();
+    let mut warnings = Vec::new();
+    let mut last = None;
+    while model.time < end {
+        let out_due = model.time >= schedule.next_output as f64 * t.output_interval;
+        let res = if out_due {
+            model.step_with_ledger().map(Some)
+        } else {
+            model.step().map(|_| None)
+        };
+        match res {
+            Err(source) => {
+                let _ = note(&mut log, opts.quiet, &format!("error: {source}"));
+                bar.abandon();
+                return Err(RunError::Solve {
+                    source,
+                    time: model.time,
+                    dir: dir.display().to_string(),
+                });
+            }
+            Ok(Some(l)) => {
+                schedule.next_output = (l.time / t.output_interval).floor() as u64 + 1;
+                writeln!(energy, "{}", l.csv_row()).map_err(io_err(&energy_path))?;
+                energy.flush().map_err(io_err(&energy_path))?;
+                for (kind, w) in l.warnings() {
+                    if warned.insert(kind) {
+                        note(&mut log, opts.quiet, &format!("warning: {w}"))?;
+                        warnings.push(w);
+                    }
+                }
+                last = Some(l);
+            }
+            Ok(None) => {}
+        }
+        if model.time >= schedule.next_checkpoint as f64 * t.checkpoint_interval {
+            schedule.next_checkpoint = (model.time / t.checkpoint_interval).floor() as u64 + 1;
+            checkpoint::write(&ckpt_path, &model, &schedule, print)?;
+        }
+        if model.step % 256 == 0 {
+            bar.set_position((model.time / end * 1e6) as u64);
+            bar.set_message(format!("step {} dt {:.2e} s", model.step, model.dt));
+        }
+        if opts.abort_at_step == Some(model.step) {
+            std::process::exit(3);
+        }
+    }
+    bar.finish_and_clear();
+    let wall_s = wall.elapsed().as_secs_f64();
+    let final_ledger = match last {
+        Some(l) => l,
+        None => model.ledger(),
+    };
+    let c = &model.counters;
+    let steps = c.steps.max(1) as f64;
+    let ne = model.hex_count() as f64;
+    let nc = model.cohesive.as_ref().map_or(0, |c| c.state.len()) as f64;
+    let summary = RunSummary {
+        scene: scene.name.clone(),
+        effects: scene.effects.names(),
+        hexes: model.hex_count(),
+        cohesive_elements: nc as usize,
+        nodes: model.node_count(),
+        steps: model.step,
+        end_time_s: model.time,
+        wall_s,
+        grind_ns_per_hex: wall_s * 1e9 / (steps * ne),
+        bulk_ns_per_hex: c.bulk.as_secs_f64() * 1e9 / (steps * ne),
+        cohesive_ns_per_element: if nc > 0.0 {
+            c.cohesive.as_secs_f64() * 1e9 / (steps * nc)
+        } else {
+            0.0
+        },
+        nodes_ns_per_node: c.nodes.as_secs_f64() * 1e9 / (steps * model.node_count() as f64),
+        eroded_hexes: c.eroded_hexes,
+        deleted_cohesive: c.deleted_cohesive,
+        added_mass_kg: model.added_mass,
+        final_ledger,
+        warnings,
+        resumed_from_step: resumed_from,
+    };
+    note(
+        &mut log,
+        opts.quiet,
+        &format!(
+            "done: {} steps to t = {:.6e} s in {:.2} s ({:.0} ns per hex-step); energy balance {:.3}%",
+            summary.steps,
+            summary.end_time_s,
+            wall_s,
+            summary.grind_ns_per_hex,
+            100.0 * summary.final_ledger.balance_error()
+        ),
+    )?;
+    let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");
+    io::write_atomic(&dir.join("run.json"), |w| w.write_all(&json))?;
+    Ok(summary)
+}
+
+/// The resolved scene as YAML, with file paths made absolute so that the run directory
+/// stands on its own (`--resume` reads it back).
+pub fn resolved_yaml(scene: &Scene) -> String {
+    use crate::scene::PropellerSource;
+    let mut raw = scene.raw.clone();
+    let abs = |p: &Path| {
+        std::fs::canonicalize(p)
+            .unwrap_or_else(|_| p.to_path_buf())
+            .display()
+            .to_string()
+    };
+    match &scene.propeller.source {
+        PropellerSource::Stl { path, .. } => {
+            if let Some(s) = raw.propeller.stl.as_mut() {
+                s.path = abs(path);
+            }
+        }
+        PropellerSource::Generator(g) => {
+            if let (Some(t), Some(gen_raw)) = (&g.tables, raw.propeller.generator.as_mut()) {
+                gen_raw.tables = Some(abs(t));
+            }
+        }
+    }
+    if raw.name.is_none() {
+        raw.name = Some(scene.name.clone());
+    }
+    yaml_serde::to_string(&raw).expect("a scene serialises")
+}
+
+/// Keep the header and the rows with time < `t` (rows written after the checkpoint are
+/// recomputed on resume). Rewritten atomically.
+fn truncate_rows(path: &Path, t: f64) -> Result<(), String> {
+    let f = File::open(path).map_err(|e| e.to_string())?;
+    let mut keep = Vec::new();
+    for (i, line) in BufReader::new(f).lines().enumerate() {
+        let line = line.map_err(|e| e.to_string())?;
+        if i == 0 {
+            keep.push(line);
+            continue;
+        }
+        let time: f64 = line
+            .split(',')
+            .next()
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| format!("line {}: no time", i + 1))?;
+        if time < t {
+            keep.push(line);
+        }
+    }
+    io::write_atomic(path, |w| {
+        for l in &keep {
+            writeln!(w, "{l}")?;
+        }
+        Ok(())
+    })
+    .map_err(|e| e.to_string())
+}
+
+fn progress(quiet: bool, end: f64) -> indicatif::ProgressBar {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    let bar = ProgressBar::with_draw_target(
+        Some((end * 1e6) as u64),
+        if quiet {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        },
+    );
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} us simulated, {per_sec}, ETA {eta} {msg}",
+        )
+        .expect("template")
+        .progress_chars("=> "),
+    );
+    bar
+}
