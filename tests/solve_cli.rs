@@ -1,0 +1,83 @@
+//! `icemill solve` end to end: run directory, ledger output, kill and resume.
+
+use std::process::{Command, Output};
+
+fn icemill(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_icemill"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run icemill")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// A small, quick scene: the baseline block on a 10 mm mesh sagging under gravity.
+const SETS: [&str; 6] = [
+    "mesh.size=10",
+    "effects=[crushing, erosion, fracture, gravity]",
+    "time.end_s=3.0e-4",
+    "time.output_interval_s=1.0e-5",
+    "time.checkpoint_interval_s=5.0e-5",
+    "post.window_s=[0, 3.0e-4]",
+];
+
+fn solve(dir: &std::path::Path, extra: &[&str]) -> Output {
+    let mut args = vec!["solve", "assets/scenes/baseline.yaml", "-o", dir.to_str().unwrap(), "--quiet"];
+    for s in SETS {
+        args.push("--set");
+        args.push(s);
+    }
+    args.extend_from_slice(extra);
+    icemill(&args)
+}
+
+#[test]
+fn a_killed_run_resumes_to_the_same_bits() {
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = tmp.path().join("whole");
+    let o = solve(&whole, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in ["scene.yaml", "mesh.json", "energy.csv", "run.log", "checkpoint.bin", "run.json"] {
+        assert!(whole.join(f).exists(), "{f} missing");
+    }
+    let a = std::fs::read_to_string(whole.join("energy.csv")).unwrap();
+    let rows: Vec<&str> = a.lines().collect();
+    assert!(rows[0].starts_with("time_s,kinetic_J"));
+    assert_eq!(rows.len(), 1 + 30, "one row per output interval");
+    // Gravity did work and the ledger closed.
+    let last: Vec<f64> = rows.last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    assert!(last[11] > 0.0, "external (gravity) work");
+    assert!(last[13].abs() < 0.05, "balance error {}", last[13]);
+
+    // Kill it part-way (after a checkpoint and a few more rows), then resume.
+    let cut = tmp.path().join("cut");
+    let o = solve(&cut, &["--abort-at-step", "270"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    assert!(!cut.join("run.json").exists());
+    let partial = std::fs::read_to_string(cut.join("energy.csv")).unwrap();
+    assert!(partial.lines().count() < rows.len());
+    let o = icemill(&["solve", "--resume", cut.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let b = std::fs::read_to_string(cut.join("energy.csv")).unwrap();
+    assert_eq!(a, b, "resumed run differs from the uninterrupted one");
+    let ja: serde_json::Value = serde_json::from_slice(&std::fs::read(whole.join("run.json")).unwrap()).unwrap();
+    let jb: serde_json::Value = serde_json::from_slice(&std::fs::read(cut.join("run.json")).unwrap()).unwrap();
+    assert_eq!(ja["steps"], jb["steps"]);
+    assert_eq!(ja["final_ledger"], jb["final_ledger"]);
+    assert!(jb["resumed_from_step"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn resume_without_a_checkpoint_and_bad_scenes_exit_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = icemill(&["solve", "--resume", tmp.path().to_str().unwrap(), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("scene.yaml"), "{}", text(&o.stderr));
+    let o = icemill(&["solve", "assets/scenes/baseline.yaml", "--set", "time.end_s=-1", "-o", tmp.path().join("x").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("`time.end_s` = -1"));
+    assert!(!tmp.path().join("x").exists());
+}
