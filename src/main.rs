@@ -379,7 +379,7 @@ fn bench_solve(size: &str, steps: u64, threads: &[usize]) -> Result<()> {
         for &n in threads {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build()?;
             let (wall, m) = pool.install(|| -> Result<_> {
-                let mut m = icemill::solve::run::build_model(&s, &set);
+                let mut m = icemill::solve::run::build_model(&s, &set)?;
                 // Load the block: a downward velocity on its upper half so every kernel works.
                 let zmid = 0.5 * (set.ice.block.min[2] + set.ice.block.max[2]);
                 let upper: Vec<u32> = (0..m.node_count() as u32)

@@ -25,7 +25,13 @@ const SETS: [&str; 6] = [
 ];
 
 fn solve(dir: &std::path::Path, extra: &[&str]) -> Output {
-    let mut args = vec!["solve", "assets/scenes/baseline.yaml", "-o", dir.to_str().unwrap(), "--quiet"];
+    let mut args = vec![
+        "solve",
+        "assets/scenes/baseline.yaml",
+        "-o",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ];
     for s in SETS {
         args.push("--set");
         args.push(s);
@@ -40,7 +46,14 @@ fn a_killed_run_resumes_to_the_same_bits() {
     let whole = tmp.path().join("whole");
     let o = solve(&whole, &[]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    for f in ["scene.yaml", "mesh.json", "energy.csv", "run.log", "checkpoint.bin", "run.json"] {
+    for f in [
+        "scene.yaml",
+        "mesh.json",
+        "energy.csv",
+        "run.log",
+        "checkpoint.bin",
+        "run.json",
+    ] {
         assert!(whole.join(f).exists(), "{f} missing");
     }
     let a = std::fs::read_to_string(whole.join("energy.csv")).unwrap();
@@ -48,7 +61,12 @@ fn a_killed_run_resumes_to_the_same_bits() {
     assert!(rows[0].starts_with("time_s,kinetic_J"));
     assert_eq!(rows.len(), 1 + 30, "one row per output interval");
     // Gravity did work and the ledger closed.
-    let last: Vec<f64> = rows.last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let last: Vec<f64> = rows
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
     assert!(last[11] > 0.0, "external (gravity) work");
     assert!(last[13].abs() < 0.05, "balance error {}", last[13]);
 
@@ -63,8 +81,10 @@ fn a_killed_run_resumes_to_the_same_bits() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let b = std::fs::read_to_string(cut.join("energy.csv")).unwrap();
     assert_eq!(a, b, "resumed run differs from the uninterrupted one");
-    let ja: serde_json::Value = serde_json::from_slice(&std::fs::read(whole.join("run.json")).unwrap()).unwrap();
-    let jb: serde_json::Value = serde_json::from_slice(&std::fs::read(cut.join("run.json")).unwrap()).unwrap();
+    let ja: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(whole.join("run.json")).unwrap()).unwrap();
+    let jb: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(cut.join("run.json")).unwrap()).unwrap();
     assert_eq!(ja["steps"], jb["steps"]);
     assert_eq!(ja["final_ledger"], jb["final_ledger"]);
     assert!(jb["resumed_from_step"].as_u64().unwrap() > 0);
@@ -75,8 +95,19 @@ fn resume_without_a_checkpoint_and_bad_scenes_exit_2() {
     let tmp = tempfile::tempdir().unwrap();
     let o = icemill(&["solve", "--resume", tmp.path().to_str().unwrap(), "--quiet"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("scene.yaml"), "{}", text(&o.stderr));
-    let o = icemill(&["solve", "assets/scenes/baseline.yaml", "--set", "time.end_s=-1", "-o", tmp.path().join("x").to_str().unwrap()]);
+    assert!(
+        text(&o.stderr).contains("scene.yaml"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = icemill(&[
+        "solve",
+        "assets/scenes/baseline.yaml",
+        "--set",
+        "time.end_s=-1",
+        "-o",
+        tmp.path().join("x").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("`time.end_s` = -1"));
     assert!(!tmp.path().join("x").exists());

@@ -44,7 +44,9 @@ pub enum MeshError {
 
 #[derive(Debug, Clone)]
 pub struct Propeller {
-    /// In the propeller frame, which is the global frame at t = 0.
+    /// Rotation (rad, about +x) from the generator's frame (blade 0 at +Z) to the pose at t = 0.
+    pub phase: Real,
+    /// At its pose at t = 0, in the global frame.
     pub surface: TriSurface,
     /// `generator` or the STL path.
     pub source: String,
@@ -83,7 +85,12 @@ pub fn build_propeller(scene: &Scene) -> Result<Propeller, MeshError> {
         }
     };
     let checks = surface::measure_propeller(&surface, p.blades, r_hub);
+    // Turn it to its pose at t = 0 (measured before, so the checks see the generator's frame).
+    let phase = initial_phase(scene, &surface);
+    let mut surface = surface;
+    rotate_about_x(&mut surface, phase);
     Ok(Propeller {
+        phase,
         radius: 0.5 * p.diameter,
         hub_radius: r_hub,
         blades: p.blades,
@@ -92,6 +99,54 @@ pub fn build_propeller(scene: &Scene) -> Result<Propeller, MeshError> {
         generator,
         checks,
     })
+}
+
+/// Rotate a surface about +x by `angle`: (y, z) -> (c y - s z, s y + c z).
+pub fn rotate_about_x(s: &mut TriSurface, angle: Real) {
+    let (sn, cs) = angle.sin_cos();
+    for v in &mut s.vertices {
+        let (y, z) = (v[1], v[2]);
+        v[1] = cs * y - sn * z;
+        v[2] = sn * y + cs * z;
+    }
+}
+
+/// Angle (about +x) that puts the propeller at its pose at t = 0. With
+/// `motion.initial_angle_deg` given, blade 0 turns from +Z by that angle in the sense of
+/// rotation. By default the foremost point of blade 0 among the radii that cut the ice is
+/// placed 2 degrees before the ice's angular window, on the side the blades come from, so
+/// the first blade enters within the first milliseconds.
+pub fn initial_phase(scene: &Scene, s: &TriSurface) -> Real {
+    use crate::scene::Hand;
+    // Angle alpha = atan2(y, z) grows with time for a right-handed propeller.
+    let sense = match scene.propeller.hand {
+        Hand::Right => 1.0,
+        Hand::Left => -1.0,
+    };
+    if let Some(a) = scene.motion.initial_angle {
+        return -sense * a;
+    }
+    let r_tip = 0.5 * scene.propeller.diameter;
+    let r_in = r_tip - scene.ice.cutting_depth;
+    let mut best: Option<(Real, [Real; 3])> = None;
+    for (t, tri) in s.triangles.iter().enumerate() {
+        if s.part[t] != 0 {
+            continue;
+        }
+        for &v in tri {
+            let p = s.vertices[v as usize];
+            if p[1].hypot(p[2]) >= r_in && best.is_none_or(|b| p[0] < b.0) {
+                best = Some((p[0], p));
+            }
+        }
+    }
+    let Some((_, p)) = best else { return 0.0 };
+    let r = p[1].hypot(p[2]);
+    let alpha0 = p[1].atan2(p[2]);
+    let window = (r_in / r).clamp(-1.0, 1.0).acos();
+    let target = -sense * (window + 2f64.to_radians());
+    // rot_x(phi) turns alpha into alpha - phi.
+    alpha0 - target
 }
 
 /// The ice block's place in the global frame (see the module docs).
@@ -176,6 +231,8 @@ pub struct IceSummary {
 pub struct PropellerSummary {
     pub source: String,
     pub blades: u32,
+    /// Rotation about +x from the generator's frame (blade 0 at +Z) to the pose at t = 0, rad.
+    pub initial_phase_rad: Real,
     pub diameter_m: Real,
     pub hub_radius_m: Real,
     pub vertices: usize,
@@ -212,6 +269,7 @@ impl MeshSet {
             propeller: PropellerSummary {
                 source: p.source.clone(),
                 blades: p.blades,
+                initial_phase_rad: p.phase,
                 diameter_m: 2.0 * p.radius,
                 hub_radius_m: p.hub_radius,
                 vertices: p.surface.vertices.len(),

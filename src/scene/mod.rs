@@ -204,6 +204,8 @@ pub struct ContactSpec {
 pub struct Motion {
     pub rotation_rps: Real,
     pub advance_mps: Real,
+    /// Angle of blade 0 at t = 0 (rad, in the sense of rotation); None: automatic.
+    pub initial_angle: Option<Real>,
 }
 
 /// The effects a scene names. What is not named is not built and not run.

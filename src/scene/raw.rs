@@ -288,6 +288,11 @@ pub struct RawMotion {
     /// Advance speed along global -X in m/s (required).
     #[serde(default)]
     pub advance_mps: Option<f64>,
+    /// Angle of blade 0 about the shaft at t = 0 in degrees, from +Z in the sense of
+    /// rotation. Default (null): the foremost point of blade 0 in the cut radii stands 2
+    /// degrees before the ice, so the first blade enters within the first milliseconds.
+    #[serde(default)]
+    pub initial_angle_deg: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

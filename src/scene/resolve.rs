@@ -482,6 +482,17 @@ pub fn resolve(
         );
     }
 
+    let initial_angle = raw.motion.initial_angle_deg.map(|a| {
+        c.range(
+            "motion.initial_angle_deg",
+            a,
+            -360.0,
+            360.0,
+            false,
+            "deg (or null for automatic)",
+        )
+    });
+
     // --- effects
     let mut effects = Effects::default();
     match &raw.effects {
@@ -615,6 +626,7 @@ pub fn resolve(
         motion: Motion {
             rotation_rps: rps,
             advance_mps: v,
+            initial_angle: initial_angle.map(f64::to_radians),
         },
         effects,
         time: TimeSpec {

@@ -7,6 +7,7 @@
 
 pub mod checkpoint;
 pub mod cohesive;
+pub mod contact;
 pub mod crushing;
 pub mod energy;
 pub mod hex8;

@@ -170,6 +170,8 @@ pub struct CohState {
     pub dissipated: Real,
     pub stored: Real,
     pub alive: bool,
+    /// Its faces have been added to the contact surface after deletion.
+    pub exposed: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -194,9 +196,11 @@ pub struct Counters {
     pub cohesive: Duration,
     pub erosion: Duration,
     pub nodes: Duration,
+    pub contact: Duration,
     /// Kernel invocations (a disabled effect's stay at zero).
     pub bulk_calls: u64,
     pub cohesive_calls: u64,
+    pub contact_calls: u64,
     pub plastic_calls: u64,
     pub eroded_hexes: u64,
     pub deleted_cohesive: u64,
@@ -248,6 +252,15 @@ pub struct Model {
     node_corner_start: Vec<u32>,
     node_corners: Vec<u32>,
     pub cohesive: Option<CohesiveModel>,
+    /// The rigid propeller and the contact state (with `propeller_contact`).
+    pub propeller: Option<crate::solve::contact::Propeller>,
+    pub contact: Option<crate::solve::contact::ContactState>,
+    /// Coulomb coefficient propeller-ice when `friction` is named.
+    pub friction_mu: Option<Real>,
+    /// Cumulative friction dissipation and propeller work; penalty energy stored now.
+    pub friction_energy: Real,
+    pub propeller_work: Real,
+    pub contact_energy: Real,
     // Time.
     pub time: Real,
     pub step: u64,
@@ -441,6 +454,12 @@ impl Model {
             node_corner_start,
             node_corners,
             cohesive,
+            propeller: None,
+            contact: None,
+            friction_mu: None,
+            friction_energy: 0.0,
+            propeller_work: 0.0,
+            contact_energy: 0.0,
             time: 0.0,
             step: 0,
             dt_prev: 0.0,
@@ -462,6 +481,54 @@ impl Model {
 
     pub fn node_count(&self) -> usize {
         self.x.len()
+    }
+
+    /// Add the rigid propeller with penalty contact against the ice's live surface
+    /// (initially the block's boundary faces), and friction coefficient `mu` if given.
+    pub fn add_propeller(
+        &mut self,
+        prop: crate::solve::contact::Propeller,
+        boundary: &[crate::mesh::ice::BoundaryFace],
+        mu: Option<Real>,
+    ) {
+        let mut state = crate::solve::contact::ContactState::default();
+        let mut nodes = Vec::with_capacity(4 * boundary.len());
+        for b in boundary {
+            let h = self.conn[b.hex as usize];
+            for c in crate::mesh::ice::HEX_FACES[b.face as usize] {
+                nodes.push(h[c]);
+            }
+        }
+        state.add_nodes(&nodes);
+        self.propeller = Some(prop);
+        self.contact = Some(state);
+        self.friction_mu = mu;
+    }
+
+    /// Put the nodes that erosion or separation exposed on the contact surface.
+    fn expose_new_surface(&mut self, eroded: &[usize]) {
+        let Some(state) = &mut self.contact else {
+            return;
+        };
+        let mut new: Vec<u32> = Vec::new();
+        if let Some(coh) = &mut self.cohesive {
+            for (q, s) in coh.state.iter_mut().enumerate() {
+                if !s.alive && !s.exposed {
+                    s.exposed = true;
+                    new.extend_from_slice(&coh.side_a[q]);
+                    new.extend_from_slice(&coh.side_b[q]);
+                }
+            }
+        }
+        for &e in eroded {
+            new.extend(
+                self.conn[e]
+                    .iter()
+                    .copied()
+                    .filter(|&n| self.mass[n as usize] > 0.0),
+            );
+        }
+        state.add_nodes(&new);
     }
     pub fn hex_count(&self) -> usize {
         self.conn.len()
@@ -546,11 +613,27 @@ impl Model {
         }
         let t2 = Instant::now();
         self.counters.erosion += t2 - t1;
+        let mut separated = 0;
         if self.cohesive.is_some() {
-            self.cohesive_update();
+            separated = self.cohesive_update();
         }
         let t3 = Instant::now();
         self.counters.cohesive += t3 - t2;
+        if self.contact.is_some() {
+            if separated > 0 || eroding > 0 {
+                let eroded: Vec<usize> = if eroding > 0 && self.cohesive.is_none() {
+                    (0..self.hex.len())
+                        .filter(|&e| !self.hex[e].alive)
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                self.expose_new_surface(&eroded);
+            }
+            self.contact_update();
+        }
+        let t4 = Instant::now();
+        self.counters.contact += t4 - t3;
         // The step for the coming interval, its growth limited.
         let (dt_stable, e) = self.stable_dt();
         let mut dt = dt_stable;
@@ -570,7 +653,7 @@ impl Model {
         self.dt = dt;
         self.dt_element = e;
         self.node_update(want_ledger);
-        self.counters.nodes += t3.elapsed();
+        self.counters.nodes += t4.elapsed();
         let ledger = if want_ledger {
             let kinetic = det_sum(&self.scratch[..self.x.len()], &mut self.chunk_sums);
             if !kinetic.is_finite() {
@@ -751,10 +834,11 @@ impl Model {
         }
     }
 
-    /// Step 3: cohesive forces, colour group by colour group.
-    fn cohesive_update(&mut self) {
+    /// Step 3: cohesive forces, colour group by colour group. Returns how many elements
+    /// separated.
+    fn cohesive_update(&mut self) -> u64 {
         let Some(coh) = &mut self.cohesive else {
-            return;
+            return 0;
         };
         let x = &self.x;
         let fp = ForcePtr(self.f.as_mut_ptr());
@@ -796,6 +880,40 @@ impl Model {
         }
         self.counters.cohesive_calls += 1;
         self.counters.deleted_cohesive += separated;
+        separated
+    }
+
+    /// Step 3b: penalty contact with the propeller (positions x_n, time t_n).
+    fn contact_update(&mut self) {
+        let (Some(prop), Some(state)) = (&self.propeller, &mut self.contact) else {
+            return;
+        };
+        let dt = if self.dt_prev > 0.0 {
+            self.dt_prev
+        } else {
+            self.dt
+        };
+        crate::solve::contact::propeller_contact(
+            prop,
+            state,
+            &self.x,
+            &self.v,
+            &self.mass,
+            &mut self.f,
+            self.time,
+            dt,
+            self.friction_mu,
+        );
+        let (mut stored, mut fric, mut work) = (0.0, 0.0, 0.0);
+        for h in state.hits.iter().filter(|h| h.active) {
+            stored += h.stored;
+            fric += h.friction;
+            work += h.work;
+        }
+        self.contact_energy = stored;
+        self.friction_energy += fric;
+        self.propeller_work += work;
+        self.counters.contact_calls += 1;
     }
 
     /// Step 4: accelerations, velocities (with boundary conditions), positions. With
@@ -944,10 +1062,10 @@ impl Model {
             fracture,
             hourglass,
             bulk_viscosity,
-            friction: 0.0,
-            contact: 0.0,
+            friction: self.friction_energy,
+            contact: self.contact_energy,
             eroded: self.eroded_energy,
-            external_work: self.external_work + gravity_work,
+            external_work: self.external_work + gravity_work + self.propeller_work,
             initial: self.initial_energy,
             added_mass: self.added_mass,
         }

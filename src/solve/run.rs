@@ -42,6 +42,8 @@ pub enum RunError {
     },
     #[error("{dir}: cannot resume: {message}")]
     Resume { dir: String, message: String },
+    #[error(transparent)]
+    Contact(#[from] crate::solve::contact::ContactSetupError),
 }
 
 /// How to run.
@@ -76,8 +78,9 @@ pub struct RunSummary {
     pub resumed_from_step: Option<u64>,
 }
 
-/// The model of a scene: the ice block with its lateral ends fixed.
-pub fn build_model(scene: &Scene, set: &MeshSet) -> Model {
+/// The model of a scene: the ice block with its lateral ends fixed, and the turning,
+/// advancing propeller in contact with it when the scene names `propeller_contact`.
+pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
     let options = SolverOptions {
         dt_safety: scene.time.dt_safety,
         mass_scaling_dt: scene.time.mass_scaling_dt,
@@ -85,7 +88,72 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Model {
     };
     let mut m = Model::new(&set.ice, &scene.materials, scene.effects, options);
     m.fix_nodes(&set.ice.fixed_nodes);
-    m
+    if scene.effects.propeller_contact {
+        let prop = crate::solve::contact::Propeller::new(
+            &set.propeller.surface,
+            set.propeller.phase,
+            scene.propeller.blades,
+            scene.propeller.hand,
+            scene.motion.rotation_rps,
+            scene.motion.advance_mps,
+        )?;
+        let mu = scene
+            .effects
+            .friction
+            .then_some(scene.contact.propeller_ice_friction);
+        m.add_propeller(prop, &set.ice.boundary, mu);
+    }
+    Ok(m)
+}
+
+/// Header of `loads.csv`: per blade, 6 DOF in the global frame and in the frame turning
+/// with that blade; then the sums over the blades and the resultants.
+pub fn loads_header(blades: u32) -> String {
+    let dof = ["Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm"];
+    let mut h = vec!["time_s".to_string()];
+    for k in 0..blades {
+        for d in dof {
+            h.push(format!("blade{k}_{d}"));
+        }
+        for d in dof {
+            h.push(format!("blade{k}_rot_{d}"));
+        }
+        h.push(format!("blade{k}_F_N"));
+        h.push(format!("blade{k}_M_Nm"));
+    }
+    for d in dof {
+        h.push(format!("total_{d}"));
+    }
+    h.push("total_F_N".into());
+    h.push("total_M_Nm".into());
+    h.join(",")
+}
+
+/// One `loads.csv` row at time t from the model's current contact hits.
+pub fn loads_row(m: &Model, scene: &Scene, t: f64) -> Option<String> {
+    let (prop, state) = (m.propeller.as_ref()?, m.contact.as_ref()?);
+    let loads = crate::solve::contact::blade_loads(prop, &state.hits, t);
+    let mut row = vec![format!("{t:.9e}")];
+    let mut total = [0.0; 6];
+    let norm = |a: &[f64]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    for k in 0..prop.blades {
+        let g = loads[k as usize];
+        let r = crate::solve::contact::to_blade_frame(prop, &g, k, t, scene.propeller.hand);
+        for v in g.iter().chain(r.iter()) {
+            row.push(format!("{v:.6e}"));
+        }
+        row.push(format!("{:.6e}", norm(&g[0..3])));
+        row.push(format!("{:.6e}", norm(&g[3..6])));
+        for d in 0..6 {
+            total[d] += g[d];
+        }
+    }
+    for v in &total {
+        row.push(format!("{v:.6e}"));
+    }
+    row.push(format!("{:.6e}", norm(&total[0..3])));
+    row.push(format!("{:.6e}", norm(&total[3..6])));
+    Some(row.join(","))
 }
 
 fn fingerprint(scene_yaml: &str, m: &Model) -> u64 {
@@ -105,9 +173,10 @@ pub fn run(
     io::create_dir(dir)?;
     let scene_yaml = resolved_yaml(scene);
     let set = mesh::build(scene)?;
-    let mut model = build_model(scene, &set);
+    let mut model = build_model(scene, &set)?;
     let print = fingerprint(&scene_yaml, &model);
     let energy_path = dir.join("energy.csv");
+    let loads_path = dir.join("loads.csv");
     let ckpt_path = dir.join("checkpoint.bin");
     let log_path = dir.join("run.log");
     let mut schedule = Schedule {
@@ -119,10 +188,14 @@ pub fn run(
     if resume {
         schedule = checkpoint::read(&ckpt_path, &mut model, print)?;
         resumed_from = Some(model.step);
-        truncate_rows(&energy_path, model.time).map_err(|e| RunError::Resume {
-            dir: dir.display().to_string(),
-            message: format!("energy.csv: {e}"),
-        })?;
+        for p in [&energy_path, &loads_path] {
+            if p.exists() {
+                truncate_rows(p, model.time).map_err(|e| RunError::Resume {
+                    dir: dir.display().to_string(),
+                    message: format!("{}: {e}", p.display()),
+                })?;
+            }
+        }
     } else {
         io::write_atomic(&dir.join("scene.yaml"), |w| {
             w.write_all(scene_yaml.as_bytes())
@@ -130,6 +203,10 @@ pub fn run(
         let json = serde_json::to_vec_pretty(&set.summary(scene)).expect("summary serialises");
         io::write_atomic(&dir.join("mesh.json"), |w| w.write_all(&json))?;
         io::write_atomic(&energy_path, |w| writeln!(w, "{}", Ledger::CSV_HEADER))?;
+        if model.propeller.is_some() {
+            let header = loads_header(scene.propeller.blades);
+            io::write_atomic(&loads_path, |w| writeln!(w, "{header}"))?;
+        }
         io::write_atomic(&log_path, |_| Ok(()))?;
     }
     let open_append = |p: &Path| -> Result<File, RunError> {
@@ -141,6 +218,11 @@ pub fn run(
         })
     };
     let mut energy = open_append(&energy_path)?;
+    let mut loads = if model.propeller.is_some() {
+        Some(open_append(&loads_path)?)
+    } else {
+        None
+    };
     let mut log = open_append(&log_path)?;
     let io_err = |p: &PathBuf| {
         let p = p.clone();
@@ -180,14 +262,11 @@ pub fn run(
                 &format!("mass scaling adds {:.4e} kg", model.added_mass),
             )?;
         }
-        if scene.effects.propeller_contact
-            || scene.effects.ice_ice_contact
-            || scene.effects.friction
-        {
+        if scene.effects.ice_ice_contact {
             note(
                 &mut log,
                 opts.quiet,
-                "note: contact (propeller_contact, ice_ice_contact, friction) is not in this solver yet; the ice runs without the propeller",
+                "note: ice_ice_contact is not in this solver yet; fragments do not see each other",
             )?;
         }
     }
@@ -220,6 +299,10 @@ pub fn run(
                 schedule.next_output = (l.time / t.output_interval).floor() as u64 + 1;
                 writeln!(energy, "{}", l.csv_row()).map_err(io_err(&energy_path))?;
                 energy.flush().map_err(io_err(&energy_path))?;
+                if let (Some(f), Some(row)) = (loads.as_mut(), loads_row(&model, scene, l.time)) {
+                    writeln!(f, "{row}").map_err(io_err(&loads_path))?;
+                    f.flush().map_err(io_err(&loads_path))?;
+                }
                 for (kind, w) in l.warnings() {
                     if warned.insert(kind) {
                         note(&mut log, opts.quiet, &format!("warning: {w}"))?;

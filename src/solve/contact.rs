@@ -1,0 +1,357 @@
+//! The rigid propeller and its penalty contact with the ice ("eroding nodes to surface",
+//! SPEC §2, §6), with Coulomb friction and the 6-DOF loads per blade.
+//!
+//! # Motion
+//! The propeller frame is the global frame at t = 0. At time t the propeller has turned by
+//! $\theta(t) = \omega t$ about +x ($\omega = -2\pi n$ for a right-handed propeller, clockwise
+//! seen from behind) and its centre has moved to $\mathbf c(t) = (-V t, 0, 0)$:
+//! $\mathbf x = \mathbf R_x(\theta)\,\mathbf x_{prop} + \mathbf c$. Ice nodes are taken into the
+//! propeller frame (one rotation per node) and queried against the fixed triangles, whose
+//! bounding-volume hierarchy (parry's `Bvh`) is built once.
+//!
+//! # Penalty
+//! A surface node of the ice found inside the propeller (parry's point projection with
+//! pseudo-normals, searched within `SEARCH_MARGIN` of the surface) at depth $g$ along the
+//! outward normal $\mathbf n$ is pushed out by $\mathbf f_n = k\,g\,\mathbf n$ with the
+//! soft-constraint stiffness $k = s\,m/\Delta t^2$ (nodal mass m, s = `PENALTY_SCALE` = 0.1),
+//! stable whatever the steel/ice stiffness ratio ($\omega\Delta t = \sqrt s$).
+//!
+//! # Friction
+//! Coulomb with an elastic-slip (stick) spring: the tangential force is updated from the
+//! relative tangential velocity, $\mathbf f_t \leftarrow P_t(\mathbf f_t) - k\,\mathbf v_t\Delta t$,
+//! and returned to the cone $|\mathbf f_t| \le \mu|\mathbf f_n|$ (slip). The work of the friction
+//! force against the relative sliding is booked as friction dissipation.
+//!
+//! # No node passes through a blade undetected
+//! The relative motion of an ice node against the blade surface in one step is at most
+//! $(\omega R + V)\Delta t$: 7 rps x pi x 0.3 m + 0.8 m/s = 7.4 m/s, times a step under 1 us, is
+//! under 8 um, against blade edges of 1 mm and the 3 mm search margin: a node is caught
+//! within its first step inside ([`max_travel_per_step`] states the bound).
+
+use parry3d_f64::math::Vector;
+use parry3d_f64::query::PointQueryWithLocation;
+use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+use rayon::prelude::*;
+
+use crate::math::{Real, Vec3, cross, dot, sub};
+use crate::mesh::surface::TriSurface;
+use crate::scene::Hand;
+
+/// Soft-constraint penalty scale s in k = s m / dt^2.
+pub const PENALTY_SCALE: Real = 0.1;
+/// How far outside the surface the projection searches (m).
+pub const SEARCH_MARGIN: Real = 3e-3;
+
+/// Why a propeller surface cannot be used for contact.
+#[derive(Debug, thiserror::Error)]
+#[error("the propeller surface cannot be used for contact: {0}")]
+pub struct ContactSetupError(String);
+
+/// The rigid, kinematically driven propeller.
+#[derive(Clone)]
+pub struct Propeller {
+    pub mesh: TriMesh,
+    /// Blade id per triangle (hub = blades).
+    pub part: Vec<u32>,
+    pub blades: u32,
+    /// Angular speed about +x (rad/s), signed.
+    pub omega: Real,
+    /// Advance speed along -x (m/s).
+    pub advance: Real,
+    pub radius: Real,
+    /// Axial extent of the surface in its frame.
+    pub x_range: [Real; 2],
+    /// Rotation from the generator's frame to the pose at t = 0 (for the blade frames).
+    pub phase: Real,
+}
+
+impl std::fmt::Debug for Propeller {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Propeller")
+            .field("triangles", &self.part.len())
+            .field("omega", &self.omega)
+            .field("advance", &self.advance)
+            .finish()
+    }
+}
+
+impl Propeller {
+    pub fn new(
+        surface: &TriSurface,
+        phase: Real,
+        blades: u32,
+        hand: Hand,
+        rotation_rps: Real,
+        advance_mps: Real,
+    ) -> Result<Self, ContactSetupError> {
+        let verts: Vec<Vector> = surface
+            .vertices
+            .iter()
+            .map(|v| Vector::new(v[0], v[1], v[2]))
+            .collect();
+        let mesh = TriMesh::with_flags(verts, surface.triangles.clone(), TriMeshFlags::ORIENTED)
+            .map_err(|e| ContactSetupError(format!("{e:?}")))?;
+        let sign = match hand {
+            Hand::Right => -1.0,
+            Hand::Left => 1.0,
+        };
+        let x_range = surface
+            .vertices
+            .iter()
+            .fold([Real::MAX, Real::MIN], |r, v| {
+                [r[0].min(v[0]), r[1].max(v[0])]
+            });
+        Ok(Propeller {
+            mesh,
+            part: surface.part.clone(),
+            blades,
+            omega: sign * 2.0 * std::f64::consts::PI * rotation_rps,
+            advance: advance_mps,
+            radius: surface.max_radius(),
+            x_range,
+            phase,
+        })
+    }
+
+    /// Rotation angle and centre at time t.
+    pub fn pose(&self, t: Real) -> (Real, Vec3) {
+        (self.omega * t, [-self.advance * t, 0.0, 0.0])
+    }
+
+    /// Velocity of the propeller's material point at global position x, time t.
+    pub fn velocity_at(&self, x: Vec3, t: Real) -> Vec3 {
+        let (_, c) = self.pose(t);
+        let r = sub(x, c);
+        let w = cross([self.omega, 0.0, 0.0], r);
+        [w[0] - self.advance, w[1], w[2]]
+    }
+}
+
+/// Bound on the relative travel of an ice node against the blade surface in one step.
+pub fn max_travel_per_step(prop: &Propeller, dt: Real, ice_speed: Real) -> Real {
+    (prop.omega.abs() * prop.radius + prop.advance + ice_speed) * dt
+}
+
+#[inline]
+fn rot_x(theta: Real, v: Vec3) -> Vec3 {
+    let (s, c) = theta.sin_cos();
+    [v[0], c * v[1] - s * v[2], s * v[1] + c * v[2]]
+}
+
+/// One contact found this step, for the loads (all in the global frame).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactHit {
+    /// Force on the ice node (normal + friction).
+    pub force: Vec3,
+    /// Where it acts (the projection on the propeller surface).
+    pub point: Vec3,
+    pub blade: u32,
+    pub active: bool,
+    /// Stored penalty energy, friction dissipation and propeller work of this step.
+    pub stored: Real,
+    pub friction: Real,
+    pub work: Real,
+}
+
+/// Per-surface-node contact state, kept between steps.
+#[derive(Debug, Clone, Default)]
+pub struct ContactState {
+    /// Ice nodes that can touch (the live surface), sorted.
+    pub nodes: Vec<u32>,
+    /// Tangential (stick) force per entry of `nodes`.
+    pub tangential: Vec<Vec3>,
+    /// This step's result per entry of `nodes`.
+    pub hits: Vec<ContactHit>,
+    /// Nodes that entered the surface since the list was last rebuilt.
+    pub pending: Vec<u32>,
+}
+
+impl ContactState {
+    /// Add nodes to the live surface (kept sorted and unique; tangential state of existing
+    /// entries is carried over).
+    pub fn add_nodes(&mut self, new: &[u32]) {
+        if new.is_empty() {
+            return;
+        }
+        let mut merged: Vec<(u32, Vec3)> = self
+            .nodes
+            .iter()
+            .copied()
+            .zip(self.tangential.iter().copied())
+            .chain(new.iter().map(|&n| (n, [0.0; 3])))
+            .collect();
+        merged.sort_by_key(|p| p.0);
+        merged.dedup_by_key(|p| p.0);
+        self.nodes = merged.iter().map(|p| p.0).collect();
+        self.tangential = merged.iter().map(|p| p.1).collect();
+        self.hits = vec![ContactHit::default(); self.nodes.len()];
+    }
+}
+
+/// Contact forces of step n (positions x_n, velocities v_{n-1/2}) added to `f`.
+/// `dt` is the step the penalty is scaled with. Returns the number of nodes in contact.
+#[allow(clippy::too_many_arguments)]
+pub fn propeller_contact(
+    prop: &Propeller,
+    state: &mut ContactState,
+    x: &[Vec3],
+    v: &[Vec3],
+    mass: &[Real],
+    f: &mut [Vec3],
+    t: Real,
+    dt: Real,
+    friction: Option<Real>,
+) -> usize {
+    let (theta, c) = prop.pose(t);
+    let reach = prop.radius + SEARCH_MARGIN;
+    let (xlo, xhi) = (
+        prop.x_range[0] - SEARCH_MARGIN,
+        prop.x_range[1] + SEARCH_MARGIN,
+    );
+    let ContactState {
+        nodes,
+        tangential,
+        hits,
+        ..
+    } = state;
+    hits.par_iter_mut()
+        .zip(tangential.par_iter_mut())
+        .zip(nodes.par_iter())
+        .for_each(|((hit, ft), &n)| {
+            *hit = ContactHit::default();
+            let n = n as usize;
+            let m = mass[n];
+            if m <= 0.0 {
+                *ft = [0.0; 3];
+                return;
+            }
+            let rel = sub(x[n], c);
+            // Cheap envelope test before the BVH.
+            if rel[0] < xlo || rel[0] > xhi || rel[1] * rel[1] + rel[2] * rel[2] > reach * reach {
+                *ft = [0.0; 3];
+                return;
+            }
+            let local = rot_x(-theta, rel);
+            let p = Vector::new(local[0], local[1], local[2]);
+            let Some((proj, (tri, _))) = prop
+                .mesh
+                .project_local_point_and_get_location_with_max_dist(p, false, SEARCH_MARGIN)
+            else {
+                *ft = [0.0; 3];
+                return;
+            };
+            if !proj.is_inside {
+                *ft = [0.0; 3];
+                return;
+            }
+            let d_local = [
+                proj.point.x - local[0],
+                proj.point.y - local[1],
+                proj.point.z - local[2],
+            ];
+            let depth = dot(d_local, d_local).sqrt();
+            if depth <= 0.0 {
+                return;
+            }
+            let normal = rot_x(
+                theta,
+                [d_local[0] / depth, d_local[1] / depth, d_local[2] / depth],
+            );
+            let surf = rot_x(theta, [proj.point.x, proj.point.y, proj.point.z]);
+            let point = [surf[0] + c[0], surf[1] + c[1], surf[2] + c[2]];
+            let k = PENALTY_SCALE * m / (dt * dt);
+            let fn_mag = k * depth;
+            let mut force = [fn_mag * normal[0], fn_mag * normal[1], fn_mag * normal[2]];
+            let vp = prop.velocity_at(point, t);
+            let vrel = sub(v[n], vp);
+            let mut fric_diss = 0.0;
+            if let Some(mu) = friction {
+                let vn = dot(vrel, normal);
+                let vt = [
+                    vrel[0] - vn * normal[0],
+                    vrel[1] - vn * normal[1],
+                    vrel[2] - vn * normal[2],
+                ];
+                // Keep the stick force in the tangent plane, then add the elastic increment.
+                let ftn = dot(*ft, normal);
+                let mut trial = [
+                    ft[0] - ftn * normal[0] - k * vt[0] * dt,
+                    ft[1] - ftn * normal[1] - k * vt[1] * dt,
+                    ft[2] - ftn * normal[2] - k * vt[2] * dt,
+                ];
+                let cap = mu * fn_mag;
+                let mag = dot(trial, trial).sqrt();
+                if mag > cap {
+                    let s = cap / mag;
+                    trial = [trial[0] * s, trial[1] * s, trial[2] * s];
+                }
+                *ft = trial;
+                fric_diss = -dot(trial, vt) * dt;
+                for k in 0..3 {
+                    force[k] += trial[k];
+                }
+            }
+            let tri = tri as usize;
+            *hit = ContactHit {
+                force,
+                point,
+                blade: prop.part[tri],
+                active: true,
+                stored: 0.5 * k * depth * depth,
+                friction: fric_diss.max(0.0),
+                // Work done by the propeller on the ice: force on the ice along the surface's motion.
+                work: dot(force, vp) * dt,
+            };
+        });
+    let mut count = 0;
+    for (hit, &n) in hits.iter().zip(nodes.iter()) {
+        if hit.active {
+            let fi = &mut f[n as usize];
+            for k in 0..3 {
+                fi[k] += hit.force[k];
+            }
+            count += 1;
+        }
+    }
+    count
+}
+
+/// 6-DOF loads on each blade (force on the blade = minus the force on the ice) about the
+/// propeller centre, in the global frame. Summed in node order: deterministic.
+pub fn blade_loads(prop: &Propeller, hits: &[ContactHit], t: Real) -> Vec<[Real; 6]> {
+    let (_, c) = prop.pose(t);
+    let mut loads = vec![[0.0; 6]; prop.blades as usize + 1];
+    for h in hits.iter().filter(|h| h.active) {
+        let fb = [-h.force[0], -h.force[1], -h.force[2]];
+        let m = cross(sub(h.point, c), fb);
+        let l = &mut loads[h.blade as usize];
+        for k in 0..3 {
+            l[k] += fb[k];
+            l[3 + k] += m[k];
+        }
+    }
+    loads
+}
+
+/// Express a global load in the frame rotating with blade k: the propeller frame turned
+/// by the blade's own angle 2 pi k / Z (same sense as the generator's blade numbering).
+pub fn to_blade_frame(
+    prop: &Propeller,
+    load: &[Real; 6],
+    blade: u32,
+    t: Real,
+    hand: Hand,
+) -> [Real; 6] {
+    let (theta, _) = prop.pose(t);
+    // Blade k sits at +2 pi k / Z about +x from blade 0 (right hand; mirrored for left).
+    let sign = match hand {
+        Hand::Right => 1.0,
+        Hand::Left => -1.0,
+    };
+    let phi = prop.phase
+        + theta
+        + sign * 2.0 * std::f64::consts::PI * blade as Real / prop.blades as Real;
+    let f = rot_x(-phi, [load[0], load[1], load[2]]);
+    let m = rot_x(-phi, [load[3], load[4], load[5]]);
+    [f[0], f[1], f[2], m[0], m[1], m[2]]
+}
