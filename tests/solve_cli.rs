@@ -14,14 +14,15 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
-/// A small, quick scene: the baseline block on a 10 mm mesh sagging under gravity.
+/// A small, quick scene: the baseline on a d/40 (7.5 mm) mesh for 4 ms: the first blade
+/// enters the ice after about 2.5 ms and mills it, under gravity.
 const SETS: [&str; 6] = [
-    "mesh.size=10",
-    "effects=[crushing, erosion, fracture, gravity]",
-    "time.end_s=3.0e-4",
-    "time.output_interval_s=1.0e-5",
-    "time.checkpoint_interval_s=5.0e-5",
-    "post.window_s=[0, 3.0e-4]",
+    "mesh.size=d/40",
+    "effects=[crushing, erosion, fracture, propeller_contact, friction, gravity]",
+    "time.end_s=4.0e-3",
+    "time.output_interval_s=1.0e-4",
+    "time.checkpoint_interval_s=5.0e-4",
+    "post.window_s=[0, 4.0e-3]",
 ];
 
 fn solve(dir: &std::path::Path, extra: &[&str]) -> Output {
@@ -50,6 +51,7 @@ fn a_killed_run_resumes_to_the_same_bits() {
         "scene.yaml",
         "mesh.json",
         "energy.csv",
+        "loads.csv",
         "run.log",
         "checkpoint.bin",
         "run.json",
@@ -59,20 +61,41 @@ fn a_killed_run_resumes_to_the_same_bits() {
     let a = std::fs::read_to_string(whole.join("energy.csv")).unwrap();
     let rows: Vec<&str> = a.lines().collect();
     assert!(rows[0].starts_with("time_s,kinetic_J"));
-    assert_eq!(rows.len(), 1 + 30, "one row per output interval");
-    // Gravity did work and the ledger closed.
+    assert_eq!(rows.len(), 1 + 40, "one row per output interval");
+    // The propeller and gravity did work, the ice crushed, and the ledger closed.
     let last: Vec<f64> = rows
         .last()
         .unwrap()
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
-    assert!(last[11] > 0.0, "external (gravity) work");
+    assert!(last[11] > 0.0, "external work");
+    assert!(last[4] > 0.0, "plastic (crushing) energy");
     assert!(last[13].abs() < 0.05, "balance error {}", last[13]);
+    // Loads: exactly zero before the first blade reaches the ice, then a blade carries load.
+    let loads = std::fs::read_to_string(whole.join("loads.csv")).unwrap();
+    let lrows: Vec<Vec<f64>> = loads
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(lrows.len(), 40);
+    let total = lrows[0].len() - 2; // total_F_N
+    assert!(
+        lrows
+            .iter()
+            .filter(|r| r[0] < 1.5e-3)
+            .all(|r| r[1..].iter().all(|&v| v == 0.0)),
+        "loads before contact"
+    );
+    assert!(
+        lrows.iter().any(|r| r[total] > 0.0),
+        "no load after the blade entered"
+    );
 
     // Kill it part-way (after a checkpoint and a few more rows), then resume.
     let cut = tmp.path().join("cut");
-    let o = solve(&cut, &["--abort-at-step", "270"]);
+    let o = solve(&cut, &["--abort-at-step", "6000"]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
     assert!(!cut.join("run.json").exists());
     let partial = std::fs::read_to_string(cut.join("energy.csv")).unwrap();
@@ -81,6 +104,8 @@ fn a_killed_run_resumes_to_the_same_bits() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let b = std::fs::read_to_string(cut.join("energy.csv")).unwrap();
     assert_eq!(a, b, "resumed run differs from the uninterrupted one");
+    let lb = std::fs::read_to_string(cut.join("loads.csv")).unwrap();
+    assert_eq!(loads, lb, "resumed loads differ");
     let ja: serde_json::Value =
         serde_json::from_slice(&std::fs::read(whole.join("run.json")).unwrap()).unwrap();
     let jb: serde_json::Value =

@@ -88,7 +88,7 @@ fn hex_fields(h: &HexState) -> impl ExactSizeIterator<Item = f64> + '_ {
 }
 const HEX_FIELDS: usize = 6 + 6 + 12 + 5;
 
-fn coh_fields(c: &CohState) -> [f64; 7] {
+fn coh_fields(c: &CohState) -> [f64; 8] {
     [
         c.damage[0],
         c.damage[1],
@@ -97,6 +97,7 @@ fn coh_fields(c: &CohState) -> [f64; 7] {
         c.dissipated,
         c.stored,
         c.alive as u8 as f64,
+        c.exposed as u8 as f64,
     ]
 }
 
@@ -138,6 +139,28 @@ pub fn write(
         ),
         None => o.arr(std::iter::empty::<f64>().collect::<Vec<_>>().into_iter()),
     }
+    match &model.contact {
+        Some(c) => {
+            o.arr(
+                c.nodes
+                    .iter()
+                    .map(|&n| n as f64)
+                    .collect::<Vec<_>>()
+                    .into_iter(),
+            );
+            o.arr(
+                c.tangential
+                    .iter()
+                    .flat_map(|t| t.iter().copied())
+                    .collect::<Vec<_>>()
+                    .into_iter(),
+            );
+        }
+        None => {
+            o.arr(Vec::new().into_iter());
+            o.arr(Vec::new().into_iter());
+        }
+    }
     let scalars = [
         model.time,
         model.step as f64,
@@ -154,6 +177,9 @@ pub fn write(
         schedule.next_output as f64,
         schedule.next_field as f64,
         schedule.next_checkpoint as f64,
+        model.friction_energy,
+        model.propeller_work,
+        model.contact_energy,
     ];
     o.arr(scalars.into_iter());
     write_atomic(path, |w| w.write_all(&o.0))
@@ -187,9 +213,10 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
             expected: print,
         });
     }
-    let mut arr = |what: &'static str, n: usize| -> Result<Vec<f64>, CheckpointError> {
+    // `n`: the expected length, or None for a list of any length.
+    let mut arr = |what: &'static str, n: Option<usize>| -> Result<Vec<f64>, CheckpointError> {
         let len = u64_at(&mut at).ok_or_else(|| corrupt(what))? as usize;
-        if len != n {
+        if n.is_some_and(|n| n != len) {
             return Err(corrupt(what));
         }
         let b = bytes.get(at..at + 8 * len).ok_or_else(|| corrupt(what))?;
@@ -200,13 +227,15 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     };
     let nn = model.node_count();
     let ne = model.hex_count();
-    let x = arr("positions", 3 * nn)?;
-    let v = arr("velocities", 3 * nn)?;
-    let mass = arr("masses", nn)?;
-    let hex = arr("hexes", HEX_FIELDS * ne)?;
+    let x = arr("positions", Some(3 * nn))?;
+    let v = arr("velocities", Some(3 * nn))?;
+    let mass = arr("masses", Some(nn))?;
+    let hex = arr("hexes", Some(HEX_FIELDS * ne))?;
     let nc = model.cohesive.as_ref().map_or(0, |c| c.state.len());
-    let coh = arr("cohesive", 7 * nc)?;
-    let s = arr("scalars", 15)?;
+    let coh = arr("cohesive", Some(8 * nc))?;
+    let contact_nodes = arr("contact nodes", None)?;
+    let tangential = arr("contact forces", Some(3 * contact_nodes.len()))?;
+    let s = arr("scalars", Some(18))?;
     for i in 0..nn {
         model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
         model.v[i] = [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
@@ -234,13 +263,25 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     }
     if let Some(c) = &mut model.cohesive {
         for (q, st) in c.state.iter_mut().enumerate() {
-            let f = &coh[7 * q..7 * q + 7];
+            let f = &coh[8 * q..8 * q + 8];
             st.damage = [f[0], f[1], f[2], f[3]];
             st.dissipated = f[4];
             st.stored = f[5];
             st.alive = f[6] != 0.0;
+            st.exposed = f[7] != 0.0;
         }
     }
+    if let Some(c) = &mut model.contact {
+        c.nodes = contact_nodes.iter().map(|&n| n as u32).collect();
+        c.tangential = tangential
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
+        c.hits = vec![Default::default(); c.nodes.len()];
+    }
+    model.friction_energy = s[15];
+    model.propeller_work = s[16];
+    model.contact_energy = s[17];
     model.time = s[0];
     model.step = s[1] as u64;
     model.dt_prev = s[2];

@@ -190,9 +190,13 @@ pub fn run(
         resumed_from = Some(model.step);
         for p in [&energy_path, &loads_path] {
             if p.exists() {
-                truncate_rows(p, model.time).map_err(|e| RunError::Resume {
-                    dir: dir.display().to_string(),
-                    message: format!("{}: {e}", p.display()),
+                // Rows printed with 10 digits: rows before the checkpoint started a step
+                // earlier, so half a step separates them from the checkpoint's time.
+                truncate_rows(p, model.time - 0.5 * model.dt_prev).map_err(|e| {
+                    RunError::Resume {
+                        dir: dir.display().to_string(),
+                        message: format!("{}: {e}", p.display()),
+                    }
                 })?;
             }
         }
