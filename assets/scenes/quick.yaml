@@ -1,0 +1,76 @@
+# icemill scene: a quick look at milling (the README's first command).
+# The validation case of SPEC section 9 (assets/scenes/baseline.yaml) on a coarse d/40 mesh,
+# for the first 20 ms: the first blade enters the ice after about 2 ms.
+name: quick
+description: quick look - the baseline propeller and ice on a coarse d/40 mesh for the first 20 ms (first blade entering and milling); about a minute on 2 cores
+
+propeller:
+  blades: 4
+  diameter_mm: 300
+  hub_ratio: 0.3
+  hand: right              # clockwise seen from behind
+  generator:
+    pitch_ratio: 0.76      # chord-weighted mean P/D
+    ear: 0.669
+    thickness_scale: 1.5   # ice-class thickening of the B-series t_max
+    leading_edge_thickness_mm: 1.0
+    trailing_edge_thickness_mm: 1.0
+    rake_deg: 0
+    skew_deg: 0
+    radial_sections: 48
+    chordwise_points: 36
+    hub_segments: 96
+
+ice:
+  length_y_mm: 300         # tangential to the blade path
+  thickness_x_mm: 70       # along the advance direction
+  height_z_mm: 70          # radial
+  cutting_depth_mm: 35
+  clearance_mm: 1.0        # gap ahead of the swept disc at t = 0
+
+mesh:
+  size: d/40              # coarse: a quick look, not a converged answer
+
+materials:
+  ice:
+    density_kgpm3: 910
+    youngs_modulus_gpa: 5
+    poisson_ratio: 0.3
+    yield_stress_kpa: 200
+    crushed_strain: 0.35
+    failure_strain: 0.5
+    residual_yield_ratio: 0.05
+  cohesive:
+    youngs_modulus_gpa: 5
+    poisson_ratio: 0.3
+    tensile_strength_kpa: 500
+    shear_strength_kpa: 100
+    mode1_energy_jpm2: 30
+    mode2_energy_jpm2: 30
+    stiffness_factor: 20   # K_n = alpha E / h
+    mixed_mode_exponent: 1
+  propeller:
+    density_kgpm3: 7850
+    youngs_modulus_gpa: 200
+    poisson_ratio: 0.3
+
+contact:
+  propeller_ice_friction: 0.2
+  ice_ice_friction: 0.1
+
+motion:
+  rotation_rps: 5
+  advance_mps: 0.5
+
+effects: [crushing, erosion, fracture, propeller_contact, friction, ice_ice_contact]
+
+time:
+  end_s: 0.02
+  output_interval_s: 1.0e-4
+  field_interval_s: 5.0e-3
+  checkpoint_interval_s: 0.01
+  dt_safety: 0.9
+  mass_scaling_dt_s: null
+
+post:
+  window_s: [0.0, 0.02]
