@@ -76,6 +76,10 @@ impl std::fmt::Debug for Propeller {
 }
 
 impl Propeller {
+    /// A rigid, kinematically driven surface: `surface` at its pose at t = 0 (global
+    /// frame), `phase` the rotation from the frame its blade ids refer to (0 for a plain
+    /// obstacle), turning at `rotation_rps` in the sense of `hand` and advancing along -x
+    /// at `advance_mps`.
     pub fn new(
         surface: &TriSurface,
         phase: Real,
@@ -147,6 +151,8 @@ pub struct ContactHit {
     pub point: Vec3,
     pub blade: u32,
     pub active: bool,
+    /// Penetration depth (m).
+    pub depth: Real,
     /// Stored penalty energy, friction dissipation and propeller work of this step.
     pub stored: Real,
     pub friction: Real,
@@ -297,6 +303,7 @@ pub fn propeller_contact(
                 point,
                 blade: prop.part[tri],
                 active: true,
+                depth,
                 stored: 0.5 * k * depth * depth,
                 friction: fric_diss.max(0.0),
                 // Work done by the propeller on the ice: force on the ice along the surface's motion.

@@ -888,6 +888,9 @@ impl Model {
         let (Some(prop), Some(state)) = (&self.propeller, &mut self.contact) else {
             return;
         };
+        // Soft constraint with the current step (SPEC §6). Open problem (issue 4): deep
+        // penetrations under crushed-ice pressure store much energy in the penalty, and a
+        // stiffness that follows dt changes it without work; see tests/contact.rs.
         let dt = if self.dt_prev > 0.0 {
             self.dt_prev
         } else {
