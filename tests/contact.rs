@@ -54,9 +54,8 @@ fn sliding_block_decelerates_at_mu_g() {
     // The plane: a box whose top face is at z = 0, under the block (block from z = 0).
     let plane = box_surface([-1.0, -1.0, -0.05], [1.0, 1.0, 0.0]);
     let prop = Propeller::new(&plane, 0.0, 1, Hand::Right, 0.0, 0.0).unwrap();
-    let boundary = mesh.boundary.clone();
     let mu = 0.2;
-    m.add_propeller(prop, &boundary, Some(mu));
+    m.add_propeller(prop, Some(mu));
     let all: Vec<u32> = (0..m.node_count() as u32).collect();
     let v0 = 1.0;
     m.set_velocity(&all, [v0, 0.0, 0.0]);
@@ -147,17 +146,23 @@ fn fast_pass() -> (icemill::solve::Model, f64, f64, f64, usize, bool) {
     (m, tip, max_depth, max_speed, new_in_contact, touched)
 }
 
-/// The blade cuts a path (erosion and separation), newly exposed nodes come into contact,
-/// nothing goes non-finite, and the relative travel per step is far below the edge.
+/// A blade at 7 rps and 0.8 m/s through a thin slab: the blade cuts a path (erosion and
+/// separation), nodes that were inside the ice come into contact, no node ever sinks into
+/// the blade by a tenth of its 1 mm edge, the fastest node stays under three times the tip
+/// speed, nothing goes non-finite and the ledger closes within 5%.
+///
+/// (Regression: with only the live surface as candidates, a blade edge sliced into faces
+/// between surface nodes, interior nodes were found 0.3 mm deep once exposed and thrown off
+/// at 14x the tip speed, and the ledger missed 60%.)
 #[test]
-fn fast_blade_pass_cuts_a_path_and_exposed_nodes_come_into_contact() {
-    let (m, _, _, _, new_in_contact, touched) = fast_pass();
+fn fast_blade_pass_cuts_a_path_without_letting_nodes_into_the_blade() {
+    let (mut m, tip, max_depth, max_speed, new_in_contact, touched) = fast_pass();
     assert!(touched, "the blade never reached the slab");
     assert!(
         m.counters.eroded_hexes + m.counters.deleted_cohesive > 0,
         "no path was cut"
     );
-    assert!(new_in_contact > 0, "exposed nodes never came into contact");
+    assert!(new_in_contact > 0, "interior nodes never came into contact");
     let travel =
         icemill::solve::contact::max_travel_per_step(m.propeller.as_ref().unwrap(), m.dt, 0.0);
     assert!(
@@ -169,16 +174,6 @@ fn fast_blade_pass_cuts_a_path_and_exposed_nodes_come_into_contact() {
             .chain(&m.v)
             .all(|p| p.iter().all(|c| c.is_finite()))
     );
-}
-
-/// Open problem of issue 4, kept as a failing check to be run with `--ignored`: nodes
-/// squeezed between the blade and the ice sink about 0.3 mm into the blade under the
-/// penalty, are thrown off at over 10x the tip speed when released, and the ledger does
-/// not close (about 60%).
-#[test]
-#[ignore = "issue 4 open problem: deep penetrations under crushed-ice pressure"]
-fn fast_blade_pass_keeps_nodes_out_and_the_ledger_closed() {
-    let (mut m, tip, max_depth, max_speed, _, _) = fast_pass();
     assert!(
         max_depth < 0.1e-3,
         "a node went {max_depth:.2e} m into the blade"

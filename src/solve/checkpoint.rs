@@ -88,7 +88,7 @@ fn hex_fields(h: &HexState) -> impl ExactSizeIterator<Item = f64> + '_ {
 }
 const HEX_FIELDS: usize = 6 + 6 + 12 + 5;
 
-fn coh_fields(c: &CohState) -> [f64; 8] {
+fn coh_fields(c: &CohState) -> [f64; 7] {
     [
         c.damage[0],
         c.damage[1],
@@ -97,7 +97,6 @@ fn coh_fields(c: &CohState) -> [f64; 8] {
         c.dissipated,
         c.stored,
         c.alive as u8 as f64,
-        c.exposed as u8 as f64,
     ]
 }
 
@@ -180,6 +179,10 @@ pub fn write(
         model.friction_energy,
         model.propeller_work,
         model.contact_energy,
+        model
+            .contact
+            .as_ref()
+            .map_or(0.0, |c| c.next_rebuild as f64),
     ];
     o.arr(scalars.into_iter());
     write_atomic(path, |w| w.write_all(&o.0))
@@ -232,10 +235,10 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     let mass = arr("masses", Some(nn))?;
     let hex = arr("hexes", Some(HEX_FIELDS * ne))?;
     let nc = model.cohesive.as_ref().map_or(0, |c| c.state.len());
-    let coh = arr("cohesive", Some(8 * nc))?;
+    let coh = arr("cohesive", Some(7 * nc))?;
     let contact_nodes = arr("contact nodes", None)?;
     let tangential = arr("contact forces", Some(3 * contact_nodes.len()))?;
-    let s = arr("scalars", Some(18))?;
+    let s = arr("scalars", Some(19))?;
     for i in 0..nn {
         model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
         model.v[i] = [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
@@ -263,12 +266,11 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     }
     if let Some(c) = &mut model.cohesive {
         for (q, st) in c.state.iter_mut().enumerate() {
-            let f = &coh[8 * q..8 * q + 8];
+            let f = &coh[7 * q..7 * q + 7];
             st.damage = [f[0], f[1], f[2], f[3]];
             st.dissipated = f[4];
             st.stored = f[5];
             st.alive = f[6] != 0.0;
-            st.exposed = f[7] != 0.0;
         }
     }
     if let Some(c) = &mut model.contact {
@@ -278,6 +280,7 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
             .map(|t| [t[0], t[1], t[2]])
             .collect();
         c.hits = vec![Default::default(); c.nodes.len()];
+        c.next_rebuild = s[18] as u64;
     }
     model.friction_energy = s[15];
     model.propeller_work = s[16];

@@ -9,8 +9,16 @@
 //! propeller frame (one rotation per node) and queried against the fixed triangles, whose
 //! bounding-volume hierarchy (parry's `Bvh`) is built once.
 //!
+//! # Candidates
+//! Every ice node near a blade takes part: each [`REBUILD_STEPS`] steps the list is rebuilt
+//! from the nodes inside the blades' bounding boxes, inflated by the search margin and the
+//! largest travel until the next rebuild. Interior nodes count too: a blade edge (1 mm)
+//! thinner than the ice elements can slice into a face between surface nodes, and the
+//! nodes it then reaches must push back at once, not when erosion or separation exposes
+//! them (which would find them deep inside the blade).
+//!
 //! # Penalty
-//! A surface node of the ice found inside the propeller (parry's point projection with
+//! An ice node found inside the propeller (parry's point projection with
 //! pseudo-normals, searched within `SEARCH_MARGIN` of the surface) at depth $g$ along the
 //! outward normal $\mathbf n$ is pushed out by $\mathbf f_n = k\,g\,\mathbf n$ with the
 //! soft-constraint stiffness $k = s\,m/\Delta t^2$ (nodal mass m, s = `PENALTY_SCALE` = 0.1),
@@ -61,6 +69,8 @@ pub struct Propeller {
     pub radius: Real,
     /// Axial extent of the surface in its frame.
     pub x_range: [Real; 2],
+    /// Bounding box of each blade (and the hub) in the propeller frame.
+    pub part_boxes: Vec<[Vec3; 2]>,
     /// Rotation from the generator's frame to the pose at t = 0 (for the blade frames).
     pub phase: Real,
 }
@@ -99,6 +109,18 @@ impl Propeller {
             Hand::Right => -1.0,
             Hand::Left => 1.0,
         };
+        let parts = surface.part_count().max(1) as usize;
+        let mut part_boxes = vec![[[Real::MAX; 3], [Real::MIN; 3]]; parts];
+        for (t, tri) in surface.triangles.iter().enumerate() {
+            let b = &mut part_boxes[surface.part[t] as usize];
+            for &v in tri {
+                let p = surface.vertices[v as usize];
+                for k in 0..3 {
+                    b[0][k] = b[0][k].min(p[k]);
+                    b[1][k] = b[1][k].max(p[k]);
+                }
+            }
+        }
         let x_range = surface
             .vertices
             .iter()
@@ -113,6 +135,7 @@ impl Propeller {
             advance: advance_mps,
             radius: surface.max_radius(),
             x_range,
+            part_boxes,
             phase,
         })
     }
@@ -159,39 +182,82 @@ pub struct ContactHit {
     pub work: Real,
 }
 
-/// Per-surface-node contact state, kept between steps.
+/// Contact candidates and their state, kept between steps.
 #[derive(Debug, Clone, Default)]
 pub struct ContactState {
-    /// Ice nodes that can touch (the live surface), sorted.
+    /// Ice nodes near a blade (sorted), rebuilt every [`REBUILD_STEPS`] steps.
     pub nodes: Vec<u32>,
     /// Tangential (stick) force per entry of `nodes`.
     pub tangential: Vec<Vec3>,
     /// This step's result per entry of `nodes`.
     pub hits: Vec<ContactHit>,
-    /// Nodes that entered the surface since the list was last rebuilt.
-    pub pending: Vec<u32>,
+    /// Step at which the candidate list is rebuilt next.
+    pub next_rebuild: u64,
 }
 
-impl ContactState {
-    /// Add nodes to the live surface (kept sorted and unique; tangential state of existing
-    /// entries is carried over).
-    pub fn add_nodes(&mut self, new: &[u32]) {
-        if new.is_empty() {
-            return;
+/// Steps between rebuilds of the candidate list.
+pub const REBUILD_STEPS: u64 = 50;
+/// Fastest ice node assumed between rebuilds (m/s), for the inflation of the blade boxes.
+const ICE_SPEED_BOUND: Real = 50.0;
+
+/// Rebuild the candidate list: every ice node with mass whose position in the propeller
+/// frame lies in a blade's bounding box inflated by the search margin plus the largest
+/// relative travel until the next rebuild. Tangential state is carried over by node.
+/// (Allocates, once every [`REBUILD_STEPS`] steps.)
+pub fn rebuild_candidates(
+    prop: &Propeller,
+    state: &mut ContactState,
+    x: &[Vec3],
+    mass: &[Real],
+    t: Real,
+    dt: Real,
+    step: u64,
+) {
+    let (theta, c) = prop.pose(t);
+    let travel = (prop.omega.abs() * prop.radius + prop.advance + ICE_SPEED_BOUND)
+        * dt
+        * REBUILD_STEPS as Real;
+    let pad = SEARCH_MARGIN + travel;
+    let boxes: Vec<[Vec3; 2]> = prop
+        .part_boxes
+        .iter()
+        .map(|b| {
+            [
+                [b[0][0] - pad, b[0][1] - pad, b[0][2] - pad],
+                [b[1][0] + pad, b[1][1] + pad, b[1][2] + pad],
+            ]
+        })
+        .collect();
+    let keep: Vec<u32> = (0..x.len() as u32)
+        .into_par_iter()
+        .filter(|&n| {
+            let n = n as usize;
+            if mass[n] <= 0.0 {
+                return false;
+            }
+            let l = rot_x(-theta, sub(x[n], c));
+            boxes
+                .iter()
+                .any(|b| (0..3).all(|k| l[k] >= b[0][k] && l[k] <= b[1][k]))
+        })
+        .collect();
+    let mut tangential = vec![[0.0; 3]; keep.len()];
+    let (mut i, mut j) = (0, 0);
+    while i < keep.len() && j < state.nodes.len() {
+        match keep[i].cmp(&state.nodes[j]) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                tangential[i] = state.tangential[j];
+                i += 1;
+                j += 1;
+            }
         }
-        let mut merged: Vec<(u32, Vec3)> = self
-            .nodes
-            .iter()
-            .copied()
-            .zip(self.tangential.iter().copied())
-            .chain(new.iter().map(|&n| (n, [0.0; 3])))
-            .collect();
-        merged.sort_by_key(|p| p.0);
-        merged.dedup_by_key(|p| p.0);
-        self.nodes = merged.iter().map(|p| p.0).collect();
-        self.tangential = merged.iter().map(|p| p.1).collect();
-        self.hits = vec![ContactHit::default(); self.nodes.len()];
     }
+    state.hits = vec![ContactHit::default(); keep.len()];
+    state.nodes = keep;
+    state.tangential = tangential;
+    state.next_rebuild = step + REBUILD_STEPS;
 }
 
 /// Contact forces of step n (positions x_n, velocities v_{n-1/2}) added to `f`.

@@ -170,8 +170,6 @@ pub struct CohState {
     pub dissipated: Real,
     pub stored: Real,
     pub alive: bool,
-    /// Its faces have been added to the contact surface after deletion.
-    pub exposed: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -483,53 +481,16 @@ impl Model {
         self.x.len()
     }
 
-    /// Add the rigid propeller with penalty contact against the ice's live surface
-    /// (initially the block's boundary faces), and friction coefficient `mu` if given.
-    pub fn add_propeller(
-        &mut self,
-        prop: crate::solve::contact::Propeller,
-        boundary: &[crate::mesh::ice::BoundaryFace],
-        mu: Option<Real>,
-    ) {
-        let mut state = crate::solve::contact::ContactState::default();
-        let mut nodes = Vec::with_capacity(4 * boundary.len());
-        for b in boundary {
-            let h = self.conn[b.hex as usize];
-            for c in crate::mesh::ice::HEX_FACES[b.face as usize] {
-                nodes.push(h[c]);
-            }
-        }
-        state.add_nodes(&nodes);
+    /// Add the rigid propeller with penalty contact against the ice, and friction
+    /// coefficient `mu` if given. Every ice node near a blade is a contact candidate (see
+    /// `contact`): interior nodes that the blade reaches take part as soon as it reaches
+    /// them, whether or not erosion or separation has exposed them yet.
+    pub fn add_propeller(&mut self, prop: crate::solve::contact::Propeller, mu: Option<Real>) {
         self.propeller = Some(prop);
-        self.contact = Some(state);
+        self.contact = Some(crate::solve::contact::ContactState::default());
         self.friction_mu = mu;
     }
 
-    /// Put the nodes that erosion or separation exposed on the contact surface.
-    fn expose_new_surface(&mut self, eroded: &[usize]) {
-        let Some(state) = &mut self.contact else {
-            return;
-        };
-        let mut new: Vec<u32> = Vec::new();
-        if let Some(coh) = &mut self.cohesive {
-            for (q, s) in coh.state.iter_mut().enumerate() {
-                if !s.alive && !s.exposed {
-                    s.exposed = true;
-                    new.extend_from_slice(&coh.side_a[q]);
-                    new.extend_from_slice(&coh.side_b[q]);
-                }
-            }
-        }
-        for &e in eroded {
-            new.extend(
-                self.conn[e]
-                    .iter()
-                    .copied()
-                    .filter(|&n| self.mass[n as usize] > 0.0),
-            );
-        }
-        state.add_nodes(&new);
-    }
     pub fn hex_count(&self) -> usize {
         self.conn.len()
     }
@@ -613,23 +574,12 @@ impl Model {
         }
         let t2 = Instant::now();
         self.counters.erosion += t2 - t1;
-        let mut separated = 0;
         if self.cohesive.is_some() {
-            separated = self.cohesive_update();
+            self.cohesive_update();
         }
         let t3 = Instant::now();
         self.counters.cohesive += t3 - t2;
         if self.contact.is_some() {
-            if separated > 0 || eroding > 0 {
-                let eroded: Vec<usize> = if eroding > 0 && self.cohesive.is_none() {
-                    (0..self.hex.len())
-                        .filter(|&e| !self.hex[e].alive)
-                        .collect()
-                } else {
-                    Vec::new()
-                };
-                self.expose_new_surface(&eroded);
-            }
             self.contact_update();
         }
         let t4 = Instant::now();
@@ -888,14 +838,17 @@ impl Model {
         let (Some(prop), Some(state)) = (&self.propeller, &mut self.contact) else {
             return;
         };
-        // Soft constraint with the current step (SPEC §6). Open problem (issue 4): deep
-        // penetrations under crushed-ice pressure store much energy in the penalty, and a
-        // stiffness that follows dt changes it without work; see tests/contact.rs.
+        // Soft constraint with the current step (SPEC §6).
         let dt = if self.dt_prev > 0.0 {
             self.dt_prev
         } else {
             self.dt
         };
+        if self.step >= state.next_rebuild {
+            crate::solve::contact::rebuild_candidates(
+                prop, state, &self.x, &self.mass, self.time, dt, self.step,
+            );
+        }
         crate::solve::contact::propeller_contact(
             prop,
             state,

@@ -101,7 +101,7 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
             .effects
             .friction
             .then_some(scene.contact.propeller_ice_friction);
-        m.add_propeller(prop, &set.ice.boundary, mu);
+        m.add_propeller(prop, mu);
     }
     Ok(m)
 }
