@@ -238,7 +238,7 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     let coh = arr("cohesive", Some(7 * nc))?;
     let contact_nodes = arr("contact nodes", None)?;
     let tangential = arr("contact forces", Some(3 * contact_nodes.len()))?;
-    let s = arr("scalars", Some(19))?;
+    let s = arr("scalars", Some(22))?;
     for i in 0..nn {
         model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
         model.v[i] = [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
@@ -282,6 +282,9 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
         c.hits = vec![Default::default(); c.nodes.len()];
         c.next_rebuild = s[18] as u64;
     }
+    model.counters.eroded_failed = s[19] as u64;
+    model.counters.eroded_inverted = s[20] as u64;
+    model.counters.eroded_dt = s[21] as u64;
     model.friction_energy = s[15];
     model.propeller_work = s[16];
     model.contact_energy = s[17];

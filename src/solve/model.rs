@@ -201,6 +201,10 @@ pub struct Counters {
     pub contact_calls: u64,
     pub plastic_calls: u64,
     pub eroded_hexes: u64,
+    /// Of which: failure strain reached, inverted, time step collapsed.
+    pub eroded_failed: u64,
+    pub eroded_inverted: u64,
+    pub eroded_dt: u64,
     pub deleted_cohesive: u64,
 }
 
@@ -277,6 +281,8 @@ pub struct Model {
     pub eroded_energy: Real,
     pub gravity_work_eroded: Real,
     pub added_mass: Real,
+    /// Largest mass added to one hex by mass scaling (kg).
+    pub max_added_mass: Real,
     pub counters: Counters,
     scratch: Vec<Real>,
     chunk_sums: Vec<Real>,
@@ -384,13 +390,16 @@ impl Model {
         }
         // Mass scaling: scale each hex's density so that its stable step reaches the target.
         let mut added_mass = 0.0;
+        let mut max_added: Real = 0.0;
         if let Some(target) = options.mass_scaling_dt {
             for e in 0..ne {
                 let w2 = hex[e].omega2 + hex_const[e].omega2_cohesive;
                 let dt = options.dt_safety * 2.0 / w2.sqrt();
                 if dt < target {
                     let s = (target / dt).powi(2);
-                    added_mass += (s - 1.0) * 8.0 * hex_const[e].corner_mass;
+                    let dm = (s - 1.0) * 8.0 * hex_const[e].corner_mass;
+                    added_mass += dm;
+                    max_added = max_added.max(dm);
                     hex_const[e].corner_mass *= s;
                     hex_const[e].density *= s;
                     hex_const[e].omega2_cohesive /= s;
@@ -469,6 +478,7 @@ impl Model {
             eroded_energy: 0.0,
             gravity_work_eroded: 0.0,
             added_mass,
+            max_added_mass: max_added,
             counters: Counters::default(),
             scratch: vec![0.0; nn.max(ne)],
             chunk_sums: vec![0.0; nn.max(ne).div_ceil(CHUNK)],
@@ -732,7 +742,9 @@ impl Model {
                         time: self.time,
                     });
                 }
-                _ => {}
+                FLAG_INVERTED => self.counters.eroded_inverted += 1,
+                FLAG_DT => self.counters.eroded_dt += 1,
+                _ => self.counters.eroded_failed += 1,
             }
             self.erode_hex(e);
         }

@@ -70,9 +70,16 @@ pub struct RunSummary {
     pub bulk_ns_per_hex: f64,
     pub cohesive_ns_per_element: f64,
     pub nodes_ns_per_node: f64,
+    /// Share of the wall time spent in propeller contact.
+    pub contact_share: f64,
     pub eroded_hexes: u64,
+    /// Eroded at the failure strain, for inversion, for a collapsed time step.
+    pub eroded_by_cause: [u64; 3],
     pub deleted_cohesive: u64,
     pub added_mass_kg: f64,
+    pub max_added_mass_kg: f64,
+    /// The hex that set the last time step.
+    pub dt_element: usize,
     pub final_ledger: Ledger,
     pub warnings: Vec<String>,
     pub resumed_from_step: Option<u64>,
@@ -356,9 +363,13 @@ pub fn run(
             0.0
         },
         nodes_ns_per_node: c.nodes.as_secs_f64() * 1e9 / (steps * model.node_count() as f64),
+        contact_share: c.contact.as_secs_f64() / wall_s.max(1e-12),
         eroded_hexes: c.eroded_hexes,
+        eroded_by_cause: [c.eroded_failed, c.eroded_inverted, c.eroded_dt],
         deleted_cohesive: c.deleted_cohesive,
         added_mass_kg: model.added_mass,
+        max_added_mass_kg: model.max_added_mass,
+        dt_element: model.dt_element,
         final_ledger,
         warnings,
         resumed_from_step: resumed_from,
@@ -367,11 +378,12 @@ pub fn run(
         &mut log,
         opts.quiet,
         &format!(
-            "done: {} steps to t = {:.6e} s in {:.2} s ({:.0} ns per hex-step); energy balance {:.3}%",
+            "done: {} steps to t = {:.6e} s in {:.2} s ({:.0} ns per hex-step, contact {:.0}% of it); energy balance {:.3}%",
             summary.steps,
             summary.end_time_s,
             wall_s,
             summary.grind_ns_per_hex,
+            100.0 * summary.contact_share,
             100.0 * summary.final_ledger.balance_error()
         ),
     )?;
