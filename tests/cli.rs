@@ -1,21 +1,12 @@
 //! End-to-end: the real `icemill` binary in temporary directories.
 
 use std::path::Path;
-use std::process::{Command, Output};
+mod common;
+
+use common::{icemill, text};
+use std::process::Command;
 
 use vtkio::model::{Attribute, DataSet, IOBuffer, Piece, Vtk};
-
-fn icemill(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_icemill"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run icemill")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
 
 fn read_grid(path: &Path) -> vtkio::model::UnstructuredGridPiece {
     let vtk = Vtk::import(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

@@ -1,18 +1,9 @@
 //! `icemill solve` end to end: run directory, ledger output, kill and resume.
 
-use std::process::{Command, Output};
+mod common;
 
-fn icemill(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_icemill"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run icemill")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use common::{icemill, text};
+use std::process::Output;
 
 /// A small, quick scene: the baseline on a d/40 (7.5 mm) mesh for 4 ms: the first blade
 /// enters the ice after about 2.5 ms and mills it, under gravity.

@@ -94,24 +94,8 @@ fn wave_speed_in_a_confined_bar() {
             m.prescribe_velocity(&[k], [0.0; 3], [false, true, true]);
         }
     }
-    let probe = |m: &icemill::solve::Model, frac: f64| -> Vec<u32> {
-        nodes_at(m, 0, (frac * n as f64).round() * h)
-    };
-    let (pa, pb) = (probe(&m, 0.25), probe(&m, 0.75));
-    let (mut ta, mut tb) = (None, None);
-    while tb.is_none() && m.time < 1e-3 {
-        m.step().unwrap();
-        let va = m.v[pa[0] as usize][0];
-        let vb = m.v[pb[0] as usize][0];
-        if ta.is_none() && va >= 0.05 {
-            ta = Some(m.time);
-        }
-        if tb.is_none() && vb >= 0.05 {
-            tb = Some(m.time);
-        }
-    }
-    let dist = (0.75 * n as f64).round() * h - (0.25 * n as f64).round() * h;
-    let c = dist / (tb.unwrap() - ta.unwrap());
+    let x_at = |frac: f64| (frac * n as f64).round() * h;
+    let c = front_speed(&mut m, x_at(0.25), x_at(0.75), 0.05);
     let cd = m.material.wave_speed;
     assert!(
         ((c - cd) / cd).abs() < 0.02,
@@ -164,24 +148,7 @@ fn cohesive_stiffness_costs_compliance_and_time_step_as_documented() {
     );
     // Wave speed through the layers.
     let x_at = |frac: f64| (frac * n as f64).round() * h;
-    let probe = |x: f64| -> usize {
-        (0..m.node_count())
-            .find(|&k| (m.x0[k][0] - x).abs() < 1e-12 && m.x0[k][1] == 0.0 && m.x0[k][2] == 0.0)
-            .unwrap()
-    };
-    // In the fractured mesh the node at x belongs to the hex on its right (its corner 0).
-    let (pa, pb) = (probe(x_at(0.25)), probe(x_at(0.75)));
-    let (mut ta, mut tb) = (None, None);
-    while tb.is_none() && m.time < 1e-3 {
-        m.step().unwrap();
-        if ta.is_none() && m.v[pa][0] >= 0.01 {
-            ta = Some(m.time);
-        }
-        if tb.is_none() && m.v[pb][0] >= 0.01 {
-            tb = Some(m.time);
-        }
-    }
-    let c = (x_at(0.75) - x_at(0.25)) / (tb.unwrap() - ta.unwrap());
+    let c = front_speed(&mut m, x_at(0.25), x_at(0.75), 0.01);
     let e = mats.ice.youngs_modulus;
     let nu = mats.ice.poisson_ratio;
     let cm = e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
@@ -276,58 +243,30 @@ fn drive_cohesive(
     let area = h * h;
     let mut curve = Vec::new();
     let mut ledger = m.step_with_ledger().unwrap();
-    let mut reversed = false;
-    for _ in 0..2_000_000 {
+    // Open; with `reverse_at`, close back to zero opening once, then open to separation.
+    let (mut closing, mut reopened) = (false, false);
+    while m.cohesive.as_ref().unwrap().state[0].alive {
         ledger = m.step_with_ledger().unwrap();
-        let gap = icemill::math::sub(m.x[8], m.x[4]);
-        let s = icemill::math::dot(gap, dir);
+        let s = icemill::math::dot(icemill::math::sub(m.x[8], m.x[4]), dir);
         // Force on the upper hex along dir, per area = traction resisting the drive.
         let f: f64 = upper
             .iter()
             .map(|&n| icemill::math::dot(m.f[n as usize], dir))
             .sum();
         curve.push((s, -f / area));
-        if let Some(r) = reverse_at
-            && !reversed
-            && s >= r
-        {
+        let turn = match reverse_at {
+            Some(r) if !closing && !reopened && s >= r => Some([-v[0], -v[1], -v[2]]),
+            _ if closing && s <= 0.0 => Some(v),
+            _ => None,
+        };
+        if let Some(nv) = turn {
             for p in m.prescribed.iter_mut().filter(|p| p.0 >= 8) {
-                p.1 = [-v[0], -v[1], -v[2]];
+                p.1 = nv;
             }
-            reversed = true;
+            reopened |= closing;
+            closing = !closing;
         }
-        if reversed && s <= 0.0 {
-            for p in m.prescribed.iter_mut().filter(|p| p.0 >= 8) {
-                p.1 = v;
-            }
-            reversed = false;
-            // Only once: stop reversing.
-            return finish(m, curve, dir, v, area);
-        }
-        if !m.cohesive.as_ref().unwrap().state[0].alive {
-            break;
-        }
-    }
-    (ledger, curve, area)
-}
-
-fn finish(
-    mut m: icemill::solve::Model,
-    mut curve: Vec<(f64, f64)>,
-    dir: [f64; 3],
-    _v: [f64; 3],
-    area: f64,
-) -> (icemill::solve::Ledger, Vec<(f64, f64)>, f64) {
-    let mut ledger = m.step_with_ledger().unwrap();
-    for _ in 0..2_000_000 {
-        ledger = m.step_with_ledger().unwrap();
-        let gap = icemill::math::sub(m.x[8], m.x[4]);
-        let s = icemill::math::dot(gap, dir);
-        let f: f64 = (8..16).map(|n| icemill::math::dot(m.f[n], dir)).sum();
-        curve.push((s, -f / area));
-        if !m.cohesive.as_ref().unwrap().state[0].alive {
-            break;
-        }
+        assert!(curve.len() < 2_000_000, "the element never separated");
     }
     (ledger, curve, area)
 }

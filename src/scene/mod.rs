@@ -194,6 +194,17 @@ pub struct Materials {
     pub propeller: SteelMaterial,
 }
 
+impl Materials {
+    /// SPEC.md's materials: the scene defaults, resolved through the same validation as
+    /// any scene (one source for the numbers).
+    pub fn spec_defaults() -> Self {
+        const MINIMAL: &str = "mesh: {size: 10}\nice: {cutting_depth_mm: 35}\nmotion: {rotation_rps: 5, advance_mps: 0.5}\ntime: {end_s: 0.1}\neffects: []\n";
+        Scene::from_str(MINIMAL, Path::new("(defaults)"), &[])
+            .expect("the defaults are valid")
+            .materials
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactSpec {
     pub propeller_ice_friction: Real,

@@ -183,6 +183,9 @@ pub fn write(
             .contact
             .as_ref()
             .map_or(0.0, |c| c.next_rebuild as f64),
+        model.counters.eroded_failed as f64,
+        model.counters.eroded_inverted as f64,
+        model.counters.eroded_dt as f64,
     ];
     o.arr(scalars.into_iter());
     write_atomic(path, |w| w.write_all(&o.0))

@@ -178,17 +178,7 @@ mod tests {
     use super::*;
 
     fn law() -> CohesiveLaw {
-        let m = CohesiveMaterial {
-            youngs_modulus: 5e9,
-            poisson_ratio: 0.3,
-            tensile_strength: 500e3,
-            shear_strength: 100e3,
-            mode1_energy: 30.0,
-            mode2_energy: 30.0,
-            stiffness_factor: 20.0,
-            mixed_mode_exponent: 1.0,
-        };
-        CohesiveLaw::new(&m, 0.003)
+        CohesiveLaw::new(&crate::scene::Materials::spec_defaults().cohesive, 0.003)
     }
 
     #[test]

@@ -177,16 +177,7 @@ mod tests {
     use super::*;
 
     fn ice(crushing: bool) -> BulkMaterial {
-        let m = IceMaterial {
-            density: 910.0,
-            youngs_modulus: 5e9,
-            poisson_ratio: 0.3,
-            yield_stress: 200e3,
-            crushed_strain: 0.35,
-            failure_strain: 0.5,
-            residual_yield_ratio: 0.05,
-        };
-        BulkMaterial::new(&m, crushing)
+        BulkMaterial::new(&crate::scene::Materials::spec_defaults().ice, crushing)
     }
 
     #[test]

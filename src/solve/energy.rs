@@ -65,11 +65,11 @@ impl Ledger {
         }
     }
 
-    pub const CSV_HEADER: &'static str = "time_s,kinetic_J,elastic_bulk_J,elastic_cohesive_J,plastic_J,fracture_J,hourglass_J,bulk_viscosity_J,friction_J,contact_J,eroded_J,external_work_J,initial_J,balance_error";
+    pub const CSV_HEADER: &'static str = "time_s,kinetic_J,elastic_bulk_J,elastic_cohesive_J,plastic_J,fracture_J,hourglass_J,bulk_viscosity_J,friction_J,contact_J,eroded_J,external_work_J,initial_J,balance_error,added_mass_kg";
 
     pub fn csv_row(&self) -> String {
         format!(
-            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e}",
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e}",
             self.time,
             self.kinetic,
             self.elastic_bulk,
@@ -83,7 +83,8 @@ impl Ledger {
             self.eroded,
             self.external_work,
             self.initial,
-            self.balance_error()
+            self.balance_error(),
+            self.added_mass
         )
     }
 

@@ -270,7 +270,13 @@ pub fn run(
             note(
                 &mut log,
                 opts.quiet,
-                &format!("mass scaling adds {:.4e} kg", model.added_mass),
+                &format!(
+                    "mass scaling to dt {:.3e} s adds {:.4e} kg ({:.2}% of the ice), at most {:.4e} kg to one hex",
+                    scene.time.mass_scaling_dt.unwrap_or(0.0),
+                    model.added_mass,
+                    100.0 * model.added_mass / (model.mass.iter().sum::<f64>() - model.added_mass),
+                    model.max_added_mass
+                ),
             )?;
         }
         if scene.effects.ice_ice_contact {

@@ -2,36 +2,34 @@
 #![allow(dead_code)]
 
 use icemill::mesh::ice::{Block, IceMesh, mesh_block};
-use icemill::scene::{CohesiveMaterial, Effects, IceMaterial, Materials, SteelMaterial};
+use icemill::scene::{Effects, Materials};
 use icemill::solve::{Model, SolverOptions};
 
+/// SPEC's materials (the scene defaults).
 pub fn materials() -> Materials {
-    Materials {
-        ice: IceMaterial {
-            density: 910.0,
-            youngs_modulus: 5e9,
-            poisson_ratio: 0.3,
-            yield_stress: 200e3,
-            crushed_strain: 0.35,
-            failure_strain: 0.5,
-            residual_yield_ratio: 0.05,
-        },
-        cohesive: CohesiveMaterial {
-            youngs_modulus: 5e9,
-            poisson_ratio: 0.3,
-            tensile_strength: 500e3,
-            shear_strength: 100e3,
-            mode1_energy: 30.0,
-            mode2_energy: 30.0,
-            stiffness_factor: 20.0,
-            mixed_mode_exponent: 1.0,
-        },
-        propeller: SteelMaterial {
-            density: 7850.0,
-            youngs_modulus: 200e9,
-            poisson_ratio: 0.3,
-        },
+    Materials::spec_defaults()
+}
+
+/// Time for a velocity step to travel from the node at `xa` to the node at `xb` along a
+/// bar (first arrival of half the particle velocity `v_half`), as a wave speed.
+pub fn front_speed(m: &mut Model, xa: f64, xb: f64, v_half: f64) -> f64 {
+    let probe = |m: &Model, x: f64| -> usize {
+        (0..m.node_count())
+            .find(|&k| (m.x0[k][0] - x).abs() < 1e-12 && m.x0[k][1] == 0.0 && m.x0[k][2] == 0.0)
+            .expect("a node at the probe")
+    };
+    let (pa, pb) = (probe(m, xa), probe(m, xb));
+    let (mut ta, mut tb) = (None, None);
+    while tb.is_none() && m.time < 1.0 {
+        m.step().unwrap();
+        if ta.is_none() && m.v[pa][0] >= v_half {
+            ta = Some(m.time);
+        }
+        if tb.is_none() && m.v[pb][0] >= v_half {
+            tb = Some(m.time);
+        }
     }
+    (xb - xa) / (tb.expect("the front reached xb") - ta.expect("the front reached xa"))
 }
 
 pub fn effects(names: &[&str]) -> Effects {
@@ -63,4 +61,17 @@ pub fn nodes_at(m: &Model, axis: usize, value: f64) -> Vec<u32> {
     (0..m.node_count() as u32)
         .filter(|&n| (m.x0[n as usize][axis] - value).abs() < 1e-12)
         .collect()
+}
+
+/// Run the real `icemill` binary from the crate root.
+pub fn icemill(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_icemill"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run icemill")
+}
+
+pub fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
 }
