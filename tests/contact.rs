@@ -98,23 +98,15 @@ fn sliding_block_decelerates_at_mu_g() {
     assert!(l.balance_error().abs() < 0.05, "{}", l.balance_error());
 }
 
-/// The fast-pass case: 7 rps and 0.8 m/s through a thin slab on a 4 mm mesh.
-fn fast_pass() -> (icemill::solve::Model, f64, f64, f64, usize, bool) {
-    let sets: Vec<String> = [
-        "mesh.size=4",
-        "motion.rotation_rps=7",
-        "motion.advance_mps=0.8",
-        "ice.length_y_mm=120",
-        "ice.thickness_x_mm=12",
-        "ice.height_z_mm=40",
-        "ice.cutting_depth_mm=30",
-        "effects=[crushing, erosion, fracture, propeller_contact, friction]",
-        "time.end_s=0.012",
-        "post.window_s=[0, 0.012]",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+/// Run the baseline scene with `sets` at 7 rps and 0.8 m/s; returns the model, the tip
+/// speed, the deepest penetration, the fastest node, how many contacts were made by
+/// nodes not on the block's initial surface, and whether the blade touched at all.
+fn fast_pass(sets: &[&str]) -> (icemill::solve::Model, f64, f64, f64, usize, bool) {
+    let sets: Vec<String> = ["motion.rotation_rps=7", "motion.advance_mps=0.8"]
+        .iter()
+        .chain(sets)
+        .map(|s| s.to_string())
+        .collect();
     let scene = Scene::load(Path::new("assets/scenes/baseline.yaml"), &sets).unwrap();
     let set = icemill::mesh::build(&scene).unwrap();
     let mut m = icemill::solve::run::build_model(&scene, &set).unwrap();
@@ -156,7 +148,16 @@ fn fast_pass() -> (icemill::solve::Model, f64, f64, f64, usize, bool) {
 /// at 14x the tip speed, and the ledger missed 60%.)
 #[test]
 fn fast_blade_pass_cuts_a_path_without_letting_nodes_into_the_blade() {
-    let (mut m, tip, max_depth, max_speed, new_in_contact, touched) = fast_pass();
+    let (mut m, tip, max_depth, max_speed, new_in_contact, touched) = fast_pass(&[
+        "mesh.size=4",
+        "ice.length_y_mm=120",
+        "ice.thickness_x_mm=12",
+        "ice.height_z_mm=40",
+        "ice.cutting_depth_mm=30",
+        "effects=[crushing, erosion, fracture, propeller_contact, friction]",
+        "time.end_s=0.012",
+        "post.window_s=[0, 0.012]",
+    ]);
     assert!(touched, "the blade never reached the slab");
     assert!(
         m.counters.eroded_hexes + m.counters.deleted_cohesive > 0,
@@ -183,6 +184,105 @@ fn fast_blade_pass_cuts_a_path_without_letting_nodes_into_the_blade() {
         "fastest node {max_speed:.2} m/s against tip speed {tip:.2} m/s"
     );
     let l = m.ledger();
+    assert!(
+        l.balance_error().abs() < 0.05,
+        "balance error {}",
+        l.balance_error()
+    );
+}
+
+/// A rigid flat indenter, wider than the block, pushed slowly into an ice column whose far
+/// end is fixed (frictionless, so the loaded face expands freely: uniaxial stress): the
+/// contact force peaks at sigma_Y times the contact area (within 10%) when the ice starts
+/// to crush, and the load on the indenter equals the force the ice receives.
+#[test]
+fn flat_indenter_crushes_the_ice_at_sigma_y_times_area() {
+    let h = 0.01;
+    let n = 3;
+    let len = n as f64 * h;
+    // Column along x from -len to 0; the indenter comes from +x moving along -x.
+    let mesh = icemill::mesh::ice::mesh_block(
+        icemill::mesh::ice::Block {
+            min: [-len, 0.0, 0.0],
+            max: [0.0, len, len],
+        },
+        h,
+        false,
+    );
+    let mut m = model(&mesh, &["crushing", "propeller_contact"]);
+    let far = nodes_at(&m, 0, -len);
+    m.fix_nodes(&far);
+    let indenter = box_surface([1e-6, -0.05, -0.05], [0.05, 0.08, 0.08]);
+    let speed = 0.005; // rho c V = 12 kPa, 6% of sigma_Y: quasi-static enough
+    m.add_propeller(
+        Propeller::new(&indenter, 0.0, 1, Hand::Right, 0.0, speed).unwrap(),
+        None,
+    );
+    let area = len * len;
+    let sigma_y = materials().ice.yield_stress;
+    let (mut peak, mut peak_t, mut yielded): (f64, f64, bool) = (0.0, 0.0, false);
+    while m.time < 2e-3 {
+        m.step().unwrap();
+        let state = m.contact.as_ref().unwrap();
+        let on_ice: f64 = state
+            .hits
+            .iter()
+            .filter(|h| h.active)
+            .map(|h| h.force[0])
+            .sum();
+        let loads = icemill::solve::contact::blade_loads(
+            m.propeller.as_ref().unwrap(),
+            &state.hits,
+            m.time,
+        );
+        // Newton's third law through the loads.
+        assert!((loads[0][0] + on_ice).abs() <= 1e-9 * on_ice.abs().max(1.0));
+        let f = -on_ice; // the ice pushes the indenter along +x
+        if f > peak {
+            peak = f;
+            peak_t = m.time;
+        }
+        yielded |= m.hex.iter().any(|e| e.eps_p > 0.0);
+        if yielded && m.time > peak_t + 2e-4 {
+            break;
+        }
+    }
+    assert!(yielded, "the ice never crushed");
+    let expect = sigma_y * area;
+    eprintln!("indenter: peak {peak:.2} N at {peak_t:.2e} s, sigma_Y A = {expect:.2} N");
+    assert!(
+        ((peak - expect) / expect).abs() < 0.1,
+        "peak force {peak:.1} N, sigma_Y A = {expect:.1} N"
+    );
+}
+
+/// The hard case of the issue on a coarse mesh and a short window: 7 rps, 0.8 m/s, the
+/// full 35 mm cutting depth into the baseline block with every effect: finite state, the
+/// ledger within 5%, the fastest node under three times the tip speed.
+#[test]
+fn hard_case_7_rps_0_8_mps_35_mm_stays_stable() {
+    let (mut m, tip, max_depth, max_speed, _, touched) = fast_pass(&[
+        "mesh.size=d/40",
+        "ice.cutting_depth_mm=35",
+        "time.end_s=0.005",
+        "post.window_s=[0, 0.005]",
+    ]);
+    assert!(touched);
+    assert!(
+        m.x.iter()
+            .chain(&m.v)
+            .all(|p| p.iter().all(|c| c.is_finite()))
+    );
+    assert!(
+        max_depth < 0.1e-3,
+        "a node went {max_depth:.2e} m into the blade"
+    );
+    assert!(
+        max_speed < 3.0 * tip,
+        "fastest node {max_speed:.2} m/s against tip speed {tip:.2} m/s"
+    );
+    let l = m.ledger();
+    assert!(l.plastic > 0.0 && l.friction > 0.0);
     assert!(
         l.balance_error().abs() < 0.05,
         "balance error {}",
