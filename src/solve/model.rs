@@ -955,15 +955,12 @@ impl Model {
     }
 
     /// The energy ledger at the current time. Costs one pass over nodes and elements.
+    ///
+    /// Between steps only $\mathbf v_{n+1/2}$ is at hand, so the kinetic energy here is
+    /// $\frac12 m v_{n+1/2}^2$; the ledger of [`Model::step_with_ledger`] uses the product
+    /// form that leapfrog conserves.
     pub fn ledger(&mut self) -> Ledger {
-        // Kinetic energy with the leapfrog-consistent average: we only have v_{n+1/2}
-        // here, so use (v_{n+1/2})^2; the step's own ledger (`step_with_ledger`) uses the
-        // product form.
         let kinetic = self.kinetic_energy_plain();
-        self.ledger_with_kinetic(kinetic)
-    }
-
-    fn ledger_with_kinetic(&mut self, kinetic: Real) -> Ledger {
         self.ledger_with_kinetic_at(kinetic, false)
     }
 
