@@ -105,21 +105,6 @@ impl Grid {
             .push(Attribute::scalars(name, 1).with_data(data));
     }
 
-    pub fn cell_vectors(&mut self, name: &str, data: Vec<f64>) {
-        self.cell_data
-            .push(Attribute::vectors(name).with_data(data));
-    }
-
-    pub fn point_vectors(&mut self, name: &str, data: Vec<f64>) {
-        self.point_data
-            .push(Attribute::vectors(name).with_data(data));
-    }
-
-    pub fn point_scalar(&mut self, name: &str, data: impl Into<IOBuffer>) {
-        self.point_data
-            .push(Attribute::scalars(name, 1).with_data(data));
-    }
-
     fn into_vtk(self) -> Vtk {
         Vtk {
             version: Version::new_xml(1, 0),
