@@ -98,6 +98,36 @@ fn sliding_block_decelerates_at_mu_g() {
     assert!(l.balance_error().abs() < 0.05, "{}", l.balance_error());
 }
 
+/// Finite state, no node deeper in the blade than a tenth of its 1 mm edge, the fastest
+/// node under three times the tip speed, the ledger within 5%. Returns the ledger.
+fn assert_stable(
+    m: &mut icemill::solve::Model,
+    tip: f64,
+    max_depth: f64,
+    max_speed: f64,
+) -> icemill::solve::Ledger {
+    assert!(
+        m.x.iter()
+            .chain(&m.v)
+            .all(|p| p.iter().all(|c| c.is_finite()))
+    );
+    assert!(
+        max_depth < 0.1e-3,
+        "a node went {max_depth:.2e} m into the blade"
+    );
+    assert!(
+        max_speed < 3.0 * tip,
+        "fastest node {max_speed:.2} m/s against tip speed {tip:.2} m/s"
+    );
+    let l = m.ledger();
+    assert!(
+        l.balance_error().abs() < 0.05,
+        "balance error {}",
+        l.balance_error()
+    );
+    l
+}
+
 /// Run the baseline scene with `sets` at 7 rps and 0.8 m/s; returns the model, the tip
 /// speed, the deepest penetration, the fastest node, how many contacts were made by
 /// nodes not on the block's initial surface, and whether the blade touched at all.
@@ -170,25 +200,7 @@ fn fast_blade_pass_cuts_a_path_without_letting_nodes_into_the_blade() {
         travel < 0.01e-3,
         "travel per step {travel:e} m against a 1 mm edge"
     );
-    assert!(
-        m.x.iter()
-            .chain(&m.v)
-            .all(|p| p.iter().all(|c| c.is_finite()))
-    );
-    assert!(
-        max_depth < 0.1e-3,
-        "a node went {max_depth:.2e} m into the blade"
-    );
-    assert!(
-        max_speed < 3.0 * tip,
-        "fastest node {max_speed:.2} m/s against tip speed {tip:.2} m/s"
-    );
-    let l = m.ledger();
-    assert!(
-        l.balance_error().abs() < 0.05,
-        "balance error {}",
-        l.balance_error()
-    );
+    assert_stable(&mut m, tip, max_depth, max_speed);
 }
 
 /// A rigid flat indenter, wider than the block, pushed slowly into an ice column whose far
@@ -268,24 +280,6 @@ fn hard_case_7_rps_0_8_mps_35_mm_stays_stable() {
         "post.window_s=[0, 0.005]",
     ]);
     assert!(touched);
-    assert!(
-        m.x.iter()
-            .chain(&m.v)
-            .all(|p| p.iter().all(|c| c.is_finite()))
-    );
-    assert!(
-        max_depth < 0.1e-3,
-        "a node went {max_depth:.2e} m into the blade"
-    );
-    assert!(
-        max_speed < 3.0 * tip,
-        "fastest node {max_speed:.2} m/s against tip speed {tip:.2} m/s"
-    );
-    let l = m.ledger();
+    let l = assert_stable(&mut m, tip, max_depth, max_speed);
     assert!(l.plastic > 0.0 && l.friction > 0.0);
-    assert!(
-        l.balance_error().abs() < 0.05,
-        "balance error {}",
-        l.balance_error()
-    );
 }
