@@ -335,7 +335,7 @@ pub fn run(
             checkpoint::write(&ckpt_path, &model, &schedule, print)?;
         }
         if model.step % 256 == 0 {
-            bar.set_position((model.time / end * 1e6) as u64);
+            bar.set_position((model.time * 1e6) as u64);
             bar.set_message(format!("step {} dt {:.2e} s", model.step, model.dt));
         }
         if opts.abort_at_step == Some(model.step) {
@@ -468,7 +468,7 @@ fn progress(quiet: bool, end: f64) -> indicatif::ProgressBar {
     );
     bar.set_style(
         ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} us simulated, {per_sec}, ETA {eta} {msg}",
+            "{elapsed_precise} [{bar:30}] {pos}/{len} us simulated ({per_sec} of simulated us), ETA {eta}, {msg}",
         )
         .expect("template")
         .progress_chars("=> "),
