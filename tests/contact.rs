@@ -283,3 +283,44 @@ fn hard_case_7_rps_0_8_mps_35_mm_stays_stable() {
     let l = assert_stable(&mut m, tip, max_depth, max_speed);
     assert!(l.plastic > 0.0 && l.friction > 0.0);
 }
+
+/// The frame turning with blade k sees that blade the same way at all times and for every
+/// k: blade k's centroid, carried by the propeller's motion and expressed in blade k's
+/// frame, is one fixed vector.
+#[test]
+fn blade_frames_turn_with_their_blades() {
+    for hand in ["right", "left"] {
+        let scene = Scene::load(
+            Path::new("assets/scenes/baseline.yaml"),
+            &[format!("propeller.hand={hand}")],
+        )
+        .unwrap();
+        let p = icemill::mesh::build_propeller(&scene).unwrap();
+        let prop = Propeller::new(&p.surface, p.phase, 4, scene.propeller.hand, 5.0, 0.5).unwrap();
+        let mut reference: Option<[f64; 3]> = None;
+        for k in 0..4u32 {
+            let (c0, _) = p.surface.part_centroid(k);
+            for &t in &[0.0, 0.013, 0.071] {
+                let (theta, _) = prop.pose(t);
+                let (s, co) = theta.sin_cos();
+                // Centroid relative to the centre, turned with the propeller (the advance
+                // only translates it).
+                let ct = [c0[0], co * c0[1] - s * c0[2], s * c0[1] + co * c0[2]];
+                let b = icemill::solve::contact::to_blade_frame(
+                    &prop,
+                    &[ct[0], ct[1], ct[2], 0.0, 0.0, 0.0],
+                    k,
+                    t,
+                    scene.propeller.hand,
+                );
+                let r = reference.get_or_insert([b[0], b[1], b[2]]);
+                for d in 0..3 {
+                    assert!(
+                        (b[d] - r[d]).abs() < 1e-12,
+                        "{hand} blade {k} t {t}: {b:?} vs {r:?}"
+                    );
+                }
+            }
+        }
+    }
+}
