@@ -324,3 +324,49 @@ fn blade_frames_turn_with_their_blades() {
         }
     }
 }
+
+/// Milling results do not depend on the thread count: the state after the first blade
+/// has entered the ice is bitwise the same with 1 and 2 threads.
+#[test]
+fn milling_is_bitwise_identical_with_one_and_two_threads() {
+    let sets: Vec<String> = [
+        "mesh.size=d/40",
+        "time.end_s=0.0028",
+        "post.window_s=[0, 0.0028]",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let scene = Scene::load(Path::new("assets/scenes/baseline.yaml"), &sets).unwrap();
+    let set = icemill::mesh::build(&scene).unwrap();
+    let go = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut m = icemill::solve::run::build_model(&scene, &set).unwrap();
+                while m.time < scene.time.end {
+                    m.step().unwrap();
+                }
+                m
+            })
+    };
+    let (a, b) = (go(1), go(2));
+    let hits = a
+        .contact
+        .as_ref()
+        .unwrap()
+        .hits
+        .iter()
+        .filter(|h| h.active)
+        .count();
+    assert!(hits > 0, "the blade must be in the ice by the end");
+    assert!(a.x == b.x && a.v == b.v, "nodal state differs");
+    assert!(a.hex == b.hex, "element state differs");
+    assert_eq!(
+        a.contact.as_ref().unwrap().hits,
+        b.contact.as_ref().unwrap().hits
+    );
+    assert_eq!(a.propeller_work, b.propeller_work);
+}

@@ -193,6 +193,10 @@ pub struct ContactState {
     pub hits: Vec<ContactHit>,
     /// Step at which the candidate list is rebuilt next.
     pub next_rebuild: u64,
+    /// Scratch of the rebuild (kept so that rebuilding does not allocate).
+    near: Vec<bool>,
+    spare_nodes: Vec<u32>,
+    spare_tangential: Vec<Vec3>,
 }
 
 /// Steps between rebuilds of the candidate list.
@@ -203,7 +207,6 @@ const ICE_SPEED_BOUND: Real = 50.0;
 /// Rebuild the candidate list: every ice node with mass whose position in the propeller
 /// frame lies in a blade's bounding box inflated by the search margin plus the largest
 /// relative travel until the next rebuild. Tangential state is carried over by node.
-/// (Allocates, once every [`REBUILD_STEPS`] steps.)
 pub fn rebuild_candidates(
     prop: &Propeller,
     state: &mut ContactState,
@@ -218,46 +221,48 @@ pub fn rebuild_candidates(
         * dt
         * REBUILD_STEPS as Real;
     let pad = SEARCH_MARGIN + travel;
-    let boxes: Vec<[Vec3; 2]> = prop
-        .part_boxes
-        .iter()
-        .map(|b| {
-            [
-                [b[0][0] - pad, b[0][1] - pad, b[0][2] - pad],
-                [b[1][0] + pad, b[1][1] + pad, b[1][2] + pad],
-            ]
-        })
-        .collect();
-    let keep: Vec<u32> = (0..x.len() as u32)
-        .into_par_iter()
-        .filter(|&n| {
-            let n = n as usize;
-            if mass[n] <= 0.0 {
-                return false;
-            }
+    let boxes = &prop.part_boxes;
+    // Reused buffers: after the first rebuild nothing here allocates unless the list grows.
+    state.near.resize(x.len(), false);
+    state.near.par_iter_mut().enumerate().for_each(|(n, near)| {
+        *near = mass[n] > 0.0 && {
             let l = rot_x(-theta, sub(x[n], c));
             boxes
                 .iter()
-                .any(|b| (0..3).all(|k| l[k] >= b[0][k] && l[k] <= b[1][k]))
-        })
-        .collect();
-    let mut tangential = vec![[0.0; 3]; keep.len()];
-    let (mut i, mut j) = (0, 0);
-    while i < keep.len() && j < state.nodes.len() {
-        match keep[i].cmp(&state.nodes[j]) {
-            std::cmp::Ordering::Less => i += 1,
-            std::cmp::Ordering::Greater => j += 1,
-            std::cmp::Ordering::Equal => {
-                tangential[i] = state.tangential[j];
-                i += 1;
-                j += 1;
-            }
+                .any(|b| (0..3).all(|k| l[k] >= b[0][k] - pad && l[k] <= b[1][k] + pad))
+        };
+    });
+    let ContactState {
+        nodes,
+        tangential,
+        hits,
+        next_rebuild,
+        near,
+        spare_nodes,
+        spare_tangential,
+    } = state;
+    spare_nodes.clear();
+    spare_tangential.clear();
+    let mut j = 0;
+    for (n, _) in near.iter().enumerate().filter(|(_, near)| **near) {
+        let n = n as u32;
+        // Carry the stick force of nodes that stay (both lists are sorted).
+        while j < nodes.len() && nodes[j] < n {
+            j += 1;
         }
+        let ft = if j < nodes.len() && nodes[j] == n {
+            tangential[j]
+        } else {
+            [0.0; 3]
+        };
+        spare_nodes.push(n);
+        spare_tangential.push(ft);
     }
-    state.hits = vec![ContactHit::default(); keep.len()];
-    state.nodes = keep;
-    state.tangential = tangential;
-    state.next_rebuild = step + REBUILD_STEPS;
+    std::mem::swap(nodes, spare_nodes);
+    std::mem::swap(tangential, spare_tangential);
+    hits.clear();
+    hits.resize(nodes.len(), ContactHit::default());
+    *next_rebuild = step + REBUILD_STEPS;
 }
 
 /// Contact forces of step n (positions x_n, velocities v_{n-1/2}) added to `f`.
