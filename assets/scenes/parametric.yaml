@@ -72,5 +72,10 @@ time:
   dt_safety: 0.9
   mass_scaling_dt_s: null
 
+numerics:                  # as LS-DYNA's *CONTROL_HOURGLASS / *CONTROL_BULK_VISCOSITY defaults
+  hourglass_qh: 0.1        # Flanagan-Belytschko viscous hourglass coefficient
+  bulk_viscosity_q1: 1.5   # quadratic
+  bulk_viscosity_q2: 0.06  # linear
+
 post:
   window_s: [0.15, 0.20]

@@ -47,7 +47,8 @@ pub fn estimate(
 ) -> Estimate {
     let lc = h[0].min(h[1]).min(h[2]);
     let c = ice.dilatational_wave_speed();
-    // The solver's step always allows for the linear bulk-viscosity term Q2 c.
+    // The solver's step always allows for the linear bulk-viscosity term Q2 c (the
+    // default Q2; a scene's `numerics.bulk_viscosity_q2` changes the step slightly).
     let q2 = crate::solve::model::BV_Q2;
     let w_b = 2.0 * c * (q2 + (1.0 + q2 * q2).sqrt()) / lc;
     let mass = ice.density * h[0] * h[1] * h[2] / 8.0;

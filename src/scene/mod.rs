@@ -276,6 +276,14 @@ pub struct TimeSpec {
     pub mass_scaling_dt: Option<Real>,
 }
 
+/// Numerical controls (dimensionless).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Numerics {
+    pub hourglass_qh: Real,
+    pub bulk_viscosity_q1: Real,
+    pub bulk_viscosity_q2: Real,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct PostSpec {
     pub window: [Real; 2],
@@ -295,6 +303,7 @@ pub struct Scene {
     pub motion: Motion,
     pub effects: Effects,
     pub time: TimeSpec,
+    pub numerics: Numerics,
     pub post: PostSpec,
     /// The raw scene after overrides and defaults, for writing into a run directory.
     pub raw: raw::RawScene,

@@ -34,6 +34,8 @@ pub struct RawScene {
     #[serde(default)]
     pub time: RawTime,
     #[serde(default)]
+    pub numerics: RawNumerics,
+    #[serde(default)]
     pub post: RawPost,
 }
 
@@ -321,6 +323,28 @@ impl Default for RawTime {
             checkpoint_interval_s: 0.01,
             dt_safety: 0.9,
             mass_scaling_dt_s: None,
+        }
+    }
+}
+
+/// Numerical controls, as LS-DYNA's *CONTROL_HOURGLASS and *CONTROL_BULK_VISCOSITY.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawNumerics {
+    /// Flanagan-Belytschko viscous hourglass coefficient QH. Default 0.1.
+    pub hourglass_qh: f64,
+    /// Quadratic bulk-viscosity coefficient Q1. Default 1.5.
+    pub bulk_viscosity_q1: f64,
+    /// Linear bulk-viscosity coefficient Q2. Default 0.06.
+    pub bulk_viscosity_q2: f64,
+}
+
+impl Default for RawNumerics {
+    fn default() -> Self {
+        RawNumerics {
+            hourglass_qh: 0.1,
+            bulk_viscosity_q1: 1.5,
+            bulk_viscosity_q2: 0.06,
         }
     }
 }

@@ -572,6 +572,35 @@ pub fn resolve(
         )
     });
 
+    // --- numerics
+    let nm = &raw.numerics;
+    let numerics = Numerics {
+        hourglass_qh: c.range(
+            "numerics.hourglass_qh",
+            nm.hourglass_qh,
+            0.0,
+            0.5,
+            false,
+            "",
+        ),
+        bulk_viscosity_q1: c.range(
+            "numerics.bulk_viscosity_q1",
+            nm.bulk_viscosity_q1,
+            0.0,
+            5.0,
+            false,
+            "",
+        ),
+        bulk_viscosity_q2: c.range(
+            "numerics.bulk_viscosity_q2",
+            nm.bulk_viscosity_q2,
+            0.0,
+            1.0,
+            false,
+            "",
+        ),
+    };
+
     // --- post
     let window = match &raw.post.window_s {
         None => [0.0, end],
@@ -637,6 +666,7 @@ pub fn resolve(
             dt_safety,
             mass_scaling_dt,
         },
+        numerics,
         post: PostSpec { window },
         raw,
     })

@@ -91,6 +91,11 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
     let options = SolverOptions {
         dt_safety: scene.time.dt_safety,
         mass_scaling_dt: scene.time.mass_scaling_dt,
+        hourglass_qh: scene.numerics.hourglass_qh,
+        bulk_viscosity: (
+            scene.numerics.bulk_viscosity_q1,
+            scene.numerics.bulk_viscosity_q2,
+        ),
         ..SolverOptions::default()
     };
     let mut m = Model::new(&set.ice, &scene.materials, scene.effects, options);
