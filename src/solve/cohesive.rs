@@ -143,9 +143,14 @@ pub fn update(
         let dn = dot(gap, n);
         let dt = [gap[0] - dn * n[0], gap[1] - dn * n[1], gap[2] - dn * n[2]];
         let d_i = dn.max(0.0);
-        let d_ii = norm(dt);
+        let d_ii2 = dot(dt, dt);
         let d_old = damage[p];
-        let d = law.damage(d_i, d_ii).max(d_old);
+        // Below every onset no damage can grow: skip the square root and the law.
+        let d = if d_i * d_i + d_ii2 <= law.onset_min2 {
+            d_old
+        } else {
+            law.damage(d_i, d_ii2.sqrt()).max(d_old)
+        };
         damage[p] = d;
         all &= d >= 1.0;
         let keep = 1.0 - d;
@@ -164,7 +169,7 @@ pub fn update(
             out.force[p][k] = ap * t[k];
             out.force[4 + p][k] = -ap * t[k];
         }
-        let open2 = law.k_n * d_i * d_i + law.k_t * d_ii * d_ii;
+        let open2 = law.k_n * d_i * d_i + law.k_t * d_ii2;
         let closed = (-dn).max(0.0);
         out.stored_energy += 0.5 * ap * (keep * open2 + law.k_n * closed * closed);
         out.dissipated += 0.5 * ap * open2 * (d - d_old);
