@@ -134,14 +134,6 @@ fn blade_back_faces_the_ice_and_right_hand_turns_clockwise_seen_from_behind() {
     // A right-handed propeller turns with omega = -2 pi n e_x (clockwise seen from
     // behind), v = omega x r = (0, w z, -w y). The leading edge, the face point furthest
     // forward (-x) on the helix, must lie ahead of the trailing edge along v.
-    let ring = rings(surf, 0, 1e-9)
-        .into_iter()
-        .min_by(|a, b| {
-            (a.radius - 0.105)
-                .abs()
-                .total_cmp(&(b.radius - 0.105).abs())
-        })
-        .unwrap();
     let face: Vec<[f64; 3]> = ring
         .ids
         .iter()
