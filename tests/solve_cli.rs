@@ -6,10 +6,10 @@ use common::{icemill, text};
 use std::process::Output;
 
 /// A small, quick scene: the baseline on a d/40 (7.5 mm) mesh for 4 ms: the first blade
-/// enters the ice after about 2.5 ms and mills it, under gravity.
+/// enters the ice after about 2.5 ms and mills it, under gravity, with ice-ice contact.
 const SETS: [&str; 6] = [
     "mesh.size=d/40",
-    "effects=[crushing, erosion, fracture, propeller_contact, friction, gravity]",
+    "effects=[crushing, erosion, fracture, propeller_contact, friction, ice_ice_contact, gravity]",
     "time.end_s=4.0e-3",
     "time.output_interval_s=1.0e-4",
     "time.checkpoint_interval_s=5.0e-4",

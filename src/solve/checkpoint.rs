@@ -1,7 +1,7 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! Format (little endian): the magic `ICEMILL-CKPT-1\n`, a fingerprint of the resolved
+//! Format (little endian): the magic `ICEMILL-CKPT-2\n`, a fingerprint of the resolved
 //! scene and mesh (so a checkpoint is never applied to another model), then every field
 //! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly).
 //! Derived data (mesh, constants, boundary conditions) is rebuilt from the scene.
@@ -11,7 +11,7 @@ use std::path::Path;
 use crate::io::{OutputError, write_atomic};
 use crate::solve::model::{CohState, HexState, Model};
 
-const MAGIC: &[u8] = b"ICEMILL-CKPT-1\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-2\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -160,6 +160,45 @@ pub fn write(
             o.arr(Vec::new().into_iter());
         }
     }
+    match &model.ice_contact {
+        Some(c) => {
+            o.arr(
+                c.pairs
+                    .iter()
+                    .flat_map(|p| p.map(|i| i as f64))
+                    .collect::<Vec<_>>()
+                    .into_iter(),
+            );
+            o.arr(
+                c.tangential
+                    .iter()
+                    .flat_map(|t| t.iter().copied())
+                    .collect::<Vec<_>>()
+                    .into_iter(),
+            );
+            // The face each pair touches through, remembered while the contact lasts.
+            o.arr(
+                c.hits
+                    .iter()
+                    .map(|h| if h.active { h.face as f64 } else { -1.0 })
+                    .collect::<Vec<_>>()
+                    .into_iter(),
+            );
+            o.arr(
+                c.hits
+                    .iter()
+                    .map(|h| h.offset)
+                    .collect::<Vec<_>>()
+                    .into_iter(),
+            );
+        }
+        None => {
+            for _ in 0..4 {
+                o.arr(Vec::new().into_iter());
+            }
+        }
+    }
+    let ice = model.ice_contact.as_ref();
     let scalars = [
         model.time,
         model.step as f64,
@@ -186,6 +225,11 @@ pub fn write(
         model.counters.eroded_failed as f64,
         model.counters.eroded_inverted as f64,
         model.counters.eroded_dt as f64,
+        ice.map_or(0.0, |c| c.speed_bound),
+        ice.map_or(0.0, |c| c.travel),
+        ice.map_or(0.0, |c| c.stale as u8 as f64),
+        ice.map_or(0.0, |c| c.rebuilds as f64),
+        ice.map_or(0.0, |c| c.topology as f64),
     ];
     o.arr(scalars.into_iter());
     write_atomic(path, |w| w.write_all(&o.0))
@@ -241,7 +285,11 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     let coh = arr("cohesive", Some(7 * nc))?;
     let contact_nodes = arr("contact nodes", None)?;
     let tangential = arr("contact forces", Some(3 * contact_nodes.len()))?;
-    let s = arr("scalars", Some(22))?;
+    let ice_pairs = arr("ice contact pairs", None)?;
+    let ice_tangential = arr("ice contact forces", Some(3 * ice_pairs.len() / 2))?;
+    let ice_faces = arr("ice contact faces", Some(ice_pairs.len() / 2))?;
+    let ice_offsets = arr("ice contact offsets", Some(ice_pairs.len() / 2))?;
+    let s = arr("scalars", Some(27))?;
     for i in 0..nn {
         model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
         model.v[i] = [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
@@ -284,6 +332,31 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
             .collect();
         c.hits = vec![Default::default(); c.nodes.len()];
         c.next_rebuild = s[18] as u64;
+    }
+    if let Some(c) = &mut model.ice_contact {
+        c.pairs = ice_pairs
+            .chunks_exact(2)
+            .map(|p| [p[0] as u32, p[1] as u32])
+            .collect();
+        c.tangential = ice_tangential
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
+        c.hits = ice_faces
+            .iter()
+            .zip(&ice_offsets)
+            .map(|(&f, &offset)| crate::solve::ice_contact::IceHit {
+                active: f >= 0.0,
+                offset,
+                face: f.max(0.0) as u8,
+                ..Default::default()
+            })
+            .collect();
+        c.speed_bound = s[22];
+        c.travel = s[23];
+        c.stale = s[24] != 0.0;
+        c.rebuilds = s[25] as u64;
+        c.topology = s[26] as u64;
     }
     model.counters.eroded_failed = s[19] as u64;
     model.counters.eroded_inverted = s[20] as u64;

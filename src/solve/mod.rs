@@ -12,6 +12,7 @@ pub mod crushing;
 pub mod energy;
 pub mod hex8;
 pub mod hourglass;
+pub mod ice_contact;
 pub mod model;
 pub mod run;
 

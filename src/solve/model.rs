@@ -199,6 +199,13 @@ pub struct Counters {
     pub bulk_calls: u64,
     pub cohesive_calls: u64,
     pub contact_calls: u64,
+    /// Ice-ice contact: time, evaluations, rebuilds of the pair list, pairs and active
+    /// pairs at the last evaluation.
+    pub ice_contact: Duration,
+    pub ice_contact_calls: u64,
+    pub ice_contact_rebuilds: u64,
+    pub ice_contact_pairs: u64,
+    pub ice_contact_active: u64,
     pub plastic_calls: u64,
     pub eroded_hexes: u64,
     /// Of which: failure strain reached, inverted, time step collapsed.
@@ -257,6 +264,10 @@ pub struct Model {
     /// The rigid propeller and the contact state (with `propeller_contact`).
     pub propeller: Option<crate::solve::contact::Propeller>,
     pub contact: Option<crate::solve::contact::ContactState>,
+    /// Ice-ice contact (with `ice_ice_contact`), and without fracture the face neighbours
+    /// it needs to tell free faces.
+    pub ice_contact: Option<crate::solve::ice_contact::IceContact>,
+    pub face_neighbours: Option<Vec<[u32; 6]>>,
     /// Coulomb coefficient propeller-ice when `friction` is named.
     pub friction_mu: Option<Real>,
     /// Cumulative friction dissipation and propeller work; penalty energy stored now.
@@ -463,6 +474,8 @@ impl Model {
             cohesive,
             propeller: None,
             contact: None,
+            ice_contact: None,
+            face_neighbours: None,
             friction_mu: None,
             friction_energy: 0.0,
             propeller_work: 0.0,
@@ -499,6 +512,17 @@ impl Model {
         self.propeller = Some(prop);
         self.contact = Some(crate::solve::contact::ContactState::default());
         self.friction_mu = mu;
+    }
+
+    /// Add ice-ice contact among the free faces of the ice, with friction coefficient `mu`
+    /// if given (see `ice_contact`).
+    pub fn add_ice_contact(&mut self, mu: Option<Real>) {
+        if !self.disjoint {
+            self.face_neighbours = Some(crate::solve::ice_contact::face_neighbours(&self.conn));
+        }
+        self.ice_contact = Some(crate::solve::ice_contact::IceContact::new(
+            &self.x, &self.conn, mu,
+        ));
     }
 
     pub fn hex_count(&self) -> usize {
@@ -592,8 +616,13 @@ impl Model {
         if self.contact.is_some() {
             self.contact_update();
         }
+        let t3b = Instant::now();
+        self.counters.contact += t3b - t3;
+        if self.ice_contact.is_some() {
+            self.ice_contact_update();
+        }
         let t4 = Instant::now();
-        self.counters.contact += t4 - t3;
+        self.counters.ice_contact += t4 - t3b;
         // The step for the coming interval, its growth limited.
         let (dt_stable, e) = self.stable_dt();
         let mut dt = dt_stable;
@@ -612,6 +641,9 @@ impl Model {
         }
         self.dt = dt;
         self.dt_element = e;
+        if let Some(ic) = &mut self.ice_contact {
+            ic.advance(dt);
+        }
         self.node_update(want_ledger);
         self.counters.nodes += t4.elapsed();
         let ledger = if want_ledger {
@@ -884,6 +916,79 @@ impl Model {
         self.counters.contact_calls += 1;
     }
 
+    /// Step 3c: ice-ice contact (positions x_n).
+    fn ice_contact_update(&mut self) {
+        let Some(ic) = &mut self.ice_contact else {
+            return;
+        };
+        let dt = if self.dt_prev > 0.0 {
+            self.dt_prev
+        } else {
+            self.dt
+        };
+        let hex = &self.hex;
+        let alive = |e: usize| hex[e].alive;
+        let coh = self.cohesive.as_ref();
+        let nb = self.face_neighbours.as_deref();
+        let free = |e: usize, f: usize| match (coh, nb) {
+            (Some(c), _) => {
+                let q = c.hex_faces[e][f];
+                q == u32::MAX || !c.state[q as usize].alive
+            }
+            (None, Some(nb)) => {
+                let o = nb[e][f];
+                o == u32::MAX || !hex[o as usize].alive
+            }
+            (None, None) => true,
+        };
+        // With fracture, node n's hex is n / 8 and its bonded neighbours are the other
+        // sides of its cohesive faces. Without, nodes are shared: no crack faces.
+        let shared_face = |n: usize, e: usize| -> Option<usize> {
+            let c = coh?;
+            let own = n / 8;
+            c.hex_faces[own].iter().find_map(|&q| {
+                if q == u32::MAX {
+                    return None;
+                }
+                let [ha, hb] = c.hexes[q as usize];
+                let axis = c.axis[q as usize] as usize;
+                if ha as usize == e {
+                    Some(2 * axis + 1)
+                } else if hb as usize == e {
+                    Some(2 * axis)
+                } else {
+                    None
+                }
+            })
+        };
+        let view = crate::solve::ice_contact::IceView {
+            x: &self.x,
+            x0: &self.x0,
+            v: &self.v,
+            mass: &self.mass,
+            conn: &self.conn,
+            alive: &alive,
+            free: &free,
+            shared_face: &shared_face,
+            disjoint: self.disjoint,
+        };
+        let topology = self.counters.eroded_hexes + self.counters.deleted_cohesive;
+        if ic.stale || topology != ic.topology {
+            ic.topology = topology;
+            let surface_speed = self
+                .propeller
+                .as_ref()
+                .map_or(0.0, |p| p.omega.abs() * p.radius + p.advance);
+            ic.rebuild(&view, surface_speed);
+            self.counters.ice_contact_rebuilds += 1;
+        }
+        let friction = ic.evaluate(&view, &mut self.f, dt);
+        self.friction_energy += friction;
+        self.counters.ice_contact_calls += 1;
+        self.counters.ice_contact_pairs = ic.pairs.len() as u64;
+        self.counters.ice_contact_active = ic.active as u64;
+    }
+
     /// Step 4: accelerations, velocities (with boundary conditions), positions. With
     /// `energy`, leaves $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$ per node in `scratch`.
     fn node_update(&mut self, energy: bool) {
@@ -1028,7 +1133,7 @@ impl Model {
             hourglass,
             bulk_viscosity,
             friction: self.friction_energy,
-            contact: self.contact_energy,
+            contact: self.contact_energy + self.ice_contact.as_ref().map_or(0.0, |c| c.stored),
             eroded: self.eroded_energy,
             external_work: self.external_work + gravity_work + self.propeller_work,
             initial: self.initial_energy,

@@ -72,6 +72,13 @@ pub struct RunSummary {
     pub nodes_ns_per_node: f64,
     /// Share of the wall time spent in propeller contact.
     pub contact_share: f64,
+    /// Ice-ice contact: share of the wall time, evaluations, rebuilds of the pair list, and
+    /// the pairs and active contacts at the end.
+    pub ice_contact_share: f64,
+    pub ice_contact_calls: u64,
+    pub ice_contact_rebuilds: u64,
+    pub ice_contact_pairs: u64,
+    pub ice_contact_active: u64,
     pub eroded_hexes: u64,
     /// Eroded at the failure strain, for inversion, for a collapsed time step.
     pub eroded_by_cause: [u64; 3],
@@ -114,6 +121,13 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
             .friction
             .then_some(scene.contact.propeller_ice_friction);
         m.add_propeller(prop, mu);
+    }
+    if scene.effects.ice_ice_contact {
+        let mu = scene
+            .effects
+            .friction
+            .then_some(scene.contact.ice_ice_friction);
+        m.add_ice_contact(mu);
     }
     Ok(m)
 }
@@ -284,13 +298,6 @@ pub fn run(
                 ),
             )?;
         }
-        if scene.effects.ice_ice_contact {
-            note(
-                &mut log,
-                opts.quiet,
-                "note: ice_ice_contact is not in this solver yet; fragments do not see each other",
-            )?;
-        }
     }
 
     let t = &scene.time;
@@ -375,6 +382,11 @@ pub fn run(
         },
         nodes_ns_per_node: c.nodes.as_secs_f64() * 1e9 / (steps * model.node_count() as f64),
         contact_share: c.contact.as_secs_f64() / wall_s.max(1e-12),
+        ice_contact_share: c.ice_contact.as_secs_f64() / wall_s.max(1e-12),
+        ice_contact_calls: c.ice_contact_calls,
+        ice_contact_rebuilds: c.ice_contact_rebuilds,
+        ice_contact_pairs: c.ice_contact_pairs,
+        ice_contact_active: c.ice_contact_active,
         eroded_hexes: c.eroded_hexes,
         eroded_by_cause: [c.eroded_failed, c.eroded_inverted, c.eroded_dt],
         deleted_cohesive: c.deleted_cohesive,
@@ -389,12 +401,13 @@ pub fn run(
         &mut log,
         opts.quiet,
         &format!(
-            "done: {} steps to t = {:.6e} s in {:.2} s ({:.0} ns per hex-step, contact {:.0}% of it); energy balance {:.3}%",
+            "done: {} steps to t = {:.6e} s in {:.2} s ({:.0} ns per hex-step, propeller contact {:.0}% and ice-ice contact {:.0}% of it); energy balance {:.3}%",
             summary.steps,
             summary.end_time_s,
             wall_s,
             summary.grind_ns_per_hex,
             100.0 * summary.contact_share,
+            100.0 * summary.ice_contact_share,
             100.0 * summary.final_ledger.balance_error()
         ),
     )?;

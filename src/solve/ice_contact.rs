@@ -1,0 +1,842 @@
+//! Ice-ice contact ("eroding single surface", SPEC §6): the free faces of the ice against
+//! the free nodes of the ice, chips against the block and against each other, with
+//! Coulomb friction (mu = 0.1). Exists only when the scene names `ice_ice_contact`.
+//!
+//! # What is free
+//! A face of a live hex is free when nothing holds it: with `fracture`, when its cohesive
+//! element is gone (separated, or removed with an eroded neighbour) or it is on the
+//! block's boundary; without, when the neighbour across it is eroded or absent. The free
+//! surface is live: the status is read again at every evaluation, and the free nodes (the
+//! nodes of free faces) are gathered at every rebuild.
+//!
+//! # Detection: behind a free face of the hex
+//! A free node n is in contact with a live hex e (not its own) when it is behind one of
+//! e's free faces F: behind F's plane, in front of the opposite face's plane and nearer F
+//! (inside the half of e at F), and over F to its rim. The depth g is measured to the
+//! bilinear face at the closest point, whose bilinear weights w_i spread the reaction to
+//! F's four nodes, and whose normal pushes (a gap taken from the face's mean plane pumps
+//! energy in through a warped face). Two cases keep bonded neighbours apart:
+//! - a node closing a crack (e is the hex its own hex was bonded to, across face F) counts
+//!   only through F, rim included (the crack faces match node to node), and only while
+//!   less than a quarter of F's size deep;
+//! - a node that started on a corner of e (bonded to e around a shared edge or corner,
+//!   through the hexes between) is never in contact with e, as the same node of a mesh
+//!   without fracture, a node of e, is not. It lies on three of e's face planes, the
+//!   cohesive penalty's compliance moves it behind them, and where the blade crushes the
+//!   surface at an edge it sinks behind e's free face there: counted, that is a stiff
+//!   spurious spring that switches on deep (at d/40, 7 rps: 1.3 mm, a sixth of the edge,
+//!   and the run blew up). The contact lost is that of a chip's corner against the hex it
+//!   was diagonal to, near where it broke off; the chip still touches every other hex.
+//!
+//! # One face per node, kept while the contact lasts
+//! A node inside several hexes (on a shared edge or corner of their faces) touches through
+//! one: the face it touched at the previous step while it is still behind it, else the
+//! face it moved into the most over the step (not the shallowest, see
+//! `through_free_face`). Judged afresh every step,
+//! a node that pushed in through a face near an edge would switch to the neighbouring face
+//! whose plane it lies on (at no depth), losing its penalty's energy and its resistance:
+//! the face-on-face impact of the tests lost 3-5% of its energy that way and rang the
+//! hourglass modes (11-15% of the energy); kept, the ledger closes to 0.8%.
+//!
+//! # A contact begins at no force
+//! The penalty acts on the depth beyond the one the node had when its contact began (its
+//! offset), and the offset follows the node down to any smaller depth as it backs out
+//! (LS-DYNA's IGNORE option for initial penetrations). A contact that a node makes by
+//! moving begins within one step's travel of the face, where the offset is a fraction of
+//! a micrometre. A contact that appears deep, where erosion exposes a face that a crushed
+//! neighbour's node had already passed, would otherwise spring to k g at once: energy
+//! made from nothing (in the quick scene, 0.065 J in 0.2 ms, a 9% hole in the ledger that
+//! the hourglass and erosion then absorbed). The node keeps its offset while it slides
+//! from face to face.
+//!
+//! # Penalty and friction
+//! As against the propeller: $\mathbf f = k g \mathbf n$ on the node with the
+//! soft-constraint stiffness $k = s\,m/(\Delta t^2 L)$ (s = 0.1, m the smaller of the
+//! node's mass and the face's mass at the contact point $\sum w_i m_i$, L the largest
+//! contact load among the pair's nodes, at least 2, see [`LOAD_BUDGET`]), and
+//! $-w_i \mathbf f$ on the face's nodes, so the pair exerts no net force (momentum is
+//! conserved exactly). Friction is an elastic-slip spring returned to the Coulomb cone
+//! $\mu |\mathbf f_n|$.
+//!
+//! # Broad phase: a sorted spatial hash, rebuilt when the margin is used up
+//! At a rebuild, every live hex with a free face is entered into the cells of a uniform
+//! grid (cell = the largest element extent plus twice the margin) that its bounding box,
+//! inflated by the margin, overlaps: a list of (cell key, hex) sorted once, so a free
+//! node finds its candidates by a binary search of its own cell. The pairs (node, hex)
+//! whose inflated box holds the node are kept and evaluated every step. Two bodies
+//! approach each other at most at $2 v_b$, with $v_b$ the larger of 1.5 times the fastest
+//! free node at the rebuild and the propeller's surface speed; the list is rebuilt before
+//! the summed $2 v_b \Delta t$ exceeds the margin, so no pair can be missed in between.
+//! The pair list is sorted and summed in its order: deterministic for any thread count.
+
+use rayon::prelude::*;
+
+use crate::math::{Real, Vec3, cross, dot, sub};
+use crate::mesh::ice::HEX_FACES;
+use crate::solve::contact::PENALTY_SCALE;
+
+/// Margin of the broad phase as a fraction of the smallest element edge.
+const MARGIN_FRACTION: Real = 0.5;
+/// At most this many steps between rebuilds.
+const MAX_INTERVAL: u64 = 100;
+/// Slowest approach speed assumed (m/s).
+const SPEED_FLOOR: Real = 1.0;
+
+/// One pair's result this step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct IceHit {
+    pub active: bool,
+    /// Force on the node (normal + friction); the face's nodes get -w_i times it.
+    pub force: Vec3,
+    /// Outward normal of the face at the contact point.
+    pub normal: Vec3,
+    pub face_nodes: [u32; 4],
+    pub weights: [Real; 4],
+    pub depth: Real,
+    pub stored: Real,
+    pub friction: Real,
+    /// The pair's mass: the smaller of the node's and the face's at the contact point.
+    pub mass: Real,
+    /// Index of the face (into `HEX_FACES`) the node is behind; remembered while the
+    /// contact lasts.
+    pub face: u8,
+    /// Whether the contact goes on through the face of the previous step.
+    pub continuing: bool,
+    /// Penetration the penalty ignores: the depth the node had when its contact began,
+    /// lowered as it backs out (see the module's notes).
+    pub offset: Real,
+    /// The pair's offset at the previous step, if it was in contact then.
+    pub before: Option<Real>,
+}
+
+/// What the evaluation reads of the model.
+pub struct IceView<'a> {
+    pub x: &'a [Vec3],
+    /// Reference positions: tell a node that started on a corner of the hex.
+    pub x0: &'a [Vec3],
+    pub v: &'a [Vec3],
+    pub mass: &'a [Real],
+    pub conn: &'a [[u32; 8]],
+    pub alive: &'a (dyn Fn(usize) -> bool + Sync),
+    /// Is face f (index into `HEX_FACES`) of live hex e free?
+    pub free: &'a (dyn Fn(usize, usize) -> bool + Sync),
+    /// The face of hex e that node n's own hex shared with it in the mesh (with fracture:
+    /// the face of a cohesive element between them), if any.
+    pub shared_face: &'a (dyn Fn(usize, usize) -> Option<usize> + Sync),
+    pub disjoint: bool,
+}
+
+/// Ice-ice contact state, kept between steps.
+#[derive(Debug, Clone)]
+pub struct IceContact {
+    pub mu: Option<Real>,
+    /// Broad-phase margin (m).
+    pub margin: Real,
+    /// Hash cell edge (m).
+    pub cell: Real,
+    /// Candidate pairs (node, hex), sorted.
+    pub pairs: Vec<[u32; 2]>,
+    /// Stick force per pair.
+    pub tangential: Vec<Vec3>,
+    pub hits: Vec<IceHit>,
+    /// Approach-speed bound of the current list and the travel used up so far.
+    pub speed_bound: Real,
+    pub travel: Real,
+    /// Whether the list must be rebuilt before the next evaluation.
+    pub stale: bool,
+    pub rebuilds: u64,
+    /// Eroded hexes plus deleted cohesive elements at the last rebuild: the free surface
+    /// changes only when these do, and the list is rebuilt at once when they have.
+    pub topology: u64,
+    /// Penalty energy stored now and friction dissipated in the last evaluation.
+    pub stored: Real,
+    pub active: usize,
+    // Scratch of the rebuild, kept so that rebuilding allocates only when lists grow.
+    free_mask: Vec<u8>,
+    node_free: Vec<bool>,
+    cells: Vec<(u64, u32)>,
+    /// Contact load per node during an evaluation (zero outside it).
+    load: Vec<Real>,
+    boxes: Vec<[Vec3; 2]>,
+    spare_pairs: Vec<[u32; 2]>,
+    spare_tangential: Vec<Vec3>,
+    spare_hits: Vec<IceHit>,
+}
+
+impl IceContact {
+    /// Contact for a mesh with elements `conn` at positions `x`.
+    pub fn new(x: &[Vec3], conn: &[[u32; 8]], mu: Option<Real>) -> Self {
+        let (mut hmin, mut hmax) = (Real::MAX, 0.0 as Real);
+        for h in conn {
+            let xe = h.map(|n| x[n as usize]);
+            let b = aabb(&xe);
+            for k in 0..3 {
+                let d = b[1][k] - b[0][k];
+                hmin = hmin.min(d);
+                hmax = hmax.max(d);
+            }
+        }
+        if conn.is_empty() {
+            (hmin, hmax) = (1.0, 1.0);
+        }
+        let margin = MARGIN_FRACTION * hmin;
+        IceContact {
+            mu,
+            margin,
+            cell: hmax + 2.0 * margin,
+            pairs: Vec::new(),
+            tangential: Vec::new(),
+            hits: Vec::new(),
+            speed_bound: 0.0,
+            travel: 0.0,
+            stale: true,
+            rebuilds: 0,
+            topology: 0,
+            stored: 0.0,
+            active: 0,
+            free_mask: Vec::new(),
+            node_free: Vec::new(),
+            cells: Vec::new(),
+            load: Vec::new(),
+            boxes: Vec::new(),
+            spare_pairs: Vec::new(),
+            spare_tangential: Vec::new(),
+            spare_hits: Vec::new(),
+        }
+    }
+
+    /// Rebuild the candidate pairs. `surface_speed`: the fastest the propeller moves ice.
+    pub fn rebuild(&mut self, m: &IceView, surface_speed: Real) {
+        let ne = m.conn.len();
+        self.free_mask.resize(ne, 0);
+        self.free_mask
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(e, mask)| {
+                *mask = 0;
+                if (m.alive)(e) {
+                    for f in 0..6 {
+                        if (m.free)(e, f) {
+                            *mask |= 1 << f;
+                        }
+                    }
+                }
+            });
+        self.node_free.clear();
+        self.node_free.resize(m.x.len(), false);
+        self.boxes.resize(ne, [[0.0; 3]; 2]);
+        self.cells.clear();
+        let inv = 1.0 / self.cell;
+        for e in 0..ne {
+            let mask = self.free_mask[e];
+            if mask == 0 {
+                continue;
+            }
+            for (f, face) in HEX_FACES.iter().enumerate() {
+                if mask & (1 << f) != 0 {
+                    for &c in face {
+                        self.node_free[m.conn[e][c] as usize] = true;
+                    }
+                }
+            }
+            let xe = m.conn[e].map(|n| m.x[n as usize]);
+            let mut b = aabb(&xe);
+            for k in 0..3 {
+                b[0][k] -= self.margin;
+                b[1][k] += self.margin;
+            }
+            self.boxes[e] = b;
+            let lo = b[0].map(|c| (c * inv).floor() as i64);
+            let hi = b[1].map(|c| (c * inv).floor() as i64);
+            for i in lo[0]..=hi[0] {
+                for j in lo[1]..=hi[1] {
+                    for k in lo[2]..=hi[2] {
+                        self.cells.push((cell_key([i, j, k]), e as u32));
+                    }
+                }
+            }
+        }
+        self.cells.par_sort_unstable();
+        let mut vmax: Real = 0.0;
+        for (n, &free) in self.node_free.iter().enumerate() {
+            if free && m.mass[n] > 0.0 {
+                vmax = vmax.max(dot(m.v[n], m.v[n]).sqrt());
+            }
+        }
+        self.spare_pairs.clear();
+        self.spare_tangential.clear();
+        self.spare_hits.clear();
+        let mut j = 0;
+        for n in 0..m.x.len() {
+            if !self.node_free[n] || m.mass[n] <= 0.0 {
+                continue;
+            }
+            let p = m.x[n];
+            let key = cell_key(p.map(|c| (c * inv).floor() as i64));
+            let start = self.cells.partition_point(|&(k, _)| k < key);
+            for &(k, e) in &self.cells[start..] {
+                if k != key {
+                    break;
+                }
+                // Its own hex; with fracture, a hex it is bonded to across a face that
+                // still holds (any deletion rebuilds the list), and a hex it started on a
+                // corner of but does not share a face with: never in contact (see
+                // `pair_geometry`).
+                let own = if m.disjoint {
+                    n / 8 == e as usize
+                        || match (m.shared_face)(n, e as usize) {
+                            Some(f) => !(m.free)(e as usize, f),
+                            None => m.conn[e as usize]
+                                .iter()
+                                .any(|&c| m.x0[c as usize] == m.x0[n]),
+                        }
+                } else {
+                    m.conn[e as usize].contains(&(n as u32))
+                };
+                let b = &self.boxes[e as usize];
+                if own || !(0..3).all(|d| p[d] >= b[0][d] && p[d] <= b[1][d]) {
+                    continue;
+                }
+                let pair = [n as u32, e];
+                // Carry the stick force of pairs that stay (both lists are sorted).
+                while j < self.pairs.len() && self.pairs[j] < pair {
+                    j += 1;
+                }
+                let (ft, hit) = if j < self.pairs.len() && self.pairs[j] == pair {
+                    (self.tangential[j], self.hits[j])
+                } else {
+                    ([0.0; 3], IceHit::default())
+                };
+                self.spare_pairs.push(pair);
+                self.spare_tangential.push(ft);
+                self.spare_hits.push(hit);
+            }
+        }
+        std::mem::swap(&mut self.pairs, &mut self.spare_pairs);
+        std::mem::swap(&mut self.tangential, &mut self.spare_tangential);
+        std::mem::swap(&mut self.hits, &mut self.spare_hits);
+        self.speed_bound = (1.5 * vmax).max(surface_speed).max(SPEED_FLOOR);
+        self.travel = 0.0;
+        self.stale = false;
+        self.rebuilds += 1;
+    }
+
+    /// Note that a step of `dt` was taken; the list goes stale before the margin is used up
+    /// (or after [`MAX_INTERVAL`] steps' worth of travel at the bound).
+    pub fn advance(&mut self, dt: Real) {
+        let per_step = 2.0 * self.speed_bound * dt;
+        self.travel += per_step;
+        let cap = self.margin.min(per_step * MAX_INTERVAL as Real);
+        if self.travel + per_step * DT_GROWTH_BOUND > cap {
+            self.stale = true;
+        }
+    }
+
+    /// Contact forces at positions x_n, velocities v_{n-1/2}, added to `f`. Returns the
+    /// friction work dissipated in this step.
+    ///
+    /// Passes: the geometry of every pair (parallel); one face per node; each node's
+    /// contact load, the sum of its weights over the active pairs (1 as the pair's node,
+    /// w_i as a face node); then the forces, each pair's stiffness divided by the largest
+    /// load among its nodes but at least [`LOAD_BUDGET`] (parallel), and the scatter in
+    /// pair order.
+    pub fn evaluate(&mut self, m: &IceView, f: &mut [Vec3], dt: Real) -> Real {
+        let mu = self.mu;
+        self.hits
+            .par_iter_mut()
+            .zip(self.pairs.par_iter())
+            .for_each(|(hit, &[n, e])| {
+                let face = hit.active.then_some(hit.face as usize);
+                let before = hit.active.then_some(hit.offset);
+                *hit = pair_geometry(m, n as usize, e as usize, face, dt).unwrap_or_default();
+                hit.before = before;
+            });
+        keep_one_hit_per_node(&self.pairs, &mut self.hits);
+        self.load.resize(m.x.len(), 0.0);
+        for (h, &[n, _]) in self.hits.iter().zip(&self.pairs) {
+            if h.active {
+                self.load[n as usize] += 1.0;
+                for (i, &q) in h.face_nodes.iter().enumerate() {
+                    self.load[q as usize] += h.weights[i];
+                }
+            }
+        }
+        let load = &self.load;
+        self.hits
+            .par_iter_mut()
+            .zip(self.tangential.par_iter_mut())
+            .zip(self.pairs.par_iter())
+            .for_each(|((hit, ft), &[n, _])| {
+                if !hit.active {
+                    *ft = [0.0; 3];
+                    return;
+                }
+                let mut share = load[n as usize];
+                for (i, &q) in hit.face_nodes.iter().enumerate() {
+                    if hit.weights[i] > 0.0 {
+                        share = share.max(load[q as usize]);
+                    }
+                }
+                *ft = pair_force(m, n as usize, hit, *ft, mu, dt, share.max(LOAD_BUDGET));
+            });
+        let (mut stored, mut friction, mut active) = (0.0, 0.0, 0);
+        for (h, &[n, _]) in self.hits.iter().zip(&self.pairs) {
+            if !h.active {
+                continue;
+            }
+            self.load[n as usize] = 0.0;
+            let fi = &mut f[n as usize];
+            for k in 0..3 {
+                fi[k] += h.force[k];
+            }
+            for (i, &fnode) in h.face_nodes.iter().enumerate() {
+                self.load[fnode as usize] = 0.0;
+                let fj = &mut f[fnode as usize];
+                for k in 0..3 {
+                    fj[k] -= h.weights[i] * h.force[k];
+                }
+            }
+            stored += h.stored;
+            friction += h.friction;
+            active += 1;
+        }
+        self.stored = stored;
+        self.active = active;
+        friction
+    }
+}
+
+/// A node touches the other body through one face: of its active pairs (contiguous, the
+/// list is sorted by node) a continuing contact is kept before a new one, then the
+/// shallowest, the first on a tie. A node on a shared edge or corner of coplanar faces
+/// would otherwise push through each of them. The kept pair's offset is the node's
+/// offset of the previous step (whichever pair had it), lowered to the depth, or the
+/// whole depth for a node that was in no contact.
+fn keep_one_hit_per_node(pairs: &[[u32; 2]], hits: &mut [IceHit]) {
+    let mut start = 0;
+    while start < pairs.len() {
+        let n = pairs[start][0];
+        let mut end = start;
+        let mut best: Option<usize> = None;
+        while end < pairs.len() && pairs[end][0] == n {
+            let rank = |h: &IceHit| (!h.continuing, h.depth);
+            if hits[end].active && best.is_none_or(|b| rank(&hits[end]) < rank(&hits[b])) {
+                best = Some(end);
+            }
+            end += 1;
+        }
+        if let Some(b) = best {
+            let before = hits[start..end].iter().find_map(|h| h.before);
+            let depth = hits[b].depth;
+            hits[b].offset = before.map_or(depth, |o| o.min(depth));
+            for (i, h) in hits[start..end].iter_mut().enumerate() {
+                if start + i != b {
+                    h.active = false;
+                }
+            }
+        }
+        start = end;
+    }
+}
+
+/// Contact load every pair's stiffness is divided by, at the least: a node pushing into a
+/// face is usually also a face node that a node of the other body pushes into (meshes that
+/// meet node to node give every node exactly 1 + 1). A fixed divisor keeps a pair's
+/// stiffness constant through its contact, so its penalty energy is that of one spring;
+/// only beyond this load (several nodes on one) is k divided further.
+const LOAD_BUDGET: Real = 2.0;
+/// A node in front of any face plane of a hex by more than this fraction of the face's
+/// size is outside it.
+const INSIDE_TOLERANCE: Real = 1e-9;
+/// A node farther than this fraction of a hex's extent outside its box is not behind any
+/// of its faces.
+const BOX_GROWTH: Real = 0.05;
+/// Contact is taken through a face only inside this margin of its rim (natural coordinates).
+const EDGE_TOLERANCE: Real = 1e-3;
+/// Deepest a node may be behind a crack face, over the face's size, and still be
+/// closing that crack (deeper, it came from elsewhere).
+const CRACK_DEPTH: Real = 0.25;
+/// Ratio by which dt may grow over a step, allowed for in the stale test.
+const DT_GROWTH_BOUND: Real = 1.1;
+
+fn cell_key(c: [i64; 3]) -> u64 {
+    const B: i64 = 1 << 20;
+    let w = |v: i64| (v.clamp(-B, B - 1) + B) as u64;
+    w(c[0]) | (w(c[1]) << 21) | (w(c[2]) << 42)
+}
+
+fn aabb(xe: &[Vec3; 8]) -> [Vec3; 2] {
+    let mut b = [[Real::MAX; 3], [Real::MIN; 3]];
+    for p in xe {
+        for k in 0..3 {
+            b[0][k] = b[0][k].min(p[k]);
+            b[1][k] = b[1][k].max(p[k]);
+        }
+    }
+    b
+}
+
+/// The hex across each face (`u32::MAX` for none) of a shared-node mesh, by matching
+/// the faces' sorted node ids.
+pub fn face_neighbours(conn: &[[u32; 8]]) -> Vec<[u32; 6]> {
+    let mut keys: Vec<([u32; 4], u32, u8)> = Vec::with_capacity(6 * conn.len());
+    for (e, h) in conn.iter().enumerate() {
+        for (f, face) in HEX_FACES.iter().enumerate() {
+            let mut k = face.map(|c| h[c]);
+            k.sort_unstable();
+            keys.push((k, e as u32, f as u8));
+        }
+    }
+    keys.sort_unstable();
+    let mut nb = vec![[u32::MAX; 6]; conn.len()];
+    for w in keys.windows(2) {
+        if w[0].0 == w[1].0 {
+            nb[w[0].1 as usize][w[0].2 as usize] = w[1].1;
+            nb[w[1].1 as usize][w[1].2 as usize] = w[0].1;
+        }
+    }
+    nb
+}
+
+/// Node n against hex e: the geometry of the contact (normal, depth, face and weights,
+/// and the pair's mass in `stored` until the force pass), or None when apart.
+fn pair_geometry(m: &IceView, n: usize, e: usize, face: Option<usize>, dt: Real) -> Option<IceHit> {
+    let ms = m.mass[n];
+    if ms <= 0.0 || !(m.alive)(e) {
+        return None;
+    }
+    let p = m.x[n];
+    let conn = &m.conn[e];
+    // Across a crack that still holds: nothing to do.
+    let crack = (m.shared_face)(n, e);
+    if crack.is_some_and(|f| !(m.free)(e, f)) {
+        return None;
+    }
+    // Most candidates are clear of e: outside its box, grown by a twentieth for warped
+    // faces whose planes lean past their corners.
+    let xe = conn.map(|c| m.x[c as usize]);
+    let b = aabb(&xe);
+    let grow = BOX_GROWTH * (0..3).map(|k| b[1][k] - b[0][k]).fold(0.0, Real::max);
+    if !(0..3).all(|k| p[k] >= b[0][k] - grow && p[k] <= b[1][k] + grow) {
+        return None;
+    }
+    // (A node that started on a corner of e, a node of e in the mesh without fracture, is
+    // never in contact with it: such pairs are not in the list, see the module's notes.)
+    let found = if let Some(f) = crack {
+        across_crack(m, p, conn, e, f).map(|h| (h, f, face == Some(f)))
+    } else {
+        through_free_face(m, n, conn, e, face, dt)
+    };
+    let ((normal, depth, face_nodes, weights), face, continuing) = found?;
+    let mf: Real = (0..4)
+        .map(|i| weights[i] * m.mass[face_nodes[i] as usize])
+        .sum();
+    if mf <= 0.0 {
+        return None;
+    }
+    Some(IceHit {
+        active: true,
+        normal,
+        face_nodes,
+        weights,
+        depth,
+        mass: ms.min(mf),
+        face: face as u8,
+        continuing,
+        ..Default::default()
+    })
+}
+
+/// The pair's penalty and friction forces, with its stiffness shared `share` ways; returns
+/// the new stick force.
+///
+/// The soft-constraint stiffness k = s m / dt^2 of one pair gives its nodes
+/// (omega dt)^2 <= 2 s. A node in several pairs (a corner where four faces meet, and with
+/// fracture four coincident nodes on each side) would add them up past the stability
+/// limit that the bulk and cohesive springs already use 81% of; dividing each pair's k by
+/// the largest contact load among its nodes keeps every node's row sum, and so by
+/// Gershgorin the contact's share of (omega dt)^2, at most 2 s.
+fn pair_force(
+    m: &IceView,
+    n: usize,
+    hit: &mut IceHit,
+    ft: Vec3,
+    mu: Option<Real>,
+    dt: Real,
+    share: Real,
+) -> Vec3 {
+    let nrm = hit.normal;
+    let k = PENALTY_SCALE * hit.mass / (dt * dt) / share;
+    let g = (hit.depth - hit.offset).max(0.0);
+    let fn_mag = k * g;
+    let mut force = nrm.map(|c| fn_mag * c);
+    let mut vface = [0.0; 3];
+    for i in 0..4 {
+        let vi = m.v[hit.face_nodes[i] as usize];
+        for c in 0..3 {
+            vface[c] += hit.weights[i] * vi[c];
+        }
+    }
+    let vrel = sub(m.v[n], vface);
+    let mut stick = [0.0; 3];
+    let mut friction = 0.0;
+    if let Some(mu) = mu {
+        let vn = dot(vrel, nrm);
+        let vt = [0, 1, 2].map(|c| vrel[c] - vn * nrm[c]);
+        let ftn = dot(ft, nrm);
+        let mut trial = [0, 1, 2].map(|c| ft[c] - ftn * nrm[c] - k * vt[c] * dt);
+        let cap = mu * fn_mag;
+        let mag = dot(trial, trial).sqrt();
+        if mag > cap {
+            trial = trial.map(|c| c * cap / mag);
+        }
+        stick = trial;
+        friction = (-dot(trial, vt) * dt).max(0.0);
+        for c in 0..3 {
+            force[c] += trial[c];
+        }
+    }
+    hit.force = force;
+    hit.stored = 0.5 * k * g * g;
+    hit.friction = friction;
+    stick
+}
+
+/// Node n behind a free face of hex e: the outward normal, depth, face nodes and weights
+/// of that face, its index, and whether it is the `previous` step's face. Behind face F
+/// means: behind F's plane, in front of the opposite one and nearer F's, and over F, rim
+/// included (to a thousandth of the face); a new contact must also be inside the hex,
+/// behind all six face planes to rounding.
+///
+/// The face is the one the contact went through at the previous step while the node is
+/// still behind it: a node that pushed in through one face near an edge lies on the
+/// neighbouring face's plane, at no depth behind it, and judged afresh it would switch to
+/// that face, losing its penalty (its energy) and the resistance it needs. A new contact
+/// takes the face the node moved into the most over the step (positions x - v dt before
+/// it): not the shallowest, which for a node that meets an edge is the neighbouring face
+/// it slides along, at a depth of rounding error.
+///
+/// A contact in progress counts over the whole face, rim included (to a thousandth of
+/// the face): pressed on a face that matches it node to node, a face spreads (Poisson) and
+/// its rim nodes move a little past the other's rim.
+#[allow(clippy::type_complexity)]
+fn through_free_face(
+    m: &IceView,
+    n: usize,
+    conn: &[u32; 8],
+    e: usize,
+    previous: Option<usize>,
+    dt: Real,
+) -> Option<((Vec3, Real, [u32; 4], [Real; 4]), usize, bool)> {
+    let p = m.x[n];
+    let mut planes = [(0.0, [0.0; 3]); 6];
+    let mut inside = true;
+    for (fi, face) in HEX_FACES.iter().enumerate() {
+        let (c, nrm, size) = face_plane(m, conn, face)?;
+        let d = dot(sub(p, c), nrm);
+        inside &= d <= INSIDE_TOLERANCE * size;
+        planes[fi] = (d, nrm);
+    }
+    let rim = 1.0 + EDGE_TOLERANCE;
+    let behind = |fi: usize| -> Option<(Vec3, Real, [u32; 4], [Real; 4])> {
+        let (d, nrm) = planes[fi];
+        // Faces 2a and 2a + 1 are opposite.
+        let (d_opp, _) = planes[fi ^ 1];
+        if d >= 0.0 || d_opp >= 0.0 || d < d_opp || !(m.free)(e, fi) {
+            return None;
+        }
+        let face_nodes = HEX_FACES[fi].map(|c| conn[c]);
+        let q = face_nodes.map(|i| m.x[i as usize]);
+        let (normal, depth, w) = on_face(&q, p, nrm, d, rim)?;
+        Some((normal, depth, face_nodes, w))
+    };
+    if let Some(f) = previous
+        && f < 6
+        && let Some(hit) = behind(f)
+    {
+        return Some((hit, f, true));
+    }
+    // A new contact begins inside the hex, to rounding: a node a hair in front of one
+    // face and on the plane of the next (a corner meeting a face) has touched neither.
+    if !inside {
+        return None;
+    }
+    // How far the node moved into face fi's plane over the step (positions x - v dt).
+    let approach = |fi: usize| -> Real {
+        let back = |i: usize| {
+            let (x, v) = (m.x[i], m.v[i]);
+            [0, 1, 2].map(|k| x[k] - dt * v[k])
+        };
+        let q = HEX_FACES[fi].map(|c| back(conn[c] as usize));
+        let c = [0, 1, 2].map(|k| 0.25 * (q[0][k] + q[1][k] + q[2][k] + q[3][k]));
+        let nrm = cross(sub(q[2], q[0]), sub(q[3], q[1]));
+        let len = dot(nrm, nrm).sqrt();
+        if len > 0.0 {
+            dot(sub(back(n), c), nrm) / len - planes[fi].0
+        } else {
+            0.0
+        }
+    };
+    let mut best: Option<((Vec3, Real, [u32; 4], [Real; 4]), usize, Real)> = None;
+    for fi in 0..6 {
+        let Some(hit) = behind(fi) else {
+            continue;
+        };
+        let rank = -approach(fi);
+        if best.as_ref().is_none_or(|b| rank < b.2) {
+            best = Some((hit, fi, rank));
+        }
+    }
+    best.map(|(hit, fi, _)| (hit, fi, false))
+}
+
+/// A node closing a crack: hex e is the one its own hex was bonded to across face f, now
+/// free. The node is in contact when it is behind f's plane (by less than the broad-phase
+/// margin's worth of the face's size) and over the face, rim included: the crack faces
+/// match node to node, so every node of one sits on the other's rim.
+fn across_crack(
+    m: &IceView,
+    p: Vec3,
+    conn: &[u32; 8],
+    e: usize,
+    fi: usize,
+) -> Option<(Vec3, Real, [u32; 4], [Real; 4])> {
+    if !(m.free)(e, fi) {
+        return None;
+    }
+    let face = &HEX_FACES[fi];
+    let (c, nrm, size) = face_plane(m, conn, face)?;
+    let d = dot(sub(p, c), nrm);
+    let face_nodes = face.map(|c| conn[c]);
+    let q = face_nodes.map(|i| m.x[i as usize]);
+    if d >= 0.0 || -d > CRACK_DEPTH * size {
+        return None;
+    }
+    let (n, depth, weights) = on_face(&q, p, nrm, d, 1.0 + EDGE_TOLERANCE)?;
+    Some((n, depth, face_nodes, weights))
+}
+
+/// The contact of node p with the bilinear face q that it is behind (`d` below its
+/// plane of normal `nrm`): the closest point x = sum w_i q_i within `rim` (natural
+/// coordinates), the surface's outward normal n there and the depth g = (x - p) . n.
+/// Measuring g on the bilinear surface that the weights w_i spread the reaction over
+/// keeps the penalty work-consistent: the force's power is k g dg/dt, even on a warped
+/// face (a gap taken from the face's mean plane pumps energy in through the warp).
+fn on_face(
+    q: &[Vec3; 4],
+    p: Vec3,
+    nrm: Vec3,
+    d: Real,
+    rim: Real,
+) -> Option<(Vec3, Real, [Real; 4])> {
+    let (w, xi, eta) = bilinear_weights(q, [0, 1, 2].map(|k| p[k] - d * nrm[k]));
+    if xi.abs() > rim || eta.abs() > rim {
+        return None;
+    }
+    let (xi, eta) = (xi.clamp(-1.0, 1.0), eta.clamp(-1.0, 1.0));
+    let (sx, se) = ([-1.0, 1.0, 1.0, -1.0], [-1.0, -1.0, 1.0, 1.0]);
+    let (mut x, mut dxi, mut deta) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    for i in 0..4 {
+        for k in 0..3 {
+            x[k] += w[i] * q[i][k];
+            dxi[k] += 0.25 * sx[i] * (1.0 + se[i] * eta) * q[i][k];
+            deta[k] += 0.25 * se[i] * (1.0 + sx[i] * xi) * q[i][k];
+        }
+    }
+    let n = cross(dxi, deta);
+    let len = dot(n, n).sqrt();
+    if len <= 0.0 {
+        return None;
+    }
+    let n = n.map(|c| c / len);
+    let depth = dot(sub(x, p), n);
+    (depth > 0.0).then_some((n, depth, w))
+}
+
+/// Centroid, unit outward normal and size (square root of the diagonals' cross product,
+/// about the edge length) of a hex face; None if degenerate.
+fn face_plane(m: &IceView, conn: &[u32; 8], face: &[usize; 4]) -> Option<(Vec3, Vec3, Real)> {
+    let q = face.map(|c| m.x[conn[c] as usize]);
+    let c = [0, 1, 2].map(|k| 0.25 * (q[0][k] + q[1][k] + q[2][k] + q[3][k]));
+    let nrm = cross(sub(q[2], q[0]), sub(q[3], q[1]));
+    let len = dot(nrm, nrm).sqrt();
+    (len > 0.0).then(|| (c, nrm.map(|v| v / len), (0.5 * len).sqrt()))
+}
+
+/// Bilinear shape-function weights of the point of quad `q` (corners in cyclic order)
+/// nearest to `p` (Gauss-Newton, weights clamped to the face), and its natural
+/// coordinates, unclamped so that a point beyond the rim shows it.
+fn bilinear_weights(q: &[Vec3; 4], p: Vec3) -> ([Real; 4], Real, Real) {
+    let (mut xi, mut eta) = (0.0 as Real, 0.0 as Real);
+    let shape = |xi: Real, eta: Real| {
+        [
+            0.25 * (1.0 - xi) * (1.0 - eta),
+            0.25 * (1.0 + xi) * (1.0 - eta),
+            0.25 * (1.0 + xi) * (1.0 + eta),
+            0.25 * (1.0 - xi) * (1.0 + eta),
+        ]
+    };
+    for _ in 0..4 {
+        let w = shape(xi, eta);
+        let mut x = [0.0; 3];
+        let mut dxi = [0.0; 3];
+        let mut deta = [0.0; 3];
+        let sx = [-1.0, 1.0, 1.0, -1.0];
+        let se = [-1.0, -1.0, 1.0, 1.0];
+        for i in 0..4 {
+            for k in 0..3 {
+                x[k] += w[i] * q[i][k];
+                dxi[k] += 0.25 * sx[i] * (1.0 + se[i] * eta) * q[i][k];
+                deta[k] += 0.25 * se[i] * (1.0 + sx[i] * xi) * q[i][k];
+            }
+        }
+        let r = sub(p, x);
+        let (a, b, c) = (dot(dxi, dxi), dot(dxi, deta), dot(deta, deta));
+        let det = a * c - b * b;
+        if det <= 0.0 {
+            break;
+        }
+        let (g1, g2) = (dot(dxi, r), dot(deta, r));
+        xi = (xi + (c * g1 - b * g2) / det).clamp(-2.0, 2.0);
+        eta = (eta + (a * g2 - b * g1) / det).clamp(-2.0, 2.0);
+    }
+    (shape(xi.clamp(-1.0, 1.0), eta.clamp(-1.0, 1.0)), xi, eta)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bilinear_weights_recover_a_point_of_a_skewed_quad() {
+        let q = [
+            [0.0, 0.0, 0.0],
+            [2.0, 0.2, 0.0],
+            [2.3, 1.9, 0.0],
+            [-0.1, 1.5, 0.0],
+        ];
+        let (xi, eta) = (0.3, -0.55);
+        let w = [
+            0.25 * (1.0 - xi) * (1.0 - eta),
+            0.25 * (1.0 + xi) * (1.0 - eta),
+            0.25 * (1.0 + xi) * (1.0 + eta),
+            0.25 * (1.0 - xi) * (1.0 + eta),
+        ];
+        let p = [0, 1, 2].map(|k| (0..4).map(|i| w[i] * q[i][k]).sum::<Real>());
+        let (got, _, _) = bilinear_weights(&q, [p[0], p[1], p[2] + 0.7]);
+        for i in 0..4 {
+            assert!((got[i] - w[i]).abs() < 1e-10, "{got:?} vs {w:?}");
+        }
+    }
+
+    #[test]
+    fn face_neighbours_of_a_two_hex_bar() {
+        // Two unit hexes along x sharing the face x = 1 (VTK corner order).
+        let conn = [[0, 1, 2, 3, 4, 5, 6, 7], [1, 8, 9, 2, 5, 10, 11, 6]];
+        let nb = face_neighbours(&conn);
+        assert_eq!(nb[0][1], 1);
+        assert_eq!(nb[1][0], 0);
+        assert_eq!(nb[0].iter().filter(|&&n| n != u32::MAX).count(), 1);
+        assert_eq!(nb[1].iter().filter(|&&n| n != u32::MAX).count(), 1);
+    }
+}
