@@ -105,6 +105,19 @@ impl Grid {
             .push(Attribute::scalars(name, 1).with_data(data));
     }
 
+    /// A cell array of `n` components per cell (6 for a symmetric tensor in VTK's order
+    /// xx, yy, zz, xy, yz, xz, which ParaView shows as a tensor).
+    pub fn cell_array(&mut self, name: &str, n: u32, data: impl Into<IOBuffer>) {
+        self.cell_data
+            .push(Attribute::scalars(name, n).with_data(data));
+    }
+
+    /// A point vector (3 components per point).
+    pub fn point_vectors(&mut self, name: &str, data: impl Into<IOBuffer>) {
+        self.point_data
+            .push(Attribute::vectors(name).with_data(data));
+    }
+
     fn into_vtk(self) -> Vtk {
         Vtk {
             version: Version::new_xml(1, 0),

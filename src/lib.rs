@@ -13,5 +13,6 @@
 pub mod io;
 pub mod math;
 pub mod mesh;
+pub mod post;
 pub mod scene;
 pub mod solve;

@@ -67,7 +67,7 @@ effects: [crushing, erosion, fracture, propeller_contact, friction, ice_ice_cont
 time:
   end_s: 0.02
   output_interval_s: 1.0e-4
-  field_interval_s: 5.0e-3
+  field_interval_s: 1.0e-3
   checkpoint_interval_s: 0.01
   dt_safety: 0.9
   mass_scaling_dt_s: null

@@ -17,6 +17,7 @@ use serde::Serialize;
 
 use crate::io::{self, OutputError};
 use crate::mesh::{self, MeshError, MeshSet};
+use crate::post::frames::Frames;
 use crate::scene::{Scene, SceneError};
 use crate::solve::checkpoint::{self, CheckpointError, Schedule};
 use crate::solve::energy::Ledger;
@@ -87,6 +88,9 @@ pub struct RunSummary {
     pub max_added_mass_kg: f64,
     /// The hex that set the last time step.
     pub dt_element: usize,
+    /// Field frames in the series, and the mean wall time of one (all its grids).
+    pub frames: usize,
+    pub frame_ms: f64,
     pub final_ledger: Ledger,
     pub warnings: Vec<String>,
     pub resumed_from_step: Option<u64>,
@@ -301,6 +305,11 @@ pub fn run(
     }
 
     let t = &scene.time;
+    let mut frames = Frames::new(dir, model.propeller.as_ref(), resume.then_some(model.time));
+    if !resume {
+        frames.write(&model, scene, 0)?;
+        schedule.next_field = 1;
+    }
     let end = t.end;
     let bar = progress(opts.quiet, end);
     let wall = Instant::now();
@@ -341,6 +350,10 @@ pub fn run(
                 last = Some(l);
             }
             Ok(None) => {}
+        }
+        if model.time >= schedule.next_field as f64 * t.field_interval {
+            frames.write(&model, scene, schedule.next_field)?;
+            schedule.next_field = (model.time / t.field_interval).floor() as u64 + 1;
         }
         if model.time >= schedule.next_checkpoint as f64 * t.checkpoint_interval {
             schedule.next_checkpoint = (model.time / t.checkpoint_interval).floor() as u64 + 1;
@@ -393,6 +406,12 @@ pub fn run(
         added_mass_kg: model.added_mass,
         max_added_mass_kg: model.max_added_mass,
         dt_element: model.dt_element,
+        frames: frames.count(),
+        frame_ms: if frames.written > 0 {
+            frames.time.as_secs_f64() * 1e3 / frames.written as f64
+        } else {
+            0.0
+        },
         final_ledger,
         warnings,
         resumed_from_step: resumed_from,
