@@ -79,11 +79,76 @@ enum Command {
         #[arg(long, hide = true)]
         abort_at_step: Option<u64>,
     },
+    /// Post-process a run directory: statistics, filtered loads, peaks, plots, report.md.
+    Post {
+        /// The run directory (as written by `solve` or `run`).
+        dir: PathBuf,
+        #[command(flatten)]
+        post: PostArgs,
+    },
+    /// Mesh, solve and post-process a scene into one run directory.
+    Run {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Run directory (default: out/<scene name>/run).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar and no log lines on the terminal.
+        #[arg(short, long)]
+        quiet: bool,
+        #[command(flatten)]
+        post: PostArgs,
+    },
     /// Measure speed and memory (figures for the notes, not tests).
     Bench {
         #[command(subcommand)]
         what: BenchCommand,
     },
+}
+
+#[derive(clap::Args, Clone)]
+struct PostArgs {
+    /// Analysis window in s, as `START,END` (default: the scene's post.window_s).
+    #[arg(long, value_delimiter = ',', value_name = "START,END")]
+    window: Option<Vec<f64>>,
+    /// Cutoff of the zero-phase Butterworth low-pass (Hz).
+    #[arg(long, default_value_t = 200.0)]
+    cutoff: f64,
+    /// Order of the low-pass (1 to 8).
+    #[arg(long, default_value_t = 4)]
+    order: usize,
+    /// The blade whose loads are reported first (the one with the load cell).
+    #[arg(long, default_value_t = 0)]
+    key_blade: u32,
+    /// A measured series to compare with: CSV, first column `time_s` (or `time_ms`), then
+    /// loads named as in loads.csv or as the key blade's DOF (`F_kN`, `My_Nm`, ...).
+    #[arg(long, value_name = "FILE.csv")]
+    measured: Option<PathBuf>,
+}
+
+impl PostArgs {
+    fn options(&self) -> Result<icemill::post::PostOptions, icemill::post::PostError> {
+        let window = match self.window.as_deref() {
+            None => None,
+            Some(&[a, b]) => Some([a, b]),
+            Some(w) => {
+                return Err(icemill::post::PostError::Option(format!(
+                    "--window: give two times in s, START,END (got {} values)",
+                    w.len()
+                )));
+            }
+        };
+        Ok(icemill::post::PostOptions {
+            window,
+            cutoff_hz: self.cutoff,
+            order: self.order,
+            key_blade: self.key_blade,
+            measured: self.measured.clone(),
+        })
+    }
 }
 
 #[derive(Subcommand)]
@@ -132,7 +197,17 @@ fn main() -> ExitCode {
 
 fn is_bad_input(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
-        c.downcast_ref::<SceneError>().is_some() || c.downcast_ref::<MeshError>().is_some()
+        c.downcast_ref::<SceneError>().is_some()
+            || c.downcast_ref::<MeshError>().is_some()
+            || matches!(
+                c.downcast_ref::<icemill::post::PostError>(),
+                Some(
+                    icemill::post::PostError::Table { .. }
+                        | icemill::post::PostError::Option(_)
+                        | icemill::post::PostError::Filter { .. }
+                        | icemill::post::PostError::Scene(_)
+                )
+            )
     })
 }
 
@@ -185,12 +260,7 @@ fn run(cli: Cli) -> Result<()> {
             quiet,
             abort_at_step,
         } => {
-            if let Some(n) = threads {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build_global()
-                    .context("setting the thread count")?;
-            }
+            set_threads(threads)?;
             let quiet = quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr());
             let opts = icemill::solve::run::RunOptions {
                 quiet,
@@ -206,16 +276,39 @@ fn run(cli: Cli) -> Result<()> {
                 }
             };
             let summary = icemill::solve::run::run(&s, &dir, &opts, resuming)?;
-            println!(
-                "{}: {} steps to t = {:.6} s in {:.2} s, {:.0} ns per hex-step, energy balance {:.3}%; results in {}",
-                summary.scene,
-                summary.steps,
-                summary.end_time_s,
-                summary.wall_s,
-                summary.grind_ns_per_hex,
-                100.0 * summary.final_ledger.balance_error(),
-                dir.display()
-            );
+            print_solve(&summary, &dir);
+            Ok(())
+        }
+        Command::Post { dir, post } => {
+            let s = icemill::post::post(&dir, &post.options()?)
+                .with_context(|| format!("post-processing {}", dir.display()))?;
+            print_post(&dir, &s);
+            Ok(())
+        }
+        Command::Run {
+            scene,
+            output,
+            threads,
+            quiet,
+            post,
+        } => {
+            set_threads(threads)?;
+            let post_opts = post.options()?;
+            let quiet = quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let s = load(&scene)?;
+            let dir = output.unwrap_or_else(|| Path::new("out").join(&s.name).join("run"));
+            let opts = icemill::solve::run::RunOptions {
+                quiet,
+                abort_at_step: None,
+            };
+            let set = mesh::build(&s)?;
+            set.write(&s, &dir.join("mesh"))
+                .with_context(|| format!("writing the mesh into {}", dir.join("mesh").display()))?;
+            let summary = icemill::solve::run::run(&s, &dir, &opts, false)?;
+            print_solve(&summary, &dir);
+            let p = icemill::post::post(&dir, &post_opts)
+                .with_context(|| format!("post-processing {}", dir.display()))?;
+            print_post(&dir, &p);
             Ok(())
         }
         Command::Bench { what } => match what {
@@ -227,6 +320,55 @@ fn run(cli: Cli) -> Result<()> {
             } => bench_solve(&size, steps, &threads),
         },
     }
+}
+
+fn set_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(n) = threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("setting the thread count")?;
+    }
+    Ok(())
+}
+
+fn print_solve(summary: &icemill::solve::run::RunSummary, dir: &Path) {
+    println!(
+        "{}: {} steps to t = {:.6} s in {:.2} s, {:.0} ns per hex-step, energy balance {:.3}%; results in {}",
+        summary.scene,
+        summary.steps,
+        summary.end_time_s,
+        summary.wall_s,
+        summary.grind_ns_per_hex,
+        100.0 * summary.final_ledger.balance_error(),
+        dir.display()
+    );
+}
+
+fn print_post(dir: &Path, s: &icemill::post::PostSummary) {
+    let key = format!("blade{}", s.key_blade);
+    for dof in ["F_N", "M_Nm"] {
+        if let Some(r) = s.stats.iter().find(|r| r.group == key && r.dof == dof) {
+            println!(
+                "{key} {dof} over [{}, {}] s: mean {:.4e}, std {:.4e}, max {:.4e}",
+                s.window_s[0], s.window_s[1], r.raw.mean, r.raw.std, r.raw.max
+            );
+        }
+    }
+    for m in &s.peak_means {
+        println!(
+            "{}: mean peak measured {:.4e}, simulated {:.4e} ({:+.1}%)",
+            m.column,
+            m.measured,
+            m.simulated,
+            100.0 * m.relative_error
+        );
+    }
+    println!(
+        "{} plots; report in {}",
+        s.plots.len(),
+        dir.join("report.md").display()
+    );
 }
 
 fn print_summary(s: &Scene, m: &mesh::MeshSet) {

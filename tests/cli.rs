@@ -1,35 +1,9 @@
 //! End-to-end: the real `icemill` binary in temporary directories.
 
-use std::path::Path;
 mod common;
 
-use common::{icemill, text};
+use common::{cell_i32, icemill, read_grid, text};
 use std::process::Command;
-
-use vtkio::model::{Attribute, DataSet, IOBuffer, Piece, Vtk};
-
-fn read_grid(path: &Path) -> vtkio::model::UnstructuredGridPiece {
-    let vtk = Vtk::import(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    match vtk.data {
-        DataSet::UnstructuredGrid { mut pieces, .. } => match pieces.remove(0) {
-            Piece::Inline(p) => *p,
-            _ => panic!("not inline"),
-        },
-        _ => panic!("not an unstructured grid"),
-    }
-}
-
-fn cell_i32(piece: &vtkio::model::UnstructuredGridPiece, name: &str) -> Vec<i32> {
-    for a in &piece.data.cell {
-        if let Attribute::DataArray(d) = a
-            && d.name == name
-            && let IOBuffer::I32(v) = &d.data
-        {
-            return v.clone();
-        }
-    }
-    panic!("no cell array {name}");
-}
 
 #[test]
 fn mesh_writes_every_file_and_they_read_back() {

@@ -7,12 +7,13 @@ use std::process::Output;
 
 /// A small, quick scene: the baseline on a d/40 (7.5 mm) mesh for 4 ms: the first blade
 /// enters the ice after about 2.5 ms and mills it, under gravity, with ice-ice contact.
-const SETS: [&str; 6] = [
+const SETS: [&str; 7] = [
     "mesh.size=d/40",
     "effects=[crushing, erosion, fracture, propeller_contact, friction, ice_ice_contact, gravity]",
     "time.end_s=4.0e-3",
     "time.output_interval_s=1.0e-4",
     "time.checkpoint_interval_s=5.0e-4",
+    "time.field_interval_s=1.0e-3",
     "post.window_s=[0, 4.0e-3]",
 ];
 
@@ -104,6 +105,21 @@ fn a_killed_run_resumes_to_the_same_bits() {
     assert_eq!(ja["steps"], jb["steps"]);
     assert_eq!(ja["final_ledger"], jb["final_ledger"]);
     assert!(jb["resumed_from_step"].as_u64().unwrap() > 0);
+    // The field series: the same frames at the same times, the last one the same bytes.
+    for pvd in ["ice.pvd", "cohesive.pvd", "propeller.pvd"] {
+        let pa = std::fs::read_to_string(whole.join(pvd)).unwrap();
+        assert_eq!(pa, std::fs::read_to_string(cut.join(pvd)).unwrap(), "{pvd}");
+        assert_eq!(
+            pa.matches("<DataSet").count(),
+            1 + 4,
+            "{pvd}: t = 0 and every ms"
+        );
+    }
+    let last = "frames/ice_00004.vtu";
+    assert_eq!(
+        std::fs::read(whole.join(last)).unwrap(),
+        std::fs::read(cut.join(last)).unwrap()
+    );
 }
 
 #[test]

@@ -1,5 +1,818 @@
-//! Post-processing: field frames written during a run, and `icemill post` over a run
-//! directory (statistics, filtered signals, peaks, plots, report).
+//! Post-processing: field frames written during a run ([`frames`]), and `icemill post`
+//! over a run directory: statistics over the analysis window, zero-phase filtered loads,
+//! one peak per blade pass, the comparison with a measured series, plots and `report.md`.
+//!
+//! `icemill post DIR` reads `DIR/scene.yaml`, `loads.csv`, `energy.csv`, `run.json` and
+//! `mesh.json`, and writes (each atomically) into `DIR/post/`:
+//! - `stats.csv`: mean, standard deviation, max and min over the window of Fx..Mz and the
+//!   resultants F and M, global frame, for every blade and the total, raw and filtered;
+//! - `loads_filtered.csv`: loads.csv's columns, low-passed;
+//! - `peaks.csv`: one peak per blade pass of each blade's filtered F and M;
+//! - `comparison.csv` (with `--measured`): measured peaks against simulated ones;
+//! - `plots/*.png`, `plots/*.svg`: the key blade's loads per DOF (raw and filtered), every
+//!   blade's filtered loads per DOF, the energy ledger, and the comparison;
+//! - `post.json`: all of the above as numbers;
+//!
+//! and `DIR/report.md`, which embeds the plots.
 
 pub mod frames;
+pub mod plot;
 pub mod signal;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::io::{self, OutputError};
+use crate::scene::{Scene, SceneError};
+use plot::{Chart, Curve, PALETTE};
+use signal::{FilterError, Peak, Stats};
+
+/// The six DOF and the two resultants, as named in `loads.csv` (after `bladeK_`).
+pub const DOFS: [&str; 8] = [
+    "Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm", "F_N", "M_Nm",
+];
+
+/// What `icemill post` does.
+#[derive(Debug, Clone)]
+pub struct PostOptions {
+    /// Analysis window (s); default: the scene's `post.window_s`.
+    pub window: Option<[f64; 2]>,
+    /// Low-pass cutoff (Hz) and order of the zero-phase Butterworth filter.
+    pub cutoff_hz: f64,
+    pub order: usize,
+    /// Blade whose loads are reported first (the one with the load cell).
+    pub key_blade: u32,
+    /// A measured series to compare with.
+    pub measured: Option<PathBuf>,
+}
+
+impl Default for PostOptions {
+    fn default() -> Self {
+        PostOptions {
+            window: None,
+            cutoff_hz: 200.0,
+            order: 4,
+            key_blade: 0,
+            measured: None,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PostError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error("{path}: cannot read: {source}")]
+    Read {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Table { path: String, message: String },
+    #[error("{path}: cannot filter the loads: {source}")]
+    Filter {
+        path: String,
+        #[source]
+        source: FilterError,
+    },
+    #[error("{0}")]
+    Option(String),
+}
+
+/// A CSV file of numbers with a header row.
+#[derive(Debug, Clone)]
+pub struct Table {
+    pub path: PathBuf,
+    pub names: Vec<String>,
+    pub cols: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Read a CSV of numbers; every error names the file, the line, the column and the
+    /// value.
+    pub fn read(path: &Path) -> Result<Table, PostError> {
+        let shown = path.display().to_string();
+        let file = std::fs::File::open(path).map_err(|source| PostError::Read {
+            path: shown.clone(),
+            source,
+        })?;
+        let table_err = |message: String| PostError::Table {
+            path: shown.clone(),
+            message,
+        };
+        let mut r = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(file);
+        let names: Vec<String> = r
+            .headers()
+            .map_err(|e| table_err(format!("header: {e}")))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        if names.is_empty() || names.iter().any(String::is_empty) {
+            return Err(table_err("the header must name every column".into()));
+        }
+        let mut cols = vec![Vec::new(); names.len()];
+        for (i, rec) in r.records().enumerate() {
+            let line = i + 2;
+            let rec = rec.map_err(|e| table_err(format!("line {line}: {e}")))?;
+            for (k, field) in rec.iter().enumerate() {
+                let v: f64 = field.parse().map_err(|_| {
+                    table_err(format!(
+                        "line {line}, column `{}`: `{field}` is not a number",
+                        names[k]
+                    ))
+                })?;
+                cols[k].push(v);
+            }
+        }
+        Ok(Table {
+            path: path.to_path_buf(),
+            names,
+            cols,
+        })
+    }
+
+    pub fn col(&self, name: &str) -> Option<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|k| self.cols[k].as_slice())
+    }
+
+    fn rows(&self) -> usize {
+        self.cols.first().map_or(0, Vec::len)
+    }
+}
+
+/// Statistics of one signal over the window.
+#[derive(Debug, Clone, Serialize)]
+pub struct StatRow {
+    /// `blade0`..`bladeN`, or `total`.
+    pub group: String,
+    pub dof: String,
+    pub raw: Stats,
+    pub filtered: Stats,
+}
+
+/// The peaks of one signal.
+#[derive(Debug, Clone, Serialize)]
+pub struct PeakSet {
+    pub column: String,
+    pub peaks: Vec<Peak>,
+}
+
+/// One measured peak against the simulated peak nearest in time.
+#[derive(Debug, Clone, Serialize)]
+pub struct Compared {
+    pub column: String,
+    pub measured_time: f64,
+    pub measured: f64,
+    pub simulated_time: Option<f64>,
+    pub simulated: Option<f64>,
+    pub relative_error: Option<f64>,
+}
+
+/// Means of the measured and simulated peaks of one column.
+#[derive(Debug, Clone, Serialize)]
+pub struct PeakMeans {
+    pub column: String,
+    pub measured: f64,
+    pub simulated: f64,
+    pub relative_error: f64,
+}
+
+/// Everything `icemill post` found (also `post/post.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct PostSummary {
+    pub scene: String,
+    pub window_s: [f64; 2],
+    pub cutoff_hz: f64,
+    pub order: usize,
+    pub key_blade: u32,
+    pub samples: usize,
+    pub stats: Vec<StatRow>,
+    pub peaks: Vec<PeakSet>,
+    pub comparison: Vec<Compared>,
+    pub peak_means: Vec<PeakMeans>,
+    pub plots: Vec<String>,
+}
+
+/// Post-process run directory `dir`.
+pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
+    let scene = Scene::load(&dir.join("scene.yaml"), &[])?;
+    let loads_path = dir.join("loads.csv");
+    let loads = Table::read(&loads_path)?;
+    let shown = loads_path.display().to_string();
+    let table_err = |message: String| PostError::Table {
+        path: shown.clone(),
+        message,
+    };
+    let blades = scene.propeller.blades;
+    if opts.key_blade >= blades {
+        return Err(PostError::Option(format!(
+            "--key-blade {}: the propeller has blades 0 to {}",
+            opts.key_blade,
+            blades - 1
+        )));
+    }
+    let t = loads
+        .col("time_s")
+        .ok_or_else(|| table_err("no `time_s` column".into()))?
+        .to_vec();
+    if t.len() < 2 {
+        return Err(table_err(format!(
+            "{} rows: at least two are needed",
+            t.len()
+        )));
+    }
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    let fs = 1.0 / dt;
+    let window = opts.window.unwrap_or(scene.post.window);
+    if !(window[0] < window[1]) || window[1] < t[0] || window[0] > t[t.len() - 1] {
+        return Err(PostError::Option(format!(
+            "window [{}, {}] s: must be increasing and overlap the run's loads, {} to {} s",
+            window[0],
+            window[1],
+            t[0],
+            t[t.len() - 1]
+        )));
+    }
+    let in_window: Vec<usize> = (0..t.len())
+        .filter(|&i| t[i] >= window[0] && t[i] <= window[1])
+        .collect();
+    if in_window.is_empty() {
+        return Err(PostError::Option(format!(
+            "window [{}, {}] s holds no output row",
+            window[0], window[1]
+        )));
+    }
+    // Filter every column over the whole run (the window cuts the result, so its ends
+    // carry no filter transient).
+    let mut filtered = Vec::with_capacity(loads.cols.len());
+    for (k, col) in loads.cols.iter().enumerate() {
+        if loads.names[k] == "time_s" {
+            filtered.push(col.clone());
+        } else {
+            filtered.push(
+                signal::lowpass(col, fs, opts.cutoff_hz, opts.order).map_err(|source| {
+                    PostError::Filter {
+                        path: shown.clone(),
+                        source,
+                    }
+                })?,
+            );
+        }
+    }
+    let pick = |c: &[f64]| -> Vec<f64> { in_window.iter().map(|&i| c[i]).collect() };
+    let column = |name: &str| -> Result<usize, PostError> {
+        loads
+            .names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| table_err(format!("no `{name}` column")))
+    };
+    let groups: Vec<String> = (0..blades)
+        .map(|b| format!("blade{b}"))
+        .chain(["total".to_string()])
+        .collect();
+    let mut stats = Vec::new();
+    for g in &groups {
+        for dof in DOFS {
+            let k = column(&format!("{g}_{dof}"))?;
+            stats.push(StatRow {
+                group: g.clone(),
+                dof: dof.to_string(),
+                raw: signal::stats(&pick(&loads.cols[k])).expect("window is not empty"),
+                filtered: signal::stats(&pick(&filtered[k])).expect("window is not empty"),
+            });
+        }
+    }
+    let tw = pick(&t);
+    let min_gap = 0.25 / scene.motion.rotation_rps;
+    let mut peaks = Vec::new();
+    for b in 0..blades {
+        for dof in ["F_N", "M_Nm"] {
+            let name = format!("blade{b}_{dof}");
+            let k = column(&name)?;
+            peaks.push(PeakSet {
+                peaks: signal::passes(&tw, &pick(&filtered[k]), PASS_FRACTION, min_gap),
+                column: name,
+            });
+        }
+    }
+    let (mut comparison, mut peak_means, mut measured_series) = (Vec::new(), Vec::new(), None);
+    if let Some(path) = &opts.measured {
+        let m = read_measured(path, &loads, opts.key_blade)?;
+        for (name, mt, my) in &m {
+            let k = column(name)?;
+            let mw: Vec<usize> = (0..mt.len())
+                .filter(|&i| mt[i] >= window[0] && mt[i] <= window[1])
+                .collect();
+            let mt_w: Vec<f64> = mw.iter().map(|&i| mt[i]).collect();
+            let my_w: Vec<f64> = mw.iter().map(|&i| my[i]).collect();
+            let measured_peaks = signal::passes(&mt_w, &my_w, PASS_FRACTION, min_gap);
+            let sim = signal::passes(&tw, &pick(&filtered[k]), PASS_FRACTION, min_gap);
+            let half_rev = 0.5 / scene.motion.rotation_rps;
+            for p in &measured_peaks {
+                let near = sim
+                    .iter()
+                    .filter(|s| (s.time - p.time).abs() <= half_rev)
+                    .min_by(|a, b| (a.time - p.time).abs().total_cmp(&(b.time - p.time).abs()));
+                comparison.push(Compared {
+                    column: name.clone(),
+                    measured_time: p.time,
+                    measured: p.value,
+                    simulated_time: near.map(|s| s.time),
+                    simulated: near.map(|s| s.value),
+                    relative_error: near.map(|s| (s.value - p.value) / p.value),
+                });
+            }
+            let mean = |v: &[Peak]| v.iter().map(|p| p.value).sum::<f64>() / v.len() as f64;
+            if !measured_peaks.is_empty() && !sim.is_empty() {
+                let (a, b) = (mean(&measured_peaks), mean(&sim));
+                peak_means.push(PeakMeans {
+                    column: name.clone(),
+                    measured: a,
+                    simulated: b,
+                    relative_error: (b - a) / a,
+                });
+            }
+        }
+        measured_series = Some(m);
+    }
+
+    let out = dir.join("post");
+    let plots_dir = out.join("plots");
+    io::create_dir(&plots_dir)?;
+    let mut plots = Vec::new();
+    let key = opts.key_blade;
+    for dof in DOFS {
+        let k = column(&format!("blade{key}_{dof}"))?;
+        let (raw, fil) = (pick(&loads.cols[k]), pick(&filtered[k]));
+        let stem = format!("blade{key}_{}", dof_stem(dof));
+        Chart {
+            title: format!("blade {key} (key blade): {}", dof_title(dof)),
+            x_label: "time [s]".into(),
+            y_label: dof_axis(dof),
+            curves: vec![
+                curve("raw", &tw, &raw, PALETTE[7], 1),
+                curve(
+                    &format!("filtered ({} Hz, order {})", opts.cutoff_hz, opts.order),
+                    &tw,
+                    &fil,
+                    PALETTE[0],
+                    2,
+                ),
+            ],
+        }
+        .write(&plots_dir.join(&stem))?;
+        plots.push(stem);
+        let series: Vec<(String, Vec<f64>)> = (0..blades)
+            .map(|b| -> Result<_, PostError> {
+                Ok((
+                    format!("blade {b}"),
+                    pick(&filtered[column(&format!("blade{b}_{dof}"))?]),
+                ))
+            })
+            .collect::<Result<_, _>>()?;
+        let stem = format!("blades_{}", dof_stem(dof));
+        Chart {
+            title: format!("all blades, filtered: {}", dof_title(dof)),
+            x_label: "time [s]".into(),
+            y_label: dof_axis(dof),
+            curves: series
+                .iter()
+                .enumerate()
+                .map(|(b, (label, y))| curve(label, &tw, y, PALETTE[b % PALETTE.len()], 2))
+                .collect(),
+        }
+        .write(&plots_dir.join(&stem))?;
+        plots.push(stem);
+    }
+    let energy = Table::read(&dir.join("energy.csv"))?;
+    if let Some(et) = energy.col("time_s") {
+        let shown_terms = [
+            "kinetic_J",
+            "elastic_bulk_J",
+            "elastic_cohesive_J",
+            "plastic_J",
+            "fracture_J",
+            "hourglass_J",
+            "friction_J",
+            "external_work_J",
+        ];
+        let curves = shown_terms
+            .iter()
+            .enumerate()
+            .filter_map(|(i, n)| {
+                energy
+                    .col(n)
+                    .map(|y| curve(n.trim_end_matches("_J"), et, y, PALETTE[i], 2))
+            })
+            .collect();
+        Chart {
+            title: "energy ledger".into(),
+            x_label: "time [s]".into(),
+            y_label: "energy [J]".into(),
+            curves,
+        }
+        .write(&plots_dir.join("energy"))?;
+        plots.push("energy".into());
+    }
+    if let Some(m) = &measured_series {
+        for (name, mt, my) in m {
+            let k = column(name)?;
+            let fil = pick(&filtered[k]);
+            let stem = format!("comparison_{name}");
+            Chart {
+                title: format!("{name}: measured and simulated (filtered)"),
+                x_label: "time [s]".into(),
+                y_label: name.clone(),
+                curves: vec![
+                    curve("measured", mt, my, PALETTE[3], 2),
+                    curve("simulated", &tw, &fil, PALETTE[0], 2),
+                ],
+            }
+            .write(&plots_dir.join(&stem))?;
+            plots.push(stem);
+        }
+    }
+
+    let summary = PostSummary {
+        scene: scene.name.clone(),
+        window_s: window,
+        cutoff_hz: opts.cutoff_hz,
+        order: opts.order,
+        key_blade: key,
+        samples: in_window.len(),
+        stats,
+        peaks,
+        comparison,
+        peak_means,
+        plots,
+    };
+    write_tables(&out, &loads, &filtered, &summary)?;
+    let report = report_md(dir, &scene, &summary)?;
+    io::write_atomic(&dir.join("report.md"), |w| w.write_all(report.as_bytes()))?;
+    Ok(summary)
+}
+
+/// A pass is where a blade's filtered resultant exceeds this fraction of its largest.
+pub const PASS_FRACTION: f64 = 0.1;
+
+fn curve<'a>(
+    label: &str,
+    x: &'a [f64],
+    y: &'a [f64],
+    color: plotters::style::RGBColor,
+    width: u32,
+) -> Curve<'a> {
+    Curve {
+        label: label.to_string(),
+        x,
+        y,
+        color,
+        width,
+    }
+}
+
+fn dof_stem(dof: &str) -> &str {
+    dof.split('_').next().unwrap_or(dof)
+}
+
+fn dof_title(dof: &str) -> String {
+    match dof {
+        "F_N" => "resultant force".into(),
+        "M_Nm" => "resultant moment".into(),
+        d => dof_stem(d).to_string(),
+    }
+}
+
+fn dof_axis(dof: &str) -> String {
+    let (name, unit) = dof.split_once('_').unwrap_or((dof, ""));
+    let unit = if unit == "Nm" { "N m" } else { unit };
+    format!("{name} [{unit}]")
+}
+
+/// A measured series: its first column is time (`time_s` or `time_ms`), the others are
+/// loads named as in `loads.csv` (`blade0_F_N`), or without the blade for the key blade
+/// (`F_N`), in N or kN, N m or kN m (`_kN`, `_Nm`, `_kNm`). Returns (loads.csv column,
+/// times in s, values in SI) per column.
+pub fn read_measured(
+    path: &Path,
+    loads: &Table,
+    key_blade: u32,
+) -> Result<Vec<(String, Vec<f64>, Vec<f64>)>, PostError> {
+    let m = Table::read(path)?;
+    let err = |message: String| PostError::Table {
+        path: path.display().to_string(),
+        message,
+    };
+    let time_scale = match m.names[0].as_str() {
+        "time_s" => 1.0,
+        "time_ms" => 1e-3,
+        other => {
+            return Err(err(format!(
+                "first column `{other}`: must be the time, `time_s` or `time_ms`"
+            )));
+        }
+    };
+    let t: Vec<f64> = m.cols[0].iter().map(|v| v * time_scale).collect();
+    if m.rows() < 2 {
+        return Err(err("at least two rows are needed".into()));
+    }
+    let mut out = Vec::new();
+    for (k, name) in m.names.iter().enumerate().skip(1) {
+        let (stem, scale) = if let Some(s) = name.strip_suffix("_kNm") {
+            (format!("{s}_Nm"), 1e3)
+        } else if let Some(s) = name.strip_suffix("_kN") {
+            (format!("{s}_N"), 1e3)
+        } else if name.ends_with("_Nm") || name.ends_with("_N") {
+            (name.clone(), 1.0)
+        } else {
+            return Err(err(format!(
+                "column `{name}`: the header must give its unit, as `_N`, `_kN`, `_Nm` or `_kNm`"
+            )));
+        };
+        let target = if loads.col(&stem).is_some() {
+            stem
+        } else if loads.col(&format!("blade{key_blade}_{stem}")).is_some() {
+            format!("blade{key_blade}_{stem}")
+        } else {
+            return Err(err(format!(
+                "column `{name}`: no such load; use a loads.csv column name (e.g. `blade0_F_N`, `total_Fx_N`) or a DOF of the key blade (`Fx_N` .. `Mz_Nm`, `F_N`, `M_Nm`)"
+            )));
+        };
+        out.push((
+            target,
+            t.clone(),
+            m.cols[k].iter().map(|v| v * scale).collect(),
+        ));
+    }
+    if out.is_empty() {
+        return Err(err("no load column beside the time".into()));
+    }
+    Ok(out)
+}
+
+fn write_tables(
+    out: &Path,
+    loads: &Table,
+    filtered: &[Vec<f64>],
+    s: &PostSummary,
+) -> Result<(), PostError> {
+    io::write_atomic(&out.join("stats.csv"), |w| {
+        writeln!(
+            w,
+            "group,dof,mean,std,max,min,filtered_mean,filtered_std,filtered_max,filtered_min,samples"
+        )?;
+        for r in &s.stats {
+            writeln!(
+                w,
+                "{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{}",
+                r.group,
+                r.dof,
+                r.raw.mean,
+                r.raw.std,
+                r.raw.max,
+                r.raw.min,
+                r.filtered.mean,
+                r.filtered.std,
+                r.filtered.max,
+                r.filtered.min,
+                r.raw.samples
+            )?;
+        }
+        Ok(())
+    })?;
+    io::write_atomic(&out.join("loads_filtered.csv"), |w| {
+        writeln!(w, "{}", loads.names.join(","))?;
+        for i in 0..loads.rows() {
+            let row: Vec<String> = filtered.iter().map(|c| format!("{:.6e}", c[i])).collect();
+            writeln!(w, "{}", row.join(","))?;
+        }
+        Ok(())
+    })?;
+    io::write_atomic(&out.join("peaks.csv"), |w| {
+        writeln!(w, "column,pass,time_s,value,start_s,end_s")?;
+        for set in &s.peaks {
+            for (i, p) in set.peaks.iter().enumerate() {
+                writeln!(
+                    w,
+                    "{},{},{:.6e},{:.6e},{:.6e},{:.6e}",
+                    set.column, i, p.time, p.value, p.start, p.end
+                )?;
+            }
+        }
+        Ok(())
+    })?;
+    if !s.comparison.is_empty() {
+        io::write_atomic(&out.join("comparison.csv"), |w| {
+            writeln!(
+                w,
+                "column,measured_time_s,measured,simulated_time_s,simulated,relative_error"
+            )?;
+            let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6e}"));
+            for c in &s.comparison {
+                writeln!(
+                    w,
+                    "{},{:.6e},{:.6e},{},{},{}",
+                    c.column,
+                    c.measured_time,
+                    c.measured,
+                    opt(c.simulated_time),
+                    opt(c.simulated),
+                    opt(c.relative_error)
+                )?;
+            }
+            Ok(())
+        })?;
+    }
+    let json = serde_json::to_vec_pretty(s).expect("summary serialises");
+    io::write_atomic(&out.join("post.json"), |w| w.write_all(&json))?;
+    Ok(())
+}
+
+/// `report.md`: scene, mesh and cost, statistics, peaks, energy balance, plots.
+fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<String, PostError> {
+    let json = |name: &str| -> Option<serde_json::Value> {
+        serde_json::from_slice(&std::fs::read(dir.join(name)).ok()?).ok()
+    };
+    let run = json("run.json");
+    let mesh = json("mesh.json");
+    let mut r = String::new();
+    let _ = writeln!(r, "# icemill report: {}\n", scene.name);
+    let _ = writeln!(
+        r,
+        "Effects: {}. Propeller: {} blades, D = {:.0} mm, {} rps, advance {} m/s; cutting depth {:.1} mm.\n",
+        scene.effects.names().join(", "),
+        scene.propeller.blades,
+        scene.propeller.diameter * 1e3,
+        scene.motion.rotation_rps,
+        scene.motion.advance_mps,
+        scene.ice.cutting_depth * 1e3
+    );
+    if let Some(m) = &mesh {
+        let i = &m["ice"];
+        let _ = writeln!(
+            r,
+            "Mesh ({}): {} hexes ({} x {} x {}), {} nodes, {} cohesive elements.\n",
+            m["mesh_size"].as_str().unwrap_or("?"),
+            i["hexes"],
+            i["elements_per_axis"][0],
+            i["elements_per_axis"][1],
+            i["elements_per_axis"][2],
+            i["nodes"],
+            i["cohesive_elements"]
+        );
+    }
+    if let Some(j) = &run {
+        let f = |k: &str| j[k].as_f64().unwrap_or(f64::NAN);
+        let _ = writeln!(
+            r,
+            "Cost: {} steps to t = {:.4} s in {:.1} s wall ({:.0} ns per hex-step; propeller contact {:.0}%, ice-ice contact {:.0}% of it); {} field frames ({:.0} ms each).\n",
+            j["steps"],
+            f("end_time_s"),
+            f("wall_s"),
+            f("grind_ns_per_hex"),
+            100.0 * f("contact_share"),
+            100.0 * f("ice_contact_share"),
+            j["frames"],
+            f("frame_ms")
+        );
+        let l = &j["final_ledger"];
+        let g = |k: &str| l[k].as_f64().unwrap_or(f64::NAN);
+        let _ = writeln!(
+            r,
+            "Energy at the end: external work {:.4e} J; kinetic {:.3e}, plastic {:.3e}, fracture {:.3e}, friction {:.3e}, hourglass {:.3e}, eroded {:.3e} J. Eroded hexes {}, deleted cohesive elements {}.\n",
+            g("external_work"),
+            g("kinetic"),
+            g("plastic"),
+            g("fracture"),
+            g("friction"),
+            g("hourglass"),
+            g("eroded"),
+            j["eroded_hexes"],
+            j["deleted_cohesive"]
+        );
+        if let Some(w) = j["warnings"].as_array().filter(|w| !w.is_empty()) {
+            let _ = writeln!(r, "Warnings of the run:\n");
+            for x in w {
+                let _ = writeln!(r, "- {}", x.as_str().unwrap_or(""));
+            }
+            let _ = writeln!(r);
+        }
+    }
+    let _ = writeln!(
+        r,
+        "## Loads over t = {} to {} s ({} samples; filtered: zero-phase Butterworth, {} Hz, order {})\n",
+        s.window_s[0], s.window_s[1], s.samples, s.cutoff_hz, s.order
+    );
+    let key = format!("blade{}", s.key_blade);
+    for group in [key.as_str(), "total"] {
+        let _ = writeln!(
+            r,
+            "### {}\n",
+            if group == "total" {
+                "All blades together".to_string()
+            } else {
+                format!("Key blade ({group})")
+            }
+        );
+        let _ = writeln!(
+            r,
+            "| DOF | mean | std | max | min | filtered mean | filtered std | filtered max |"
+        );
+        let _ = writeln!(r, "|---|---:|---:|---:|---:|---:|---:|---:|");
+        for row in s.stats.iter().filter(|x| x.group == group) {
+            let _ = writeln!(
+                r,
+                "| {} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} |",
+                row.dof,
+                row.raw.mean,
+                row.raw.std,
+                row.raw.max,
+                row.raw.min,
+                row.filtered.mean,
+                row.filtered.std,
+                row.filtered.max
+            );
+        }
+        let _ = writeln!(r);
+    }
+    let _ = writeln!(r, "### Every blade: resultants (mean / std, raw)\n");
+    let _ = writeln!(
+        r,
+        "| blade | F mean [N] | F std [N] | M mean [N m] | M std [N m] |"
+    );
+    let _ = writeln!(r, "|---|---:|---:|---:|---:|");
+    for b in 0..scene.propeller.blades {
+        let g = format!("blade{b}");
+        let find = |d: &str| s.stats.iter().find(|x| x.group == g && x.dof == d);
+        if let (Some(f), Some(m)) = (find("F_N"), find("M_Nm")) {
+            let _ = writeln!(
+                r,
+                "| {b} | {:.4e} | {:.4e} | {:.4e} | {:.4e} |",
+                f.raw.mean, f.raw.std, m.raw.mean, m.raw.std
+            );
+        }
+    }
+    let _ = writeln!(r, "\n## Peaks: one per blade pass (filtered resultants)\n");
+    let _ = writeln!(r, "| column | passes | peak times [s] | peak values |");
+    let _ = writeln!(r, "|---|---:|---|---|");
+    for p in &s.peaks {
+        let times: Vec<String> = p.peaks.iter().map(|x| format!("{:.4}", x.time)).collect();
+        let values: Vec<String> = p.peaks.iter().map(|x| format!("{:.3e}", x.value)).collect();
+        let _ = writeln!(
+            r,
+            "| {} | {} | {} | {} |",
+            p.column,
+            p.peaks.len(),
+            times.join(", "),
+            values.join(", ")
+        );
+    }
+    if !s.comparison.is_empty() {
+        let _ = writeln!(r, "\n## Against the measured series\n");
+        let _ = writeln!(
+            r,
+            "| column | measured t [s] | measured | simulated t [s] | simulated | rel. error |"
+        );
+        let _ = writeln!(r, "|---|---:|---:|---:|---:|---:|");
+        for c in &s.comparison {
+            let o = |v: Option<f64>, p: usize| v.map_or("–".into(), |v| format!("{v:.p$e}"));
+            let _ = writeln!(
+                r,
+                "| {} | {:.4} | {:.3e} | {} | {} | {} |",
+                c.column,
+                c.measured_time,
+                c.measured,
+                o(c.simulated_time, 3),
+                o(c.simulated, 3),
+                c.relative_error
+                    .map_or("–".into(), |e| format!("{:+.1}%", 100.0 * e))
+            );
+        }
+        for m in &s.peak_means {
+            let _ = writeln!(
+                r,
+                "\nMean of the peaks of {}: measured {:.4e}, simulated {:.4e} ({:+.1}%).",
+                m.column,
+                m.measured,
+                m.simulated,
+                100.0 * m.relative_error
+            );
+        }
+    }
+    let _ = writeln!(r, "\n## Plots\n");
+    for p in &s.plots {
+        let _ = writeln!(r, "![{p}](post/plots/{p}.png)\n");
+    }
+    Ok(r)
+}

@@ -75,3 +75,50 @@ pub fn icemill(args: &[&str]) -> std::process::Output {
 pub fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
+
+/// Read a `.vtu` written by icemill (inline data) with vtkio.
+pub fn read_grid(path: &std::path::Path) -> vtkio::model::UnstructuredGridPiece {
+    use vtkio::model::{DataSet, Piece, Vtk};
+    let vtk = Vtk::import(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    match vtk.data {
+        DataSet::UnstructuredGrid { mut pieces, .. } => match pieces.remove(0) {
+            Piece::Inline(p) => *p,
+            _ => panic!("not inline"),
+        },
+        _ => panic!("not an unstructured grid"),
+    }
+}
+
+fn array<'a>(attrs: &'a [vtkio::model::Attribute], name: &str) -> &'a vtkio::model::IOBuffer {
+    for a in attrs {
+        if let vtkio::model::Attribute::DataArray(d) = a
+            && d.name == name
+        {
+            return &d.data;
+        }
+    }
+    panic!("no array {name}");
+}
+
+/// An i32 cell array of a grid.
+pub fn cell_i32(piece: &vtkio::model::UnstructuredGridPiece, name: &str) -> Vec<i32> {
+    match array(&piece.data.cell, name) {
+        vtkio::model::IOBuffer::I32(v) => v.clone(),
+        _ => panic!("cell array {name} is not i32"),
+    }
+}
+
+/// An f64 cell or point array of a grid.
+pub fn cell_f64(piece: &vtkio::model::UnstructuredGridPiece, name: &str) -> Vec<f64> {
+    match array(&piece.data.cell, name) {
+        vtkio::model::IOBuffer::F64(v) => v.clone(),
+        _ => panic!("cell array {name} is not f64"),
+    }
+}
+
+pub fn point_f64(piece: &vtkio::model::UnstructuredGridPiece, name: &str) -> Vec<f64> {
+    match array(&piece.data.point, name) {
+        vtkio::model::IOBuffer::F64(v) => v.clone(),
+        _ => panic!("point array {name} is not f64"),
+    }
+}

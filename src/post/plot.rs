@@ -1,0 +1,180 @@
+//! Line charts as PNG and SVG (plotters), with a bundled font (DejaVu Sans) so that every
+//! machine draws the same text without system fonts.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::io::{self, OutputError};
+
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        // The bundled file is a valid TrueType font (checked by the plot tests).
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// One curve of a chart.
+pub struct Curve<'a> {
+    pub label: String,
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub color: RGBColor,
+    pub width: u32,
+}
+
+/// Colours for curves in order (Tableau 10).
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+/// A chart with a title, axis labels and a legend.
+pub struct Chart<'a> {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub curves: Vec<Curve<'a>>,
+}
+
+const SIZE: (u32, u32) = (1000, 560);
+
+impl Chart<'_> {
+    /// Write `stem.png` and `stem.svg`, each atomically.
+    pub fn write(&self, stem: &Path) -> Result<(), OutputError> {
+        register_font();
+        let err = |path: &Path, e: String| OutputError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(e),
+        };
+        let svg_path = stem.with_extension("svg");
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+            self.draw(&root).map_err(|e| err(&svg_path, e))?;
+            root.present().map_err(|e| err(&svg_path, e.to_string()))?;
+        }
+        io::write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()))?;
+        let png_path = stem.with_extension("png");
+        // The encoder goes by the extension: a hidden temporary of the same kind.
+        let name = stem
+            .file_name()
+            .map_or("chart".into(), |n| n.to_string_lossy());
+        let tmp = stem.with_file_name(format!(".{name}.part.png"));
+        {
+            let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
+            self.draw(&root).map_err(|e| err(&png_path, e))?;
+            root.present().map_err(|e| err(&png_path, e.to_string()))?;
+        }
+        std::fs::rename(&tmp, &png_path).map_err(|source| OutputError::Io {
+            path: png_path.clone(),
+            source,
+        })
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(e)?;
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for c in &self.curves {
+            for (&x, &y) in c.x.iter().zip(c.y) {
+                if x.is_finite() && y.is_finite() {
+                    x0 = x0.min(x);
+                    x1 = x1.max(x);
+                    y0 = y0.min(y);
+                    y1 = y1.max(y);
+                }
+            }
+        }
+        if x0 > x1 {
+            (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+        }
+        if x1 <= x0 {
+            x1 = x0 + 1.0;
+        }
+        let pad = 0.05 * (y1 - y0).abs().max(1e-12);
+        let (y0, y1) = (y0 - pad, y1 + pad);
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, ("sans-serif", 24))
+            .margin(12)
+            .x_label_area_size(48)
+            .y_label_area_size(84)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .draw()
+            .map_err(e)?;
+        for c in &self.curves {
+            let color = c.color;
+            chart
+                .draw_series(LineSeries::new(
+                    c.x.iter().zip(c.y).map(|(&x, &y)| (x, y)),
+                    color.stroke_width(c.width),
+                ))
+                .map_err(e)?
+                .label(c.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(e)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_chart_is_written_as_a_valid_png_and_svg_with_its_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let x: Vec<f64> = (0..100).map(|i| i as f64 * 0.01).collect();
+        let y: Vec<f64> = x.iter().map(|v| (6.0 * v).sin()).collect();
+        let chart = Chart {
+            title: "a sine".into(),
+            x_label: "time [s]".into(),
+            y_label: "Fx [N]".into(),
+            curves: vec![Curve {
+                label: "raw".into(),
+                x: &x,
+                y: &y,
+                color: PALETTE[0],
+                width: 1,
+            }],
+        };
+        let stem = dir.path().join("chart");
+        chart.write(&stem).unwrap();
+        let png = std::fs::read(stem.with_extension("png")).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        // IHDR: width and height.
+        assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), SIZE.0);
+        assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), SIZE.1);
+        let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("a sine") && svg.contains("Fx [N]"));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+}

@@ -1,0 +1,179 @@
+//! `icemill run` end to end on a tiny scene, then `icemill post` on its directory: every
+//! output is there and readable, the statistics are the ones computed here from
+//! loads.csv, a measured series is compared peak by peak, and bad options or files are
+//! refused with their name.
+
+mod common;
+
+use common::{icemill, read_grid, text};
+use std::path::Path;
+
+/// loads.csv (or any icemill CSV) as header and columns.
+fn columns(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let s = std::fs::read_to_string(path).unwrap();
+    let mut lines = s.lines();
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut cols = vec![Vec::new(); names.len()];
+    for l in lines {
+        for (k, v) in l.split(',').enumerate() {
+            cols[k].push(v.parse::<f64>().unwrap());
+        }
+    }
+    (names, cols)
+}
+
+fn col<'a>(t: &'a (Vec<String>, Vec<Vec<f64>>), name: &str) -> &'a [f64] {
+    let k =
+        t.0.iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("{name}"));
+    &t.1[k]
+}
+
+#[test]
+fn run_writes_the_whole_run_directory_and_post_reads_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let d = dir.to_str().unwrap();
+    // The quick scene for its first 4 ms: blade 0 enters the ice at about 2.3 ms.
+    let o = icemill(&[
+        "run",
+        "assets/scenes/quick.yaml",
+        "-o",
+        d,
+        "--quiet",
+        "--set",
+        "time.end_s=4.0e-3",
+        "--set",
+        "post.window_s=[0, 4.0e-3]",
+        "--cutoff",
+        "1000",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in [
+        "scene.yaml",
+        "mesh/ice.vtu",
+        "mesh/propeller.stl",
+        "mesh.json",
+        "energy.csv",
+        "loads.csv",
+        "run.json",
+        "run.log",
+        "ice.pvd",
+        "cohesive.pvd",
+        "propeller.pvd",
+        "report.md",
+        "post/stats.csv",
+        "post/peaks.csv",
+        "post/loads_filtered.csv",
+        "post/post.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    // One frame per millisecond and at t = 0, every one readable.
+    let pvd = std::fs::read_to_string(dir.join("ice.pvd")).unwrap();
+    let frames: Vec<&str> = pvd
+        .lines()
+        .filter_map(|l| l.split("file=\"").nth(1)?.split('"').next())
+        .collect();
+    assert_eq!(frames.len(), 5, "{pvd}");
+    for f in &frames {
+        let g = read_grid(&dir.join(f));
+        let cells = g.cells.types.len();
+        assert!(cells > 3200 && cells <= 3240, "{f}: {cells} hexes");
+        assert_eq!(common::cell_f64(&g, "von_mises").len(), cells);
+    }
+    // The report embeds plots that exist and are PNG images.
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let pngs: Vec<&str> = report
+        .lines()
+        .filter_map(|l| l.split("](").nth(1)?.strip_suffix(')'))
+        .collect();
+    assert!(pngs.len() >= 17, "{} plots", pngs.len());
+    for p in &pngs {
+        let b = std::fs::read(dir.join(p)).unwrap();
+        assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{p}");
+        assert!(dir.join(p).with_extension("svg").is_file());
+    }
+    // Statistics of blade 0's resultant force, computed here from loads.csv.
+    let loads = columns(&dir.join("loads.csv"));
+    let f = col(&loads, "blade0_F_N");
+    assert!(f.iter().any(|&v| v > 0.0), "blade 0 never touched the ice");
+    let n = f.len() as f64;
+    let mean = f.iter().sum::<f64>() / n;
+    let std = (f.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+    let max = f.iter().copied().fold(f64::MIN, f64::max);
+    let stats = std::fs::read_to_string(dir.join("post/stats.csv")).unwrap();
+    let row: Vec<f64> = stats
+        .lines()
+        .find(|l| l.starts_with("blade0,F_N,"))
+        .unwrap()
+        .split(',')
+        .skip(2)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * b.abs().max(1e-9);
+    assert!(
+        close(row[0], mean) && close(row[1], std) && close(row[2], max),
+        "{row:?} vs {mean} {std} {max}"
+    );
+    assert_eq!(row[8] as usize, f.len());
+    assert_eq!(stats.lines().count(), 1 + 5 * 8);
+
+    // A "measured" series: the simulated filtered blade-0 force made 10% larger, in kN.
+    let filtered = columns(&dir.join("post/loads_filtered.csv"));
+    let (t, fb) = (col(&filtered, "time_s"), col(&filtered, "blade0_F_N"));
+    let mut csv = String::from("time_ms,F_kN\n");
+    for (ti, fi) in t.iter().zip(fb) {
+        csv.push_str(&format!("{},{}\n", ti * 1e3, fi * 1.1e-3));
+    }
+    let measured = tmp.path().join("measured.csv");
+    std::fs::write(&measured, csv).unwrap();
+    let o = icemill(&[
+        "post",
+        d,
+        "--cutoff",
+        "1000",
+        "--measured",
+        measured.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(dir.join("post/comparison.csv").is_file());
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("post/post.json")).unwrap()).unwrap();
+    let rows = s["comparison"].as_array().unwrap();
+    assert!(!rows.is_empty());
+    for r in rows {
+        assert_eq!(r["column"], "blade0_F_N");
+        let e = r["relative_error"].as_f64().unwrap();
+        assert!((e - (1.0 / 1.1 - 1.0)).abs() < 1e-6, "relative error {e}");
+        let dt = r["simulated_time"].as_f64().unwrap() - r["measured_time"].as_f64().unwrap();
+        assert!(dt.abs() < 1e-9);
+    }
+    let means = &s["peak_means"][0];
+    assert!((means["relative_error"].as_f64().unwrap() - (1.0 / 1.1 - 1.0)).abs() < 1e-6);
+    assert!(dir.join("post/plots/comparison_blade0_F_N.png").is_file());
+
+    // Bad input: named, exit 2, and the report of the good run is left as it was.
+    let before = std::fs::read(dir.join("report.md")).unwrap();
+    std::fs::write(&measured, "time_s,F_furlongs\n0,1\n1,2\n").unwrap();
+    let o = icemill(&["post", d, "--measured", measured.to_str().unwrap()]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("measured.csv") && err.contains("F_furlongs") && err.contains("_kN"),
+        "{err}"
+    );
+    let o = icemill(&["post", d, "--window", "1,2"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("window") && err.contains("overlap"), "{err}");
+    let o = icemill(&["post", d, "--cutoff", "6000"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("loads.csv") && err.contains("Nyquist"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(dir.join("report.md")).unwrap(), before);
+}
