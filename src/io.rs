@@ -143,13 +143,28 @@ impl Grid {
 
     /// Write as a binary (base64, uncompressed) `.vtu`, atomically.
     pub fn write_vtu(self, path: &Path) -> Result<(), OutputError> {
+        self.write_vtu_with(path, vtkio::xml::Compressor::None, 0)
+    }
+
+    /// Write as a zlib-compressed binary `.vtu` (fastest level), atomically: what field
+    /// frames use (ParaView, VTK and meshio read it).
+    pub fn write_vtu_zlib(self, path: &Path) -> Result<(), OutputError> {
+        self.write_vtu_with(path, vtkio::xml::Compressor::ZLib, 1)
+    }
+
+    fn write_vtu_with(
+        self,
+        path: &Path,
+        compressor: vtkio::xml::Compressor,
+        level: u32,
+    ) -> Result<(), OutputError> {
         let vtk_err = |e: vtkio::Error| OutputError::Vtk {
             path: path.to_path_buf(),
             message: e.to_string(),
         };
         let file = self
             .into_vtk()
-            .try_into_xml_format(vtkio::xml::Compressor::None, 0)
+            .try_into_xml_format(compressor, level)
             .map_err(|e| vtk_err(e.into()))?;
         let mut bytes = Vec::new();
         file.write(&mut bytes).map_err(|e| vtk_err(e.into()))?;

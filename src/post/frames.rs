@@ -14,10 +14,14 @@
 //! - `frames/propeller_NNNNN.vtu`: the propeller's triangles at the frame's pose, with
 //!   `blade_id`.
 //!
-//! Each collection is rewritten (atomically) after each frame, so a killed run leaves a
+//! Frames are zlib-compressed (fastest level; ParaView, VTK and meshio read them). Each
+//! collection is rewritten (atomically) after each frame, so a killed run leaves a
 //! valid series up to its last frame; a resumed run drops the frames after its checkpoint.
 
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{SyncSender, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use vtkio::model::CellType;
@@ -30,17 +34,32 @@ use crate::solve::crushing::von_mises_sq;
 use crate::solve::model::Model;
 
 /// The three series of a run directory and what writing them has cost.
+///
+/// The time loop only gathers a frame's grids from the model ([`Frames::write`]); a
+/// writer thread compresses and writes them and rewrites the collections, so the solver
+/// goes on meanwhile. At most two frames wait for the writer (bounded memory); an error of
+/// the writer is returned by the next `write` or by [`Frames::finish`].
 pub struct Frames {
-    dir: PathBuf,
-    ice: Vec<(f64, String)>,
-    cohesive: Vec<(f64, String)>,
-    propeller: Vec<(f64, String)>,
-    /// Frames written by this process and the wall time they took.
+    /// Frames in the series: those kept from before a resume plus those sent.
+    count: usize,
+    /// Frames written by this process, the time the loop spent gathering them and the
+    /// time the writer spent compressing and writing them.
     pub written: u64,
     pub time: Duration,
+    pub writer_time: Arc<Mutex<Duration>>,
     /// Propeller triangles at t = 0 and their blade ids, when there is a propeller.
     surface: Option<(Vec<Vec3>, Vec<[u32; 3]>, Vec<i32>)>,
+    jobs: Option<SyncSender<Job>>,
+    worker: Option<JoinHandle<Result<(), OutputError>>>,
 }
+
+/// One frame for the writer: (series 0 ice / 1 cohesive / 2 propeller, file, grid).
+struct Job {
+    time: f64,
+    grids: Vec<(usize, String, Grid)>,
+}
+
+const SERIES: [&str; 3] = ["ice.pvd", "cohesive.pvd", "propeller.pvd"];
 
 impl Frames {
     /// The series of run directory `dir`. With `resume_time`, the collections on disk are
@@ -57,51 +76,60 @@ impl Frames {
             let ids = p.part.iter().map(|&b| b as i32).collect();
             (verts, tris, ids)
         });
-        let mut f = Frames {
-            dir: dir.to_path_buf(),
-            ice: Vec::new(),
-            cohesive: Vec::new(),
-            propeller: Vec::new(),
-            written: 0,
-            time: Duration::ZERO,
-            surface,
-        };
+        let mut lists: [Vec<(f64, String)>; 3] = Default::default();
         if let Some(t) = resume_time {
-            for (name, list) in [
-                ("ice.pvd", &mut f.ice),
-                ("cohesive.pvd", &mut f.cohesive),
-                ("propeller.pvd", &mut f.propeller),
-            ] {
-                *list = read_pvd(&dir.join(name))
+            for (k, name) in SERIES.iter().enumerate() {
+                lists[k] = read_pvd(&dir.join(name))
                     .into_iter()
                     .filter(|(ft, _)| *ft <= t)
                     .collect();
             }
         }
-        f
+        let count = lists[0].len();
+        let (tx, rx) = sync_channel::<Job>(2);
+        let writer_time = Arc::new(Mutex::new(Duration::ZERO));
+        let (spent, dir) = (writer_time.clone(), dir.to_path_buf());
+        let worker = std::thread::spawn(move || -> Result<(), OutputError> {
+            io::create_dir(&dir.join("frames"))?;
+            for job in rx {
+                let start = Instant::now();
+                for (k, file, grid) in job.grids {
+                    grid.write_vtu_zlib(&dir.join(&file))?;
+                    push(&mut lists[k], job.time, file);
+                    io::write_pvd(&dir.join(SERIES[k]), &lists[k])?;
+                }
+                *spent.lock().expect("writer time") += start.elapsed();
+            }
+            Ok(())
+        });
+        Frames {
+            count,
+            written: 0,
+            time: Duration::ZERO,
+            writer_time,
+            surface,
+            jobs: Some(tx),
+            worker: Some(worker),
+        }
     }
 
     /// Number of frames in the series (this process's and earlier ones').
     pub fn count(&self) -> usize {
-        self.ice.len()
+        self.count
     }
 
-    /// Write frame `index` of the model's current state.
+    /// Send frame `index` of the model's current state to the writer.
     pub fn write(&mut self, m: &Model, scene: &Scene, index: u64) -> Result<(), OutputError> {
         let start = Instant::now();
-        let sub_dir = self.dir.join("frames");
-        io::create_dir(&sub_dir)?;
         let t = m.time;
         let name = |kind: &str| format!("frames/{kind}_{index:05}.vtu");
-        let ice = name("ice");
-        ice_frame(m, scene.materials.ice.crushed_strain).write_vtu(&self.dir.join(&ice))?;
-        push(&mut self.ice, t, ice);
-        io::write_pvd(&self.dir.join("ice.pvd"), &self.ice)?;
+        let mut grids = vec![(
+            0,
+            name("ice"),
+            ice_frame(m, scene.materials.ice.crushed_strain),
+        )];
         if let Some(g) = cohesive_frame(m) {
-            let coh = name("cohesive");
-            g.write_vtu(&self.dir.join(&coh))?;
-            push(&mut self.cohesive, t, coh);
-            io::write_pvd(&self.dir.join("cohesive.pvd"), &self.cohesive)?;
+            grids.push((1, name("cohesive"), g));
         }
         if let (Some(p), Some((verts, tris, ids))) = (&m.propeller, &self.surface) {
             let (theta, c) = p.pose(t);
@@ -119,14 +147,33 @@ impl Frames {
             let mut g = Grid::new(&placed);
             g.add_cells(tris.iter().copied(), CellType::Triangle);
             g.cell_scalar("blade_id", ids.clone());
-            let pr = name("propeller");
-            g.write_vtu(&self.dir.join(&pr))?;
-            push(&mut self.propeller, t, pr);
-            io::write_pvd(&self.dir.join("propeller.pvd"), &self.propeller)?;
+            grids.push((2, name("propeller"), g));
         }
+        let sent = self
+            .jobs
+            .as_ref()
+            .is_some_and(|tx| tx.send(Job { time: t, grids }).is_ok());
+        if !sent {
+            // The writer stopped: its error says why.
+            return self.finish();
+        }
+        self.count += 1;
         self.written += 1;
         self.time += start.elapsed();
         Ok(())
+    }
+
+    /// Wait for the writer to write every frame sent; its first error, if any.
+    pub fn finish(&mut self) -> Result<(), OutputError> {
+        self.jobs = None;
+        match self.worker.take().map(|w| w.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(OutputError::Io {
+                path: PathBuf::from("frames"),
+                source: std::io::Error::other("the frame writer panicked"),
+            }),
+            None => Ok(()),
+        }
     }
 }
 

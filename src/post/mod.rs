@@ -676,7 +676,7 @@ fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<String, PostE
         let f = |k: &str| j[k].as_f64().unwrap_or(f64::NAN);
         let _ = writeln!(
             r,
-            "Cost: {} steps to t = {:.4} s in {:.1} s wall ({:.0} ns per hex-step; propeller contact {:.0}%, ice-ice contact {:.0}% of it); {} field frames ({:.0} ms each).\n",
+            "Cost: {} steps to t = {:.4} s in {:.1} s wall ({:.0} ns per hex-step; propeller contact {:.0}%, ice-ice contact {:.0}% of it); {} field frames (each {:.1} ms of the time loop, {:.0} ms of the writer thread meanwhile).\n",
             j["steps"],
             f("end_time_s"),
             f("wall_s"),
@@ -684,7 +684,8 @@ fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<String, PostE
             100.0 * f("contact_share"),
             100.0 * f("ice_contact_share"),
             j["frames"],
-            f("frame_ms")
+            f("frame_ms"),
+            f("frame_writer_ms")
         );
         let l = &j["final_ledger"];
         let g = |k: &str| l[k].as_f64().unwrap_or(f64::NAN);

@@ -88,9 +88,11 @@ pub struct RunSummary {
     pub max_added_mass_kg: f64,
     /// The hex that set the last time step.
     pub dt_element: usize,
-    /// Field frames in the series, and the mean wall time of one (all its grids).
+    /// Field frames in the series; the mean time the time loop spent on one (gathering
+    /// its grids) and the writer thread (compressing and writing them, meanwhile).
     pub frames: usize,
     pub frame_ms: f64,
+    pub frame_writer_ms: f64,
     pub final_ledger: Ledger,
     pub warnings: Vec<String>,
     pub resumed_from_step: Option<u64>,
@@ -327,6 +329,8 @@ pub fn run(
             Err(source) => {
                 let _ = note(&mut log, opts.quiet, &format!("error: {source}"));
                 bar.abandon();
+                // The frames up to the error are worth having.
+                let _ = frames.finish();
                 return Err(RunError::Solve {
                     source,
                     time: model.time,
@@ -368,6 +372,7 @@ pub fn run(
         }
     }
     bar.finish_and_clear();
+    frames.finish()?;
     let wall_s = wall.elapsed().as_secs_f64();
     let final_ledger = match last {
         Some(l) => l,
@@ -409,6 +414,17 @@ pub fn run(
         frames: frames.count(),
         frame_ms: if frames.written > 0 {
             frames.time.as_secs_f64() * 1e3 / frames.written as f64
+        } else {
+            0.0
+        },
+        frame_writer_ms: if frames.written > 0 {
+            frames
+                .writer_time
+                .lock()
+                .expect("writer time")
+                .as_secs_f64()
+                * 1e3
+                / frames.written as f64
         } else {
             0.0
         },
