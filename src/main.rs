@@ -102,11 +102,77 @@ enum Command {
         #[command(flatten)]
         post: PostArgs,
     },
+    /// Many runs of a scene: a mesh study (accuracy against cost) or a parametric sweep.
+    Study {
+        #[command(subcommand)]
+        what: StudyCommand,
+    },
     /// Measure speed and memory (figures for the notes, not tests).
     Bench {
         #[command(subcommand)]
         what: BenchCommand,
     },
+}
+
+#[derive(Subcommand)]
+enum StudyCommand {
+    /// The scene at each mesh size, one after the other with every core: loads and cost
+    /// against the size, differences from the finest.
+    Mesh {
+        /// The scene file (YAML).
+        scene: PathBuf,
+        /// Mesh sizes (S1..S4, d/N or mm), coarsest first is fastest to see.
+        #[arg(long, value_delimiter = ',', default_value = "S4,S3,S2,S1")]
+        sizes: Vec<String>,
+        #[command(flatten)]
+        common: StudyArgs,
+    },
+    /// Every combination of the values given, e.g. `--set motion.rotation_rps=3,4,5,6,7`.
+    Sweep {
+        /// The scene file (YAML).
+        scene: PathBuf,
+        /// Cases at a time (default: the number of cores; each case then gets one thread).
+        #[arg(long)]
+        jobs: Option<usize>,
+        #[command(flatten)]
+        common: StudyArgs,
+    },
+    /// Aggregate the finished cases of a study directory (wherever they ran).
+    Collect {
+        /// The study directory.
+        dir: PathBuf,
+    },
+}
+
+#[derive(clap::Args, Clone)]
+struct StudyArgs {
+    /// A field for every case (`PATH=VALUE`), or swept over a comma list
+    /// (`PATH=V1,V2,...`; several make a grid). Repeatable.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Study directory (default: out/<scene name>/study-<kind>).
+    #[arg(short, long, value_name = "DIR")]
+    output: Option<PathBuf>,
+    /// Key-blade DOF to aggregate (as in loads.csv: Fx_N .. Mz_Nm, F_N, M_Nm).
+    #[arg(long, value_delimiter = ',')]
+    dof: Option<Vec<String>>,
+    /// The blade whose loads are aggregated.
+    #[arg(long, default_value_t = 0)]
+    key_blade: u32,
+    /// Low-pass cutoff (Hz) and order passed to each case's post.
+    #[arg(long, default_value_t = 200.0)]
+    cutoff: f64,
+    #[arg(long, default_value_t = 4)]
+    order: usize,
+    /// Write the cases and a job script for this scheduler instead of running them.
+    #[arg(long, value_parser = ["slurm"])]
+    emit: Option<String>,
+    /// Threads per case in the emitted job script.
+    #[arg(long, default_value_t = 2)]
+    cpus_per_task: usize,
+    /// No progress lines.
+    #[arg(short, long)]
+    quiet: bool,
 }
 
 #[derive(clap::Args, Clone)]
@@ -311,6 +377,7 @@ fn run(cli: Cli) -> Result<()> {
             print_post(&dir, &p);
             Ok(())
         }
+        Command::Study { what } => study(what),
         Command::Bench { what } => match what {
             BenchCommand::Mesh { size, repeat } => bench_mesh(&size, repeat),
             BenchCommand::Solve {
@@ -320,6 +387,148 @@ fn run(cli: Cli) -> Result<()> {
             } => bench_solve(&size, steps, &threads),
         },
     }
+}
+
+fn study(what: StudyCommand) -> Result<()> {
+    use icemill::post::study::{self, Study};
+    let (kind, scene, mut common, jobs) = match what {
+        StudyCommand::Collect { dir } => {
+            let st = Study::read(&dir)?;
+            let (rows, missing) = study::aggregate(&dir, &st)?;
+            println!(
+                "{} cases aggregated, {} missing; {}",
+                rows.len(),
+                missing.len(),
+                dir.join("study.md").display()
+            );
+            return Ok(());
+        }
+        StudyCommand::Mesh {
+            scene,
+            sizes,
+            mut common,
+        } => {
+            common.set.push(format!("mesh.size={}", sizes.join(",")));
+            ("mesh", scene, common, 1)
+        }
+        StudyCommand::Sweep {
+            scene,
+            jobs,
+            common,
+        } => {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            ("sweep", scene, common, jobs.unwrap_or(cores))
+        }
+    };
+    let base = Scene::load(&scene, &[])?;
+    let dir = common.output.take().unwrap_or_else(|| {
+        Path::new("out")
+            .join(&base.name)
+            .join(format!("study-{kind}"))
+    });
+    let dofs = common.dof.clone().unwrap_or_else(|| {
+        if kind == "mesh" {
+            vec!["F_N".into(), "M_Nm".into()]
+        } else {
+            vec!["Fx_N".into(), "My_Nm".into()]
+        }
+    });
+    let post_args = vec![
+        "--cutoff".to_string(),
+        common.cutoff.to_string(),
+        "--order".into(),
+        common.order.to_string(),
+    ];
+    let mut st = Study::new(kind, &scene, &common.set, dofs, common.key_blade, post_args)?;
+    if common.emit.is_some() {
+        study::emit_slurm(&dir, &st, common.cpus_per_task)?;
+        println!(
+            "{} cases in {}; submit with: sbatch {}; then: icemill study collect {}",
+            st.cases.len(),
+            dir.join("cases.txt").display(),
+            dir.join("slurm.sh").display(),
+            dir.display()
+        );
+        return Ok(());
+    }
+    if kind == "mesh" {
+        predict_mesh_costs(&mut st, common.quiet)?;
+    }
+    st.write(&dir)?;
+    let threads = if jobs > 1 { Some(1) } else { None };
+    let failed = study::run_cases(&dir, &st, jobs, threads, common.quiet)?;
+    let (rows, missing) = study::aggregate(&dir, &st)?;
+    if kind == "mesh" && !common.quiet {
+        for r in &rows {
+            if let Some(p) = r.predicted_s {
+                println!(
+                    "{}: predicted {:.1} s, took {:.1} s ({:+.0}%)",
+                    r.case,
+                    p,
+                    r.wall_s,
+                    100.0 * (p / r.wall_s - 1.0)
+                );
+            }
+        }
+    }
+    println!(
+        "{} cases aggregated, {} missing; {}",
+        rows.len(),
+        missing.len(),
+        dir.join("study.md").display()
+    );
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "cases failed: {} (see their run.log and stderr.txt)",
+            failed.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// Predict each mesh-study case's wall time: its estimated element updates times the time
+/// per element update measured over 100 steps of the coarsest case.
+fn predict_mesh_costs(st: &mut icemill::post::study::Study, quiet: bool) -> Result<()> {
+    let mut est = Vec::new();
+    for c in &st.cases {
+        let s = Scene::load(&st.scene, &st.overrides(c))?;
+        let m = mesh::build(&s)?;
+        est.push((s, m));
+    }
+    let coarsest = (0..est.len())
+        .max_by(|&a, &b| est[a].1.ice.h[0].total_cmp(&est[b].1.ice.h[0]))
+        .unwrap_or(0);
+    let (s, set) = &est[coarsest];
+    let mut model = icemill::solve::run::build_model(s, set)?;
+    for _ in 0..10 {
+        model.step()?;
+    }
+    let t = Instant::now();
+    let steps = 100;
+    for _ in 0..steps {
+        model.step()?;
+    }
+    let per_update = t.elapsed().as_secs_f64()
+        / (steps as f64
+            * (model.hex_count() + model.cohesive.as_ref().map_or(0, |c| c.state.len())) as f64);
+    for (i, (s, set)) in est.iter().enumerate() {
+        let e = &set.estimate;
+        let p = e.element_updates * per_update;
+        st.predicted_s[i] = Some(p);
+        if !quiet {
+            println!(
+                "{}: {} hexes, {} steps to {} s: predicted {:.1} s ({:.0} ns per element update, measured on {})",
+                st.cases[i].name,
+                set.ice.hex_count(),
+                e.steps,
+                s.time.end,
+                p,
+                per_update * 1e9,
+                st.cases[coarsest].name
+            );
+        }
+    }
+    Ok(())
 }
 
 fn set_threads(threads: Option<usize>) -> Result<()> {

@@ -817,3 +817,4 @@ fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<String, PostE
     }
     Ok(r)
 }
+pub mod study;

@@ -93,6 +93,8 @@ pub struct RunSummary {
     pub frames: usize,
     pub frame_ms: f64,
     pub frame_writer_ms: f64,
+    /// Peak resident memory of the process (MB, Linux VmHWM; 0 where unknown).
+    pub peak_rss_mb: f64,
     pub final_ledger: Ledger,
     pub warnings: Vec<String>,
     pub resumed_from_step: Option<u64>,
@@ -417,6 +419,7 @@ pub fn run(
         } else {
             0.0
         },
+        peak_rss_mb: peak_rss_mb(),
         frame_writer_ms: if frames.written > 0 {
             frames
                 .writer_time
@@ -449,6 +452,17 @@ pub fn run(
     let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");
     io::write_atomic(&dir.join("run.json"), |w| w.write_all(&json))?;
     Ok(summary)
+}
+
+/// Peak resident set size of this process in MB (`VmHWM` of /proc/self/status).
+pub fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            let l = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+            l.split_whitespace().nth(1)?.parse::<f64>().ok()
+        })
+        .map_or(0.0, |kb| kb / 1024.0)
 }
 
 /// The resolved scene as YAML, with file paths made absolute so that the run directory

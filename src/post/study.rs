@@ -1,0 +1,769 @@
+//! Studies: many runs of one scene, and what their loads and costs show together.
+//!
+//! - `icemill study mesh SCENE --sizes S4,S3,S2`: the scene at each mesh size, one after
+//!   the other with every core (their wall times are the measurement); the table gives
+//!   size, element counts, steps, wall time, peak memory, grind time and the key blade's
+//!   resultant force and moment (mean, standard deviation) with their differences from the
+//!   finest mesh, and the plots show the statistics against the size and the error against
+//!   the wall time. Before running, it predicts each case's wall time (estimated element
+//!   updates x a grind time measured on the coarsest mesh), and after, how far off it was.
+//! - `icemill study sweep SCENE --set motion.rotation_rps=3,4,5,6,7 [--set ...]`: the grid
+//!   of every combination of the listed values (a `--set` with one value, or a YAML list in
+//!   brackets, applies to every case), run side by side as the cores allow; the table and
+//!   plots give the mean and standard deviation of the chosen DOF (default Fx and My of the
+//!   key blade) in units and in percent of the base case (the case with the scene's own
+//!   values), and the key blade's force over the rotation angle for every case.
+//! - `--emit slurm`: write the cases and a Slurm job-array script instead of running them;
+//!   `icemill study collect DIR` aggregates whatever cases have finished, wherever they ran.
+//!
+//! Every case is an `icemill run` directory `DIR/cases/NAME`; a case is finished when its
+//! `post/post.json` exists (written last), so a killed study reruns only the cases that
+//! did not finish. `DIR/study.json` holds the study; the results are `DIR/study.csv`,
+//! `DIR/plots/` and `DIR/study.md`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::io::{self, OutputError};
+use crate::post::PostError;
+use crate::post::plot::{Chart, Curve, PALETTE};
+use crate::scene::Scene;
+
+/// A study, as written to `study.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Study {
+    /// `mesh` or `sweep`.
+    pub kind: String,
+    /// The scene file (absolute).
+    pub scene: PathBuf,
+    /// Overrides of every case.
+    pub fixed: Vec<String>,
+    /// The swept fields and their values, in grid order.
+    pub swept: Vec<(String, Vec<String>)>,
+    pub cases: Vec<Case>,
+    /// DOF (as in loads.csv after `bladeK_`) aggregated.
+    pub dofs: Vec<String>,
+    pub key_blade: u32,
+    /// `icemill post` options passed to every case (`--cutoff`, `--order`).
+    pub post_args: Vec<String>,
+    /// Predicted wall time per case (mesh study), s.
+    pub predicted_s: Vec<Option<f64>>,
+}
+
+/// One case: its directory name under `cases/` and its values of the swept fields.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Case {
+    pub name: String,
+    pub values: Vec<String>,
+}
+
+impl Study {
+    /// The study of `scene` over the grid of `sets`: an override whose value is a comma
+    /// list (not a bracketed YAML list) is swept, any other is fixed. Every case's scene
+    /// is validated here, before anything runs.
+    pub fn new(
+        kind: &str,
+        scene: &Path,
+        sets: &[String],
+        dofs: Vec<String>,
+        key_blade: u32,
+        post_args: Vec<String>,
+    ) -> Result<Study, PostError> {
+        let mut fixed = Vec::new();
+        let mut swept: Vec<(String, Vec<String>)> = Vec::new();
+        for s in sets {
+            let Some((path, value)) = s.split_once('=') else {
+                return Err(PostError::Option(format!(
+                    "--set {s}: expected PATH=VALUE or PATH=V1,V2,..."
+                )));
+            };
+            let v = value.trim();
+            if v.contains(',') && !v.starts_with('[') && !v.starts_with('{') {
+                let values: Vec<String> = v.split(',').map(|x| x.trim().to_string()).collect();
+                if values.iter().any(String::is_empty) {
+                    return Err(PostError::Option(format!("--set {s}: an empty value")));
+                }
+                swept.push((path.trim().to_string(), values));
+            } else {
+                fixed.push(s.clone());
+            }
+        }
+        if swept.is_empty() {
+            return Err(PostError::Option(
+                "nothing to sweep: give a field with several values, e.g. --set motion.rotation_rps=3,4,5".into(),
+            ));
+        }
+        let mut cases = vec![Case {
+            name: String::new(),
+            values: Vec::new(),
+        }];
+        for (path, values) in &swept {
+            let short = path.rsplit('.').next().unwrap_or(path);
+            cases = cases
+                .into_iter()
+                .flat_map(|c| {
+                    values.iter().map(move |v| {
+                        let mut c = c.clone();
+                        let part = format!("{short}={v}").replace(['/', ' '], "_");
+                        c.name = if c.name.is_empty() {
+                            part
+                        } else {
+                            format!("{}_{part}", c.name)
+                        };
+                        c.values.push(v.clone());
+                        c
+                    })
+                })
+                .collect();
+        }
+        let scene = std::fs::canonicalize(scene).map_err(|source| PostError::Read {
+            path: scene.display().to_string(),
+            source,
+        })?;
+        let study = Study {
+            kind: kind.into(),
+            predicted_s: vec![None; cases.len()],
+            scene,
+            fixed,
+            swept,
+            cases,
+            dofs,
+            key_blade,
+            post_args,
+        };
+        for c in &study.cases {
+            Scene::load(&study.scene, &study.overrides(c))?;
+        }
+        Ok(study)
+    }
+
+    /// The overrides of case `c`: the fixed ones, then its swept values.
+    pub fn overrides(&self, c: &Case) -> Vec<String> {
+        let mut o = self.fixed.clone();
+        for ((path, _), v) in self.swept.iter().zip(&c.values) {
+            o.push(format!("{path}={v}"));
+        }
+        o
+    }
+
+    /// The `icemill` arguments that run case `c` into `dir` (its case directory).
+    pub fn run_args(&self, c: &Case, dir: &Path, threads: Option<usize>) -> Vec<String> {
+        let mut a = vec![
+            "run".to_string(),
+            self.scene.display().to_string(),
+            "-o".into(),
+            dir.display().to_string(),
+            "--quiet".into(),
+            "--key-blade".into(),
+            self.key_blade.to_string(),
+        ];
+        if let Some(t) = threads {
+            a.push("--threads".into());
+            a.push(t.to_string());
+        }
+        a.extend(self.post_args.iter().cloned());
+        for o in self.overrides(c) {
+            a.push("--set".into());
+            a.push(o);
+        }
+        a
+    }
+
+    pub fn write(&self, dir: &Path) -> Result<(), OutputError> {
+        io::create_dir(dir)?;
+        let json = serde_json::to_vec_pretty(self).expect("a study serialises");
+        io::write_atomic(&dir.join("study.json"), |w| w.write_all(&json))
+    }
+
+    pub fn read(dir: &Path) -> Result<Study, PostError> {
+        let path = dir.join("study.json");
+        let bytes = std::fs::read(&path).map_err(|source| PostError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        serde_json::from_slice(&bytes).map_err(|e| PostError::Table {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+}
+
+/// Whether the case directory holds a finished run (its post summary is written last).
+pub fn finished(case_dir: &Path) -> bool {
+    case_dir.join("post/post.json").is_file()
+}
+
+/// Run the cases that have not finished, `jobs` at a time, each with `threads` threads;
+/// returns the names of the cases that failed (their run.log says why).
+pub fn run_cases(
+    dir: &Path,
+    study: &Study,
+    jobs: usize,
+    threads: Option<usize>,
+    quiet: bool,
+) -> Result<Vec<String>, PostError> {
+    let exe = std::env::current_exe().map_err(|source| PostError::Read {
+        path: "the icemill executable".into(),
+        source,
+    })?;
+    let todo: Vec<&Case> = study
+        .cases
+        .iter()
+        .filter(|c| !finished(&dir.join("cases").join(&c.name)))
+        .collect();
+    if !quiet && todo.len() < study.cases.len() {
+        eprintln!(
+            "{} of {} cases already finished; running the other {}",
+            study.cases.len() - todo.len(),
+            study.cases.len(),
+            todo.len()
+        );
+    }
+    let mut failed = Vec::new();
+    let mut running: Vec<(Child, &Case, Instant)> = Vec::new();
+    let mut next = 0;
+    let total = todo.len();
+    let mut done = 0;
+    while next < todo.len() || !running.is_empty() {
+        while running.len() < jobs.max(1) && next < todo.len() {
+            let c = todo[next];
+            next += 1;
+            let case_dir = dir.join("cases").join(&c.name);
+            // A case killed part-way starts again from the beginning.
+            if case_dir.exists() {
+                let _ = std::fs::remove_dir_all(&case_dir);
+            }
+            io::create_dir(&case_dir)?;
+            let child = Command::new(&exe)
+                .args(study.run_args(c, &case_dir, threads))
+                .stdout(Stdio::null())
+                .stderr(Stdio::from(
+                    std::fs::File::create(case_dir.join("stderr.txt")).map_err(|source| {
+                        PostError::Read {
+                            path: case_dir.join("stderr.txt").display().to_string(),
+                            source,
+                        }
+                    })?,
+                ))
+                .spawn()
+                .map_err(|source| PostError::Read {
+                    path: exe.display().to_string(),
+                    source,
+                })?;
+            running.push((child, c, Instant::now()));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        let mut i = 0;
+        while i < running.len() {
+            let status = running[i].0.try_wait().ok().flatten();
+            match status {
+                Some(st) => {
+                    let (_, c, start) = running.remove(i);
+                    done += 1;
+                    let ok = st.success() && finished(&dir.join("cases").join(&c.name));
+                    if !ok {
+                        failed.push(c.name.clone());
+                    }
+                    if !quiet {
+                        eprintln!(
+                            "case {done}/{total} {}: {} in {:.1} s",
+                            c.name,
+                            if ok { "done" } else { "FAILED" },
+                            start.elapsed().as_secs_f64()
+                        );
+                    }
+                }
+                None => i += 1,
+            }
+        }
+    }
+    Ok(failed)
+}
+
+/// One finished case, read back.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub case: String,
+    pub values: Vec<String>,
+    pub hexes: u64,
+    pub cohesive: u64,
+    pub element_size_mm: f64,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub peak_rss_mb: f64,
+    pub grind_ns: f64,
+    pub predicted_s: Option<f64>,
+    /// (DOF, mean, std) of the key blade over the case's window.
+    pub loads: Vec<(String, f64, f64)>,
+}
+
+fn json(path: &Path) -> Result<serde_json::Value, PostError> {
+    let bytes = std::fs::read(path).map_err(|source| PostError::Read {
+        path: path.display().to_string(),
+        source,
+    })?;
+    serde_json::from_slice(&bytes).map_err(|e| PostError::Table {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Read every finished case; the others are listed as missing.
+pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), PostError> {
+    let mut rows = Vec::new();
+    let mut missing = Vec::new();
+    let key = format!("blade{}", study.key_blade);
+    for (i, c) in study.cases.iter().enumerate() {
+        let cd = dir.join("cases").join(&c.name);
+        if !finished(&cd) {
+            missing.push(c.name.clone());
+            continue;
+        }
+        let run = json(&cd.join("run.json"))?;
+        let mesh = json(&cd.join("mesh.json"))?;
+        let post = json(&cd.join("post/post.json"))?;
+        let stats = post["stats"].as_array().cloned().unwrap_or_default();
+        let mut loads = Vec::new();
+        for d in study
+            .dofs
+            .iter()
+            .chain(["F_N".to_string(), "M_Nm".to_string()].iter())
+        {
+            if loads.iter().any(|(n, _, _): &(String, f64, f64)| n == d) {
+                continue;
+            }
+            let s = stats
+                .iter()
+                .find(|s| s["group"] == key.as_str() && s["dof"] == d.as_str())
+                .ok_or_else(|| PostError::Table {
+                    path: cd.join("post/post.json").display().to_string(),
+                    message: format!("no statistics of {key} {d}"),
+                })?;
+            loads.push((
+                d.clone(),
+                s["raw"]["mean"].as_f64().unwrap_or(f64::NAN),
+                s["raw"]["std"].as_f64().unwrap_or(f64::NAN),
+            ));
+        }
+        let size = &mesh["ice"]["element_size_m"];
+        let h = (0..3).filter_map(|k| size[k].as_f64()).fold(0.0, f64::max);
+        rows.push(Row {
+            case: c.name.clone(),
+            values: c.values.clone(),
+            hexes: run["hexes"].as_u64().unwrap_or(0),
+            cohesive: run["cohesive_elements"].as_u64().unwrap_or(0),
+            element_size_mm: h * 1e3,
+            steps: run["steps"].as_u64().unwrap_or(0),
+            wall_s: run["wall_s"].as_f64().unwrap_or(f64::NAN),
+            peak_rss_mb: run["peak_rss_mb"].as_f64().unwrap_or(f64::NAN),
+            grind_ns: run["grind_ns_per_hex"].as_f64().unwrap_or(f64::NAN),
+            predicted_s: study.predicted_s.get(i).copied().flatten(),
+            loads,
+        });
+    }
+    Ok((rows, missing))
+}
+
+/// The base case of a sweep: the one whose swept values are the scene's own (compared as
+/// numbers when they are), else the first.
+fn base_index(study: &Study, rows: &[Row]) -> usize {
+    let Ok(scene) = Scene::load(&study.scene, &study.fixed) else {
+        return 0;
+    };
+    let yaml = crate::solve::run::resolved_yaml(&scene);
+    let Ok(doc) = yaml_serde::from_str::<yaml_serde::Value>(&yaml) else {
+        return 0;
+    };
+    let own: Vec<Option<String>> = study
+        .swept
+        .iter()
+        .map(|(path, _)| {
+            let mut v = &doc;
+            for k in path.split('.') {
+                v = v.get(k)?;
+            }
+            yaml_serde::to_string(v).ok().map(|s| s.trim().to_string())
+        })
+        .collect();
+    let same = |a: &str, b: &Option<String>| match b {
+        None => false,
+        Some(b) => match (a.parse::<f64>(), b.parse::<f64>()) {
+            (Ok(x), Ok(y)) => (x - y).abs() <= 1e-12 * x.abs().max(1e-300),
+            _ => a == b,
+        },
+    };
+    rows.iter()
+        .position(|r| r.values.iter().zip(&own).all(|(a, b)| same(a, b)))
+        .unwrap_or(0)
+}
+
+/// Aggregate the finished cases of the study in `dir`: study.csv, plots, study.md.
+pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), PostError> {
+    let (rows, missing) = collect_rows(dir, study)?;
+    if rows.is_empty() {
+        return Err(PostError::Option(format!(
+            "{}: no case has finished yet ({} missing)",
+            dir.display(),
+            missing.len()
+        )));
+    }
+    let mesh = study.kind == "mesh";
+    // Reference: the finest mesh, or the base case of a sweep.
+    let reference = if mesh {
+        rows.iter()
+            .enumerate()
+            .min_by(|a, b| a.1.element_size_mm.total_cmp(&b.1.element_size_mm))
+            .map_or(0, |(i, _)| i)
+    } else {
+        base_index(study, &rows)
+    };
+    let rel = |v: f64, r: f64| if r != 0.0 { v / r - 1.0 } else { f64::NAN };
+    let mut csv = String::from("case");
+    for (p, _) in &study.swept {
+        let _ = write!(csv, ",{p}");
+    }
+    csv.push_str(",element_size_mm,hexes,cohesive,steps,wall_s,predicted_s,peak_rss_mb,grind_ns_per_hex_step");
+    let ref_label = if mesh { "vs_finest" } else { "pct_of_base" };
+    for (d, _, _) in &rows[0].loads {
+        let _ = write!(
+            csv,
+            ",{d}_mean,{d}_std,{d}_mean_{ref_label},{d}_std_{ref_label}"
+        );
+    }
+    csv.push('\n');
+    for r in &rows {
+        let _ = write!(csv, "{}", r.case);
+        for v in &r.values {
+            let _ = write!(csv, ",{v}");
+        }
+        let _ = write!(
+            csv,
+            ",{:.4},{},{},{},{:.3},{},{:.1},{:.1}",
+            r.element_size_mm,
+            r.hexes,
+            r.cohesive,
+            r.steps,
+            r.wall_s,
+            r.predicted_s.map_or(String::new(), |p| format!("{p:.3}")),
+            r.peak_rss_mb,
+            r.grind_ns
+        );
+        for (k, (_, m, s)) in r.loads.iter().enumerate() {
+            let (_, rm, rs) = rows[reference].loads[k];
+            let (a, b) = if mesh {
+                (rel(*m, rm), rel(*s, rs))
+            } else {
+                (100.0 * m / rm, 100.0 * s / rs)
+            };
+            let _ = write!(csv, ",{m:.6e},{s:.6e},{a:.6},{b:.6}");
+        }
+        csv.push('\n');
+    }
+    io::write_atomic(&dir.join("study.csv"), |w| w.write_all(csv.as_bytes()))?;
+
+    let plots = dir.join("plots");
+    io::create_dir(&plots)?;
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# icemill {} study: {}\n",
+        study.kind,
+        study.scene.display()
+    );
+    let _ = writeln!(
+        md,
+        "{} of {} cases finished{}. Loads: blade {} over each case's window. Table: `study.csv`.\n",
+        rows.len(),
+        study.cases.len(),
+        if missing.is_empty() {
+            String::new()
+        } else {
+            format!(" (missing: {})", missing.join(", "))
+        },
+        study.key_blade
+    );
+    let _ = writeln!(
+        md,
+        "| case | h [mm] | hexes | steps | wall [s] | predicted [s] | peak MB | ns/hex-step | {} |",
+        rows[0]
+            .loads
+            .iter()
+            .map(|(d, _, _)| format!("{d} mean | {d} std"))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
+    let _ = writeln!(
+        md,
+        "|---|---:|---:|---:|---:|---:|---:|---:|{}",
+        "---:|---:|".repeat(rows[0].loads.len())
+    );
+    for r in &rows {
+        let loads: Vec<String> = r
+            .loads
+            .iter()
+            .enumerate()
+            .map(|(k, (_, m, s))| {
+                let (_, rm, rs) = rows[reference].loads[k];
+                if mesh {
+                    format!(
+                        "{m:.3e} ({:+.1}%) | {s:.3e} ({:+.1}%)",
+                        100.0 * rel(*m, rm),
+                        100.0 * rel(*s, rs)
+                    )
+                } else {
+                    format!(
+                        "{m:.3e} ({:.0}%) | {s:.3e} ({:.0}%)",
+                        100.0 * m / rm,
+                        100.0 * s / rs
+                    )
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {} | {:.2} | {} | {} | {:.1} | {} | {:.0} | {:.0} | {} |",
+            r.case,
+            r.element_size_mm,
+            r.hexes,
+            r.steps,
+            r.wall_s,
+            r.predicted_s.map_or("–".into(), |p| format!("{p:.1}")),
+            r.peak_rss_mb,
+            r.grind_ns,
+            loads.join(" | ")
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nPercentages: {}.\n",
+        if mesh {
+            format!("difference from the finest mesh ({})", rows[reference].case)
+        } else {
+            format!("of the base case ({})", rows[reference].case)
+        }
+    );
+    let mut names = Vec::new();
+    if mesh {
+        let x: Vec<f64> = rows.iter().map(|r| r.element_size_mm).collect();
+        for (k, (d, _, _)) in rows[0].loads.iter().enumerate() {
+            let means: Vec<f64> = rows.iter().map(|r| r.loads[k].1).collect();
+            let stds: Vec<f64> = rows.iter().map(|r| r.loads[k].2).collect();
+            let stem = format!("mesh_{d}");
+            Chart {
+                title: format!("blade {} {d} against the element size", study.key_blade),
+                x_label: "element size [mm]".into(),
+                y_label: d.clone(),
+                curves: vec![
+                    curve("mean", &x, &means, 0),
+                    curve("standard deviation", &x, &stds, 1),
+                ],
+            }
+            .write(&plots.join(&stem))?;
+            names.push(stem);
+        }
+        let wall: Vec<f64> = rows.iter().map(|r| r.wall_s).collect();
+        let errs: Vec<Vec<f64>> = (0..rows[0].loads.len())
+            .map(|k| {
+                rows.iter()
+                    .map(|r| 100.0 * rel(r.loads[k].1, rows[reference].loads[k].1).abs())
+                    .collect()
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..rows.len()).collect();
+        order.sort_by(|&a, &b| wall[a].total_cmp(&wall[b]));
+        let wall_sorted: Vec<f64> = order.iter().map(|&i| wall[i]).collect();
+        let errs_sorted: Vec<Vec<f64>> = errs
+            .iter()
+            .map(|e| order.iter().map(|&i| e[i]).collect())
+            .collect();
+        let curves = rows[0]
+            .loads
+            .iter()
+            .enumerate()
+            .map(|(k, (d, _, _))| curve(&format!("{d} mean"), &wall_sorted, &errs_sorted[k], k))
+            .collect();
+        Chart {
+            title: "error of the mean load against the finest mesh, against wall time".into(),
+            x_label: "wall time [s]".into(),
+            y_label: "|difference from the finest| [%]".into(),
+            curves,
+        }
+        .write(&plots.join("mesh_error_vs_time"))?;
+        names.push("mesh_error_vs_time".into());
+    } else {
+        // Percent of the base case against the first swept field, one curve per
+        // combination of the others.
+        let first = &study.swept[0];
+        let x_of = |r: &Row| r.values[0].parse::<f64>().unwrap_or(f64::NAN);
+        let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+        for (i, r) in rows.iter().enumerate() {
+            let rest = study.swept[1..]
+                .iter()
+                .zip(&r.values[1..])
+                .map(|((p, _), v)| format!("{}={v}", p.rsplit('.').next().unwrap_or(p)))
+                .collect::<Vec<_>>()
+                .join(", ");
+            match groups.iter_mut().find(|g| g.0 == rest) {
+                Some(g) => g.1.push(i),
+                None => groups.push((rest, vec![i])),
+            }
+        }
+        for (k, (d, _, _)) in rows[0].loads.iter().enumerate() {
+            for (what, pick) in [("mean", 1usize), ("std", 2)] {
+                let series: Vec<(String, Vec<f64>, Vec<f64>)> = groups
+                    .iter()
+                    .map(|(label, idx)| {
+                        let x: Vec<f64> = idx.iter().map(|&i| x_of(&rows[i])).collect();
+                        let y: Vec<f64> = idx
+                            .iter()
+                            .map(|&i| {
+                                let (v, r) = if pick == 1 {
+                                    (rows[i].loads[k].1, rows[reference].loads[k].1)
+                                } else {
+                                    (rows[i].loads[k].2, rows[reference].loads[k].2)
+                                };
+                                100.0 * v / r
+                            })
+                            .collect();
+                        (label.clone(), x, y)
+                    })
+                    .collect();
+                let stem = format!("sweep_{d}_{what}");
+                Chart {
+                    title: format!("blade {} {d} {what}, % of the base case", study.key_blade),
+                    x_label: first.0.clone(),
+                    y_label: format!("{what} [% of base]"),
+                    curves: series
+                        .iter()
+                        .enumerate()
+                        .map(|(j, (label, x, y))| {
+                            let l = if label.is_empty() {
+                                what.to_string()
+                            } else {
+                                label.clone()
+                            };
+                            curve(&l, x, y, j)
+                        })
+                        .collect(),
+                }
+                .write(&plots.join(&stem))?;
+                names.push(stem);
+            }
+        }
+        // The key blade's filtered force over the rotation angle, every case overlaid.
+        let mut series = Vec::new();
+        for r in &rows {
+            let cd = dir.join("cases").join(&r.case);
+            let scene = Scene::load(&cd.join("scene.yaml"), &[])?;
+            let t = crate::post::Table::read(&cd.join("post/loads_filtered.csv"))?;
+            let name = format!("blade{}_F_N", study.key_blade);
+            if let (Some(tt), Some(f)) = (t.col("time_s"), t.col(&name)) {
+                let deg: Vec<f64> = tt
+                    .iter()
+                    .map(|v| 360.0 * scene.motion.rotation_rps * v)
+                    .collect();
+                series.push((r.case.clone(), deg, f.to_vec()));
+            }
+        }
+        Chart {
+            title: format!(
+                "blade {} resultant force (filtered) over the rotation angle",
+                study.key_blade
+            ),
+            x_label: "rotation angle [deg]".into(),
+            y_label: "F [N]".into(),
+            curves: series
+                .iter()
+                .enumerate()
+                .map(|(j, (l, x, y))| curve(l, x, y, j))
+                .collect(),
+        }
+        .write(&plots.join("sweep_force_over_angle"))?;
+        names.push("sweep_force_over_angle".into());
+    }
+    let _ = writeln!(md, "## Plots\n");
+    for n in &names {
+        let _ = writeln!(md, "![{n}](plots/{n}.png)\n");
+    }
+    io::write_atomic(&dir.join("study.md"), |w| w.write_all(md.as_bytes()))?;
+    Ok((rows, missing))
+}
+
+fn curve<'a>(label: &str, x: &'a [f64], y: &'a [f64], k: usize) -> Curve<'a> {
+    Curve {
+        label: label.to_string(),
+        x,
+        y,
+        color: PALETTE[k % PALETTE.len()],
+        width: 2,
+    }
+}
+
+/// Write `cases.txt` (one case's `icemill` arguments per line, shell-quoted) and
+/// `slurm.sh`, a job array with one case per task, into `dir`.
+pub fn emit_slurm(dir: &Path, study: &Study, threads: usize) -> Result<(), PostError> {
+    study.write(dir)?;
+    let mut lines = String::new();
+    for c in &study.cases {
+        let case_dir = dir.join("cases").join(&c.name);
+        let args: Vec<String> = study
+            .run_args(c, &case_dir, Some(threads))
+            .iter()
+            .map(|a| shell_quote(a))
+            .collect();
+        let _ = writeln!(lines, "{}", args.join(" "));
+    }
+    io::write_atomic(&dir.join("cases.txt"), |w| w.write_all(lines.as_bytes()))?;
+    let exe = std::env::current_exe()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|_| "icemill".into());
+    let n = study.cases.len();
+    let script = format!(
+        r#"#!/usr/bin/env bash
+# icemill study: {n} cases, one per array task. Submit with: sbatch slurm.sh
+# Every task runs `icemill run` for one line of cases.txt; a finished case is skipped.
+# Afterwards: icemill study collect {dir}
+#SBATCH --job-name=icemill-study
+#SBATCH --array=0-{last}
+#SBATCH --cpus-per-task={threads}
+#SBATCH --output={dir}/cases/slurm-%A_%a.out
+set -euo pipefail
+ICEMILL="${{ICEMILL:-{exe}}}"
+STUDY={dir}
+line=$(sed -n "$((SLURM_ARRAY_TASK_ID + 1))p" "$STUDY/cases.txt")
+if [ -z "$line" ]; then
+  echo "no case $SLURM_ARRAY_TASK_ID in $STUDY/cases.txt" >&2
+  exit 1
+fi
+eval "set -- $line"
+# $1 = run, $2 = scene, $3 = -o, $4 = the case directory
+if [ -f "$4/post/post.json" ]; then
+  echo "case $4 already finished"
+  exit 0
+fi
+rm -rf "$4"
+mkdir -p "$4"
+exec "$ICEMILL" "$@"
+"#,
+        last = n.saturating_sub(1),
+        dir = shell_quote(&dir.display().to_string()),
+    );
+    io::write_atomic(&dir.join("slurm.sh"), |w| w.write_all(script.as_bytes()))?;
+    Ok(())
+}
+
+/// Quote for POSIX sh: bare when safe, else in single quotes.
+pub fn shell_quote(s: &str) -> String {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
+    {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}

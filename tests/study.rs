@@ -1,0 +1,247 @@
+//! `icemill study` on a coarse, short scene: a 2 x 2 sweep makes four run directories, the
+//! aggregate table and plots; a killed study reruns only its unfinished cases; the mesh
+//! study's table has one row per size with differences against the finest; the emitted
+//! Slurm script is valid shell, runs a case as an array task would, and `collect`
+//! aggregates what has finished.
+
+mod common;
+
+use common::{icemill, text};
+use std::path::Path;
+
+/// The quick scene on a short block for 3 ms: blade 0 enters the ice at 2.3 ms.
+const SMALL: [&str; 4] = [
+    "ice.length_y_mm=120",
+    "time.end_s=3e-3",
+    "post.window_s=[0, 3e-3]",
+    "time.field_interval_s=1.5e-3",
+];
+
+fn study(kind: &str, dir: &Path, extra: &[&str]) -> std::process::Output {
+    let mut a = vec![
+        "study",
+        kind,
+        "assets/scenes/quick.yaml",
+        "-o",
+        dir.to_str().unwrap(),
+        "--cutoff",
+        "1000",
+    ];
+    for s in SMALL {
+        a.push("--set");
+        a.push(s);
+    }
+    a.extend_from_slice(extra);
+    icemill(&a)
+}
+
+fn table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let s = std::fs::read_to_string(path).unwrap();
+    let mut l = s.lines();
+    let head = l.next().unwrap().split(',').map(String::from).collect();
+    (
+        head,
+        l.map(|r| r.split(',').map(String::from).collect())
+            .collect(),
+    )
+}
+
+fn field<'a>(t: &'a (Vec<String>, Vec<Vec<String>>), row: usize, name: &str) -> &'a str {
+    let k =
+        t.0.iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("{name}"));
+    &t.1[row][k]
+}
+
+#[test]
+fn a_two_by_two_sweep_aggregates_and_a_killed_study_reruns_only_what_is_missing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sweep");
+    let sweep = [
+        "--set",
+        "motion.rotation_rps=4,6",
+        "--set",
+        "ice.cutting_depth_mm=28,35",
+        "--jobs",
+        "2",
+    ];
+    let o = study("sweep", &dir, &sweep);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let names = [
+        "rotation_rps=4_cutting_depth_mm=28",
+        "rotation_rps=4_cutting_depth_mm=35",
+        "rotation_rps=6_cutting_depth_mm=28",
+        "rotation_rps=6_cutting_depth_mm=35",
+    ];
+    for n in names {
+        let c = dir.join("cases").join(n);
+        assert!(
+            c.join("post/post.json").is_file() && c.join("report.md").is_file(),
+            "{n}"
+        );
+        // Each case ran with its own values.
+        let scene = std::fs::read_to_string(c.join("scene.yaml")).unwrap();
+        let rps = if n.contains("rps=4") { "4.0" } else { "6.0" };
+        assert!(
+            scene.contains(&format!("rotation_rps: {rps}")),
+            "{n}: {scene}"
+        );
+    }
+    let t = table(&dir.join("study.csv"));
+    assert_eq!(t.1.len(), 4);
+    // No case has the scene's own values (5 rps is not swept): the base is the first
+    // case. Percent of base is each mean over the base's (undefined when the base's is 0).
+    let num = |r: usize, n: &str| field(&t, r, n).parse::<f64>().unwrap();
+    assert!(
+        (0..4).any(|r| num(r, "F_N_mean") > 0.0),
+        "no case reached the ice"
+    );
+    for d in ["Fx_N", "My_Nm", "F_N"] {
+        let b = num(0, &format!("{d}_mean"));
+        for r in 0..4 {
+            let p = num(r, &format!("{d}_mean_pct_of_base"));
+            if b == 0.0 {
+                assert!(p.is_nan() || p.is_infinite(), "{d}: {p} of a zero base");
+            } else {
+                let expect = 100.0 * num(r, &format!("{d}_mean")) / b;
+                assert!(
+                    (p - expect).abs() < 1e-3 * expect.abs().max(1.0),
+                    "{d}: {p} vs {expect}"
+                );
+            }
+        }
+    }
+    for p in [
+        "sweep_Fx_N_mean",
+        "sweep_My_Nm_std",
+        "sweep_force_over_angle",
+    ] {
+        let b = std::fs::read(dir.join("plots").join(format!("{p}.png"))).unwrap();
+        assert_eq!(&b[..4], b"\x89PNG");
+    }
+    let md = std::fs::read_to_string(dir.join("study.md")).unwrap();
+    assert!(md.contains("4 of 4 cases finished"));
+
+    // Kill: one case unfinished. The rerun runs it alone and leaves the others.
+    let unfinished = dir.join("cases").join(names[2]);
+    std::fs::remove_file(unfinished.join("post/post.json")).unwrap();
+    let kept = dir.join("cases").join(names[0]).join("run.json");
+    let before = std::fs::metadata(&kept).unwrap().modified().unwrap();
+    let o = study("sweep", &dir, &sweep);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(err.contains("3 of 4 cases already finished"), "{err}");
+    assert_eq!(err.matches("done in").count(), 1, "{err}");
+    assert_eq!(
+        std::fs::metadata(&kept).unwrap().modified().unwrap(),
+        before
+    );
+    assert!(unfinished.join("post/post.json").is_file());
+}
+
+#[test]
+fn the_mesh_study_compares_every_size_with_the_finest() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("mesh");
+    let o = study("mesh", &dir, &["--sizes", "d/30,d/40"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(out.contains("predicted") && out.contains("took"), "{out}");
+    let t = table(&dir.join("study.csv"));
+    assert_eq!(t.1.len(), 2);
+    let h: Vec<f64> = (0..2)
+        .map(|r| field(&t, r, "element_size_mm").parse().unwrap())
+        .collect();
+    let finest = if h[0] < h[1] { 0 } else { 1 };
+    assert!(h[1 - finest] > h[finest]);
+    for d in ["F_N", "M_Nm"] {
+        let m: Vec<f64> = (0..2)
+            .map(|r| field(&t, r, &format!("{d}_mean")).parse().unwrap())
+            .collect();
+        let rel: Vec<f64> = (0..2)
+            .map(|r| {
+                field(&t, r, &format!("{d}_mean_vs_finest"))
+                    .parse()
+                    .unwrap()
+            })
+            .collect();
+        assert_eq!(rel[finest], 0.0);
+        let expect = m[1 - finest] / m[finest] - 1.0;
+        assert!(
+            (rel[1 - finest] - expect).abs() < 1e-5,
+            "{rel:?} vs {expect}"
+        );
+    }
+    // Costs are measured and the finer mesh has more of everything.
+    let num = |r: usize, n: &str| field(&t, r, n).parse::<f64>().unwrap();
+    assert!(num(finest, "hexes") > num(1 - finest, "hexes"));
+    assert!(num(finest, "steps") >= num(1 - finest, "steps"));
+    assert!(num(0, "wall_s") > 0.0 && num(0, "peak_rss_mb") > 0.0 && num(0, "predicted_s") > 0.0);
+    for p in ["mesh_F_N", "mesh_M_Nm", "mesh_error_vs_time"] {
+        assert!(dir.join("plots").join(format!("{p}.svg")).is_file(), "{p}");
+    }
+}
+
+#[test]
+fn an_emitted_slurm_study_is_valid_shell_runs_a_task_and_collects() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("slurm");
+    let o = study(
+        "sweep",
+        &dir,
+        &[
+            "--set",
+            "motion.advance_mps=0.3,0.5,0.7",
+            "--emit",
+            "slurm",
+            "--cpus-per-task",
+            "1",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let script = dir.join("slurm.sh");
+    let s = std::fs::read_to_string(&script).unwrap();
+    assert!(s.contains("#SBATCH --array=0-2") && s.contains("#SBATCH --cpus-per-task=1"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("cases.txt"))
+            .unwrap()
+            .lines()
+            .count(),
+        3
+    );
+    assert!(!dir.join("cases").exists(), "emit must not run anything");
+    let syntax = std::process::Command::new("bash")
+        .arg("-n")
+        .arg(&script)
+        .output()
+        .unwrap();
+    assert!(syntax.status.success(), "{}", text(&syntax.stderr));
+    // Run array task 1 as Slurm would, then collect what has finished.
+    let bin = env!("CARGO_BIN_EXE_icemill");
+    let task = std::process::Command::new("bash")
+        .arg(&script)
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .env("ICEMILL", bin)
+        .output()
+        .unwrap();
+    assert!(task.status.success(), "{}", text(&task.stderr));
+    assert!(dir.join("cases/advance_mps=0.5/post/post.json").is_file());
+    let o = icemill(&["study", "collect", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("1 cases aggregated, 2 missing"),
+        "{}",
+        text(&o.stdout)
+    );
+    let t = table(&dir.join("study.csv"));
+    assert_eq!(t.1.len(), 1);
+    assert_eq!(field(&t, 0, "motion.advance_mps"), "0.5");
+    // The base case (0.5 m/s, the scene's own) is found by value: 100% of itself.
+    assert_eq!(
+        field(&t, 0, "Fx_N_mean_pct_of_base")
+            .parse::<f64>()
+            .unwrap(),
+        100.0
+    );
+}
