@@ -34,6 +34,30 @@ struct Impact {
     pairs_touched: bool,
 }
 
+impl Impact {
+    /// Newton's cradle: the striker stopped and the target carries its momentum (within
+    /// 15%), the total momentum exact, the ledger within 1%, no node deeper than `depth`.
+    fn assert_exchanged(&self, depth: f64) {
+        assert!(
+            self.striker.abs() < 0.15 && (self.target - 1.0).abs() < 0.15,
+            "momentum not exchanged: striker {:.3}, target {:.3}",
+            self.striker,
+            self.target
+        );
+        assert!(
+            self.drift < 1e-9,
+            "total momentum drifted by {:e}",
+            self.drift
+        );
+        assert!(
+            self.worst_balance < 0.01,
+            "balance error {:.3}%",
+            100.0 * self.worst_balance
+        );
+        assert!(self.max_depth < depth, "penetration {:e} m", self.max_depth);
+    }
+}
+
 /// Drive `m` until `end`; `left` tells the striker's nodes (moving at +v0 along x).
 fn impact(m: &mut Model, left: &dyn Fn(usize) -> bool, v0: f64, end: f64) -> Impact {
     let striker: Vec<u32> = (0..m.node_count() as u32)
@@ -110,19 +134,7 @@ fn equal_bars_exchange_momentum_across_a_separated_crack() {
     };
     let (m, r) = run(true);
     assert!(r.pairs_touched, "the crack faces never met");
-    assert!(
-        r.striker.abs() < 0.15 && (r.target - 1.0).abs() < 0.15,
-        "momentum not exchanged: striker {:.3}, target {:.3}",
-        r.striker,
-        r.target
-    );
-    assert!(r.drift < 1e-9, "total momentum drifted by {:e}", r.drift);
-    assert!(
-        r.worst_balance < 0.01,
-        "balance error {:.3}%",
-        100.0 * r.worst_balance
-    );
-    assert!(r.max_depth < 1e-3 * h, "penetration {:e} m", r.max_depth);
+    r.assert_exchanged(1e-3 * h);
     // Elastic: the energy that is not kinetic is in elastic waves, not lost.
     assert!(r.kinetic > 0.7, "kinetic energy left {:.3}", r.kinetic);
     let c = &m.counters;
@@ -160,19 +172,7 @@ fn faces_freed_by_erosion_take_part_without_fracture() {
     let gap_time = 2.0 * h / 2.0;
     let r = impact(&mut m, &left, 2.0, gap_time + 6.0 * 4.0 * h / bar_speed());
     assert!(r.pairs_touched, "the freed faces never met");
-    assert!(
-        r.striker.abs() < 0.15 && (r.target - 1.0).abs() < 0.15,
-        "momentum not exchanged: striker {:.3}, target {:.3}",
-        r.striker,
-        r.target
-    );
-    assert!(r.drift < 1e-9, "total momentum drifted by {:e}", r.drift);
-    assert!(
-        r.worst_balance < 0.01,
-        "balance error {:.3}%",
-        100.0 * r.worst_balance
-    );
-    assert!(r.max_depth < 0.01 * h, "penetration {:e} m", r.max_depth);
+    r.assert_exchanged(0.01 * h);
 }
 
 /// Bonded neighbours never touch: in a block under a compressive impact with every

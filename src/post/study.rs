@@ -180,15 +180,7 @@ impl Study {
     }
 
     pub fn read(dir: &Path) -> Result<Study, PostError> {
-        let path = dir.join("study.json");
-        let bytes = std::fs::read(&path).map_err(|source| PostError::Read {
-            path: path.display().to_string(),
-            source,
-        })?;
-        serde_json::from_slice(&bytes).map_err(|e| PostError::Table {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
+        read_json(&dir.join("study.json"))
     }
 }
 
@@ -302,6 +294,11 @@ pub struct Row {
 }
 
 fn json(path: &Path) -> Result<serde_json::Value, PostError> {
+    read_json(path)
+}
+
+/// A JSON file, its errors naming it.
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, PostError> {
     let bytes = std::fs::read(path).map_err(|source| PostError::Read {
         path: path.display().to_string(),
         source,
