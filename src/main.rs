@@ -462,7 +462,7 @@ fn study(what: StudyCommand) -> Result<()> {
         for r in &rows {
             if let Some(p) = r.predicted_s {
                 println!(
-                    "{}: predicted {:.1} s, took {:.1} s ({:+.0}%)",
+                    "{}: predicted {:.1} s, took {:.1} s (the prediction {:+.0}% off)",
                     r.case,
                     p,
                     r.wall_s,
