@@ -149,6 +149,20 @@ fn equal_bars_exchange_momentum_across_a_separated_crack() {
     );
 }
 
+/// A bar of 10 x 2 x 2 hexes of edge h, shared nodes (no fracture), with its fifth and
+/// sixth layers eroded: two bars 2h apart, with ice-ice contact.
+fn bars_apart(h: f64) -> Model {
+    let mesh = block([10, 2, 2], h, false);
+    let mut m = model(&mesh, &["ice_ice_contact", "erosion"]);
+    for e in 0..m.hex_count() {
+        if (4..6).contains(&mesh.ijk[e][0]) {
+            m.erode_hex(e);
+        }
+    }
+    m.add_ice_contact(None);
+    m
+}
+
 /// Without fracture, faces become free when their neighbour erodes: a bar (10 x 2 x 2
 /// hexes, shared nodes) with its fifth and sixth layers eroded is two bars 10 mm apart; the
 /// striker at 2 m/s closes the gap and the impact exchanges the momentum as above. The
@@ -159,14 +173,7 @@ fn equal_bars_exchange_momentum_across_a_separated_crack() {
 #[test]
 fn faces_freed_by_erosion_take_part_without_fracture() {
     let h = 0.005;
-    let mesh = block([10, 2, 2], h, false);
-    let mut m = model(&mesh, &["ice_ice_contact", "erosion"]);
-    for e in 0..m.hex_count() {
-        if (4..6).contains(&mesh.ijk[e][0]) {
-            m.erode_hex(e);
-        }
-    }
-    m.add_ice_contact(None);
+    let mut m = bars_apart(h);
     let x0 = m.x0.clone();
     let left = move |n: usize| x0[n][0] < 5.0 * h;
     let gap_time = 2.0 * h / 2.0;
@@ -251,14 +258,7 @@ fn ice_ice_contact_exists_only_when_named() {
 #[test]
 fn a_contact_that_appears_deep_begins_at_no_force() {
     let h = 0.005;
-    let mesh = block([10, 2, 2], h, false);
-    let mut m = model(&mesh, &["ice_ice_contact", "erosion"]);
-    for e in 0..m.hex_count() {
-        if (4..6).contains(&mesh.ijk[e][0]) {
-            m.erode_hex(e);
-        }
-    }
-    m.add_ice_contact(None);
+    let mut m = bars_apart(h);
     for n in 0..m.node_count() {
         if m.x0[n][0] < 5.0 * h {
             m.x[n][0] += 2.1 * h;

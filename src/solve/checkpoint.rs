@@ -61,6 +61,16 @@ impl Out {
             self.0.extend_from_slice(&x.to_le_bytes());
         }
     }
+
+    /// Three components per vector.
+    fn vecs(&mut self, v: &[[f64; 3]]) {
+        self.arr(
+            v.iter()
+                .flat_map(|t| t.iter().copied())
+                .collect::<Vec<_>>()
+                .into_iter(),
+        );
+    }
 }
 
 fn hex_fields(h: &HexState) -> impl ExactSizeIterator<Item = f64> + '_ {
@@ -147,13 +157,7 @@ pub fn write(
                     .collect::<Vec<_>>()
                     .into_iter(),
             );
-            o.arr(
-                c.tangential
-                    .iter()
-                    .flat_map(|t| t.iter().copied())
-                    .collect::<Vec<_>>()
-                    .into_iter(),
-            );
+            o.vecs(&c.tangential);
         }
         None => {
             o.arr(Vec::new().into_iter());
@@ -169,13 +173,7 @@ pub fn write(
                     .collect::<Vec<_>>()
                     .into_iter(),
             );
-            o.arr(
-                c.tangential
-                    .iter()
-                    .flat_map(|t| t.iter().copied())
-                    .collect::<Vec<_>>()
-                    .into_iter(),
-            );
+            o.vecs(&c.tangential);
             // The face each pair touches through, remembered while the contact lasts.
             o.arr(
                 c.hits
