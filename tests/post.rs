@@ -177,3 +177,33 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
     );
     assert_eq!(std::fs::read(dir.join("report.md")).unwrap(), before);
 }
+
+/// A scene without a propeller has no loads: `icemill run` still finishes, with a report
+/// of the run and its energy ledger.
+#[test]
+fn a_run_without_propeller_contact_reports_its_ledger() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let o = icemill(&[
+        "run",
+        "assets/scenes/quick.yaml",
+        "-o",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        "effects=[crushing, gravity]",
+        "--set",
+        "time.end_s=2.0e-4",
+        "--set",
+        "post.window_s=[0, 2.0e-4]",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(!dir.join("loads.csv").exists());
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("No loads") && report.contains("post/plots/energy.png"),
+        "{report}"
+    );
+    let png = std::fs::read(dir.join("post/plots/energy.png")).unwrap();
+    assert_eq!(&png[..4], b"\x89PNG");
+}

@@ -207,6 +207,9 @@ pub struct PostSummary {
 pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     let scene = Scene::load(&dir.join("scene.yaml"), &[])?;
     let loads_path = dir.join("loads.csv");
+    if !loads_path.exists() && dir.join("energy.csv").exists() {
+        return post_without_loads(dir, &scene, opts);
+    }
     let loads = Table::read(&loads_path)?;
     let shown = loads_path.display().to_string();
     let table_err = |message: String| PostError::Table {
@@ -395,35 +398,8 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         .write(&plots_dir.join(&stem))?;
         plots.push(stem);
     }
-    let energy = Table::read(&dir.join("energy.csv"))?;
-    if let Some(et) = energy.col("time_s") {
-        let shown_terms = [
-            "kinetic_J",
-            "elastic_bulk_J",
-            "elastic_cohesive_J",
-            "plastic_J",
-            "fracture_J",
-            "hourglass_J",
-            "friction_J",
-            "external_work_J",
-        ];
-        let curves = shown_terms
-            .iter()
-            .enumerate()
-            .filter_map(|(i, n)| {
-                energy
-                    .col(n)
-                    .map(|y| curve(n.trim_end_matches("_J"), et, y, PALETTE[i], 2))
-            })
-            .collect();
-        Chart {
-            title: "energy ledger".into(),
-            x_label: "time [s]".into(),
-            y_label: "energy [J]".into(),
-            curves,
-        }
-        .write(&plots_dir.join("energy"))?;
-        plots.push("energy".into());
+    if let Some(stem) = energy_chart(dir, &plots_dir)? {
+        plots.push(stem);
     }
     if let Some(m) = &measured_series {
         for (name, mt, my) in m {
@@ -459,6 +435,72 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     };
     write_tables(&out, &loads, &filtered, &summary)?;
     let report = report_md(dir, &scene, &summary)?;
+    io::write_atomic(&dir.join("report.md"), |w| w.write_all(report.as_bytes()))?;
+    Ok(summary)
+}
+
+/// The energy ledger over time, `plots_dir/energy.{png,svg}`; None if energy.csv has no
+/// time column.
+fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Option<String>, PostError> {
+    let energy = Table::read(&dir.join("energy.csv"))?;
+    if let Some(et) = energy.col("time_s") {
+        let shown_terms = [
+            "kinetic_J",
+            "elastic_bulk_J",
+            "elastic_cohesive_J",
+            "plastic_J",
+            "fracture_J",
+            "hourglass_J",
+            "friction_J",
+            "external_work_J",
+        ];
+        let curves = shown_terms
+            .iter()
+            .enumerate()
+            .filter_map(|(i, n)| {
+                energy
+                    .col(n)
+                    .map(|y| curve(n.trim_end_matches("_J"), et, y, PALETTE[i], 2))
+            })
+            .collect();
+        Chart {
+            title: "energy ledger".into(),
+            x_label: "time [s]".into(),
+            y_label: "energy [J]".into(),
+            curves,
+        }
+        .write(&plots_dir.join("energy"))?;
+        return Ok(Some("energy".into()));
+    }
+    Ok(None)
+}
+
+/// A run without propeller contact has no loads: its report is the run and the ledger.
+fn post_without_loads(
+    dir: &Path,
+    scene: &Scene,
+    opts: &PostOptions,
+) -> Result<PostSummary, PostError> {
+    let plots_dir = dir.join("post").join("plots");
+    io::create_dir(&plots_dir)?;
+    let plots = energy_chart(dir, &plots_dir)?.into_iter().collect();
+    let summary = PostSummary {
+        scene: scene.name.clone(),
+        window_s: opts.window.unwrap_or(scene.post.window),
+        cutoff_hz: opts.cutoff_hz,
+        order: opts.order,
+        key_blade: opts.key_blade,
+        samples: 0,
+        stats: Vec::new(),
+        peaks: Vec::new(),
+        comparison: Vec::new(),
+        peak_means: Vec::new(),
+        plots,
+    };
+    let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");
+    io::write_atomic(&dir.join("post").join("post.json"), |w| w.write_all(&json))?;
+    let mut report = report_md(dir, scene, &summary)?;
+    report.push_str("\nNo loads: the scene has no propeller contact (`loads.csv` is absent).\n");
     io::write_atomic(&dir.join("report.md"), |w| w.write_all(report.as_bytes()))?;
     Ok(summary)
 }
@@ -709,6 +751,13 @@ fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<String, PostE
             }
             let _ = writeln!(r);
         }
+    }
+    if s.stats.is_empty() {
+        let _ = writeln!(r, "## Plots\n");
+        for p in &s.plots {
+            let _ = writeln!(r, "![{p}](post/plots/{p}.png)\n");
+        }
+        return Ok(r);
     }
     let _ = writeln!(
         r,
