@@ -704,6 +704,11 @@ fn curve<'a>(label: &str, x: &'a [f64], y: &'a [f64], k: usize) -> Curve<'a> {
 /// `slurm.sh`, a job array with one case per task, into `dir`.
 pub fn emit_slurm(dir: &Path, study: &Study, threads: usize) -> Result<(), PostError> {
     study.write(dir)?;
+    // Absolute, so that the tasks find the cases from wherever they start.
+    let dir = &std::fs::canonicalize(dir).map_err(|source| PostError::Read {
+        path: dir.display().to_string(),
+        source,
+    })?;
     let mut lines = String::new();
     for c in &study.cases {
         let case_dir = dir.join("cases").join(&c.name);
