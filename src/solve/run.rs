@@ -2,8 +2,11 @@
 //!
 //! The run directory holds `scene.yaml` (the resolved scene: defaults and overrides
 //! filled in), `mesh.json`, `energy.csv` (one row per output interval, appended and
-//! flushed as the run goes), `run.log`, `checkpoint.bin` (at `time.checkpoint_interval_s`)
-//! and, at the end, `run.json` (steps, wall time, grind times, counters).
+//! flushed as the run goes), `loads.csv` (likewise, with a propeller), `run.log`,
+//! `checkpoint.bin` (at `time.checkpoint_interval_s`), the field series `ice.pvd`,
+//! `cohesive.pvd`, `propeller.pvd` with their frames in `frames/` (at
+//! `time.field_interval_s`, see [`crate::post::frames`]) and, at the end, `run.json`
+//! (steps, wall time, grind times, counters, frame costs, peak memory).
 //! `--resume DIR` rebuilds the model from `DIR/scene.yaml`, loads the checkpoint, cuts
 //! `energy.csv` back to the checkpoint's time and continues; the result is bitwise the
 //! same as an uninterrupted run.
