@@ -499,7 +499,7 @@ pub fn face_neighbours(conn: &[[u32; 8]]) -> Vec<[u32; 6]> {
 }
 
 /// Node n against hex e: the geometry of the contact (normal, depth, face and weights,
-/// and the pair's mass in `stored` until the force pass), or None when apart.
+/// the face's index and the pair's mass), or None when apart.
 fn pair_geometry(m: &IceView, n: usize, e: usize, face: Option<usize>, dt: Real) -> Option<IceHit> {
     let ms = m.mass[n];
     if ms <= 0.0 || !(m.alive)(e) {
@@ -507,11 +507,8 @@ fn pair_geometry(m: &IceView, n: usize, e: usize, face: Option<usize>, dt: Real)
     }
     let p = m.x[n];
     let conn = &m.conn[e];
-    // Across a crack that still holds: nothing to do.
+    // The face its own hex shared with e (freed: bonded pairs are not in the list).
     let crack = (m.shared_face)(n, e);
-    if crack.is_some_and(|f| !(m.free)(e, f)) {
-        return None;
-    }
     // Most candidates are clear of e: outside its box, grown by a twentieth for warped
     // faces whose planes lean past their corners.
     let xe = conn.map(|c| m.x[c as usize]);
@@ -691,8 +688,8 @@ fn through_free_face(
 }
 
 /// A node closing a crack: hex e is the one its own hex was bonded to across face f, now
-/// free. The node is in contact when it is behind f's plane (by less than the broad-phase
-/// margin's worth of the face's size) and over the face, rim included: the crack faces
+/// free. The node is in contact when it is behind f's plane (by less than [`CRACK_DEPTH`]
+/// of the face's size) and over the face, rim included: the crack faces
 /// match node to node, so every node of one sits on the other's rim.
 fn across_crack(
     m: &IceView,
