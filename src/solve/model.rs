@@ -789,42 +789,45 @@ impl Model {
         });
     }
 
-    /// Step 1 with the fully integrated element: one hex per call.
+    /// Step 1 with the fully integrated element, [`LANES`] hexes per call.
     fn full_update(&mut self, p: &BulkParams) -> Pass {
-        let (x, v, conn) = (&self.x, &self.v, &self.conn);
-        let work = |e: usize,
-                    h: &mut HexState,
-                    c: &HexConst,
-                    g: &mut [GaussPoint; 8],
-                    out: &mut [Vec3]| {
-            let k = FullBatch {
-                p,
-                e,
-                x: conn[e].map(|n| x[n as usize]),
-                v: conn[e].map(|n| v[n as usize]),
-                h,
-                c,
-                g,
-                out,
-            };
-            simd::dispatch(p.simd, k)
-        };
-        // With fracture each hex writes its own 8 nodes, else its corners.
-        let outs = if self.disjoint {
-            rayon::iter::Either::Left(self.f.par_chunks_mut(8))
+        let (x, v) = (&self.x, &self.v);
+        let states = self
+            .hex
+            .par_chunks_mut(LANES)
+            .zip(self.hex_const.par_chunks(LANES))
+            .zip(self.gauss.par_chunks_mut(LANES));
+        let pass = if self.disjoint {
+            // With fracture each hex writes its own 8 nodes, in order.
+            self.f
+                .par_chunks_mut(8 * LANES)
+                .zip(states)
+                .enumerate()
+                .map(|(k, (f, ((h, c), g)))| {
+                    let base = 8 * LANES * k;
+                    let node = |l: usize, i: usize| (x[base + 8 * l + i], v[base + 8 * l + i]);
+                    run_full(p, LANES * k, node, h, c, g, f)
+                })
+                .reduce(Pass::default, Pass::join)
         } else {
-            rayon::iter::Either::Right(self.corner_f.par_iter_mut().map(|c| c.as_mut_slice()))
-        };
-        let pass = outs
-            .zip(self.hex.par_iter_mut())
-            .zip(self.hex_const.par_iter())
-            .zip(self.gauss.par_iter_mut())
-            .enumerate()
-            .map(|(e, (((f, h), c), g))| work(e, h, c, g, f))
-            .reduce(Pass::default, Pass::join);
-        if !self.disjoint {
+            let conn = &self.conn;
+            let pass = self
+                .corner_f
+                .par_chunks_mut(LANES)
+                .zip(states)
+                .enumerate()
+                .map(|(k, (f, ((h, c), g)))| {
+                    let conn = &conn[LANES * k..];
+                    let node = |l: usize, i: usize| {
+                        let k = conn[l][i] as usize;
+                        (x[k], v[k])
+                    };
+                    run_full(p, LANES * k, node, h, c, g, f.as_flattened_mut())
+                })
+                .reduce(Pass::default, Pass::join);
             self.gather_corners();
-        }
+            pass
+        };
         pass
     }
 
@@ -1677,155 +1680,258 @@ fn judge(
     }
 }
 
-/// The arguments of one [`full_hex`] call.
-struct FullBatch<'a> {
+/// [`full_batch`] through [`simd::dispatch`], unless the whole batch is dead.
+fn run_full(
+    p: &BulkParams,
+    e0: usize,
+    node: impl Fn(usize, usize) -> (Vec3, Vec3),
+    h: &mut [HexState],
+    c: &[HexConst],
+    g: &mut [[GaussPoint; 8]],
+    out: &mut [Vec3],
+) -> Pass {
+    if h.iter().all(|h| !h.alive) {
+        out.fill([0.0; 3]);
+        return Pass::default();
+    }
+    let k = FullBatch {
+        e0,
+        node,
+        h,
+        c,
+        g,
+        p,
+        out,
+    };
+    simd::dispatch(p.simd, k)
+}
+
+/// The arguments of one [`full_batch`] call.
+struct FullBatch<'a, F> {
+    e0: usize,
+    node: F,
+    h: &'a mut [HexState],
+    c: &'a [HexConst],
+    g: &'a mut [[GaussPoint; 8]],
     p: &'a BulkParams<'a>,
-    e: usize,
-    x: [Vec3; 8],
-    v: [Vec3; 8],
-    h: &'a mut HexState,
-    c: &'a HexConst,
-    g: &'a mut [GaussPoint; 8],
     out: &'a mut [Vec3],
 }
 
-impl simd::Kernel for FullBatch<'_> {
+impl<F: Fn(usize, usize) -> (Vec3, Vec3)> simd::Kernel for FullBatch<'_, F> {
     type Output = Pass;
     #[inline(always)]
     fn run(self) -> Pass {
-        full_hex(
-            self.p, self.e, &self.x, &self.v, self.h, self.c, self.g, self.out,
-        )
+        full_batch(self.e0, self.node, self.h, self.c, self.g, self.p, self.out)
     }
 }
 
-/// The fully integrated hex `e` (see [`full`]): its Gauss points' stresses, its nodal
-/// forces in `out`, bulk viscosity and the stable frequency as the one-point hex.
-#[allow(clippy::too_many_arguments)]
+/// The fully integrated hex (see [`full`]) for up to [`LANES`] hexes at once, laid out as
+/// [`hex_batch`]'s arguments, with their Gauss points `gp`: each point's stress update,
+/// the nodal forces in `out`, and bulk viscosity and the stable frequency as the one-point
+/// hex. Each lane's arithmetic is the IEEE sequence of its hex alone.
+///
+/// The kinematics work in the trilinear field's modes ([`full::modes`]): the Jacobian and
+/// the velocity's parametric gradient at a point take 4 terms per entry where the shape
+/// function gradients take 8, and the forces are summed per mode over the points and
+/// turned into nodal forces once ([`full::nodal`]).
 #[inline(always)]
-fn full_hex(
+fn full_batch(
+    e0: usize,
+    node: impl Fn(usize, usize) -> (Vec3, Vec3),
+    h: &mut [HexState],
+    c: &[HexConst],
+    gp: &mut [[GaussPoint; 8]],
     p: &BulkParams,
-    e: usize,
-    x: &[Vec3; 8],
-    v: &[Vec3; 8],
-    h: &mut HexState,
-    c: &HexConst,
-    gp: &mut [GaussPoint; 8],
     out: &mut [Vec3],
 ) -> Pass {
-    let mut pass = Pass::default();
-    if !h.alive {
-        out.fill([0.0; 3]);
-        return pass;
-    }
-    let dt = p.times.half;
-    let mut grads = [[[0.0; 3]; 8]; 8];
-    let mut vols = [0.0; 8];
-    let mut vol = 0.0;
-    let mut inverted = false;
+    const N: usize = LANES;
+    let BulkParams {
+        mat,
+        bv: (bv_q1, bv_q2),
+        times,
+        erosion,
+        ..
+    } = *p;
+    let n = h.len();
+    debug_assert!((1..=N).contains(&n) && c.len() == n && gp.len() == n && out.len() == 8 * n);
+    let dt = times.half;
+    // Padding lanes repeat the first hex.
+    let lane = |l: usize| if l < n { l } else { 0 };
+    let xc: Coords<N> = hex8::to_coords(|l, i| node(lane(l), i).0);
+    let vc: Coords<N> = hex8::to_coords(|l, i| node(lane(l), i).1);
+    let xm = [
+        full::modes(&xc[0]),
+        full::modes(&xc[1]),
+        full::modes(&xc[2]),
+    ];
+    let vm = [
+        full::modes(&vc[0]),
+        full::modes(&vc[1]),
+        full::modes(&vc[2]),
+    ];
+    let mut cof = [[[[0.0; N]; 3]; 3]; 8];
+    let mut det = [[0.0; N]; 8];
+    let mut lg = [[[[0.0; N]; 3]; 3]; 8];
+    let mut vol = [0.0; N];
+    let mut trace = [0.0; N];
+    let mut inverted = [false; N];
     for g in 0..8 {
-        (grads[g], vols[g]) = full::gradients(x, g);
-        vol += vols[g];
-        inverted |= !(vols[g] > 0.0);
-    }
-    h.volume = vol;
-    if inverted || !(vol > 0.0) {
-        h.flag = if vol.is_finite() {
-            FLAG_INVERTED
-        } else {
-            FLAG_NONFINITE
-        };
-        out.fill([0.0; 3]);
-        pass.flagged += 1;
-        return pass;
-    }
-    let mut lg = [[[0.0; 3]; 3]; 8];
-    let mut l0 = [[0.0; 3]; 3];
-    for g in 0..8 {
-        lg[g] = full::velocity_gradient(v, &grads[g]);
-        for r in 0..3 {
-            for k in 0..3 {
-                l0[r][k] += vols[g] * lg[g][r][k];
+        let pt = full::point(g);
+        (cof[g], det[g]) = full::cofactors(&full::jacobian(&xm, pt));
+        let t = full::rate_times_volume(&full::jacobian(&vm, pt), &cof[g]);
+        for l in 0..N {
+            let d = det[g][l];
+            vol[l] += d;
+            trace[l] += t[0][0][l] + t[1][1][l] + t[2][2][l];
+            inverted[l] |= !(d > 0.0);
+            let inv = 1.0 / d;
+            for r in 0..3 {
+                for k in 0..3 {
+                    lg[g][r][k][l] = t[r][k][l] * inv;
+                }
             }
         }
     }
-    let ev = (l0[0][0] + l0[1][1] + l0[2][2]) / vol;
-    // The eight points' stress updates as eight lanes of the crush law (each lane the
-    // IEEE operations of one point alone), with each point's deviatoric rate and the
-    // element's volumetric one.
-    let mut lb = [[[0.0; 8]; 3]; 3];
-    let mut stress = [[0.0; 8]; 6];
-    let mut eps_p = [0.0; 8];
+    // The element's mean volumetric rate, and each point's deviatoric one.
+    let mut ev = [0.0; N];
+    for l in 0..N {
+        ev[l] = trace[l] / vol[l];
+    }
+    let mut stress = [[[0.0; N]; 6]; 8];
+    let mut eps_p = [[0.0; N]; 8];
+    for l in 0..N {
+        let g = &gp[lane(l)];
+        for q in 0..8 {
+            for k in 0..6 {
+                stress[q][k][l] = g[q].stress[k];
+            }
+            eps_p[q][l] = g[q].eps_p;
+        }
+    }
+    let mut dwp = [[0.0; N]; 8];
     for g in 0..8 {
-        let shift = (ev - (lg[g][0][0] + lg[g][1][1] + lg[g][2][2])) / 3.0;
-        for r in 0..3 {
-            for k in 0..3 {
-                lb[r][k][g] = lg[g][r][k] + if r == k { shift } else { 0.0 };
+        let mut lb = lg[g];
+        for l in 0..N {
+            let shift = (ev[l] - (lb[0][0][l] + lb[1][1][l] + lb[2][2][l])) / 3.0;
+            for r in 0..3 {
+                lb[r][r][l] += shift;
             }
         }
-        for k in 0..6 {
-            stress[k][g] = gp[g].stress[k];
-        }
-        eps_p[g] = gp[g].eps_p;
+        dwp[g] = crushing::update_stress_lanes(&mut stress[g], &mut eps_p[g], &lb, dt, mat);
     }
-    let dwp = crushing::update_stress_lanes(&mut stress, &mut eps_p, &lb, dt, p.mat);
-    let mut plastic = 0.0;
-    let mut mean = [0.0; 6];
-    let mut eps = 0.0;
+    // Volume averages: the hex's stress and plastic strain, the plastic work.
+    let mut mean = [[0.0; N]; 6];
+    let mut eps = [0.0; N];
+    let mut plastic = [0.0; N];
     for g in 0..8 {
-        let st = &mut gp[g];
-        st.volume = vols[g];
-        for k in 0..6 {
-            st.stress[k] = stress[k][g];
+        for l in 0..N {
+            let d = det[g][l];
+            for k in 0..6 {
+                mean[k][l] += d * stress[g][k][l];
+            }
+            eps[l] += d * eps_p[g][l];
+            plastic[l] += d * dwp[g][l];
         }
-        st.eps_p = eps_p[g];
-        plastic += dwp[g] * vols[g];
-        for k in 0..6 {
-            mean[k] += vols[g] * st.stress[k];
-        }
-        eps += vols[g] * st.eps_p;
     }
-    for m in &mut mean {
-        *m /= vol;
+    for l in 0..N {
+        for k in 0..6 {
+            mean[k][l] /= vol[l];
+        }
+        eps[l] /= vol[l];
     }
     // Bulk viscosity and the stable frequency as in `hex_batch`.
-    let (bv_q1, bv_q2) = p.bv;
-    let len = hex8::characteristic_length(x, vol);
-    let cw = c.wave_speed;
-    let rho = 8.0 * c.corner_mass / vol;
-    let qc = rho * len * (bv_q1 * len * ev * ev - bv_q2 * cw * ev);
-    let q = if ev < 0.0 { qc } else { 0.0 };
-    let (full_t, fix) = (p.times.full_prev, p.times.full_prev - p.times.guess_prev);
-    h.viscous -= 0.5 * h.bv_qv * (full_t * ev + fix * h.bv_ev) + 0.5 * q * vol * ev * dt;
-    let sm = (mean[0] + mean[1] + mean[2]) / 3.0;
-    for i in 0..8 {
-        let mut f = [0.0; 3];
-        let mut b = [0.0; 3];
-        for g in 0..8 {
-            let s = &gp[g].stress;
-            let m = (s[0] + s[1] + s[2]) / 3.0;
-            let [gx, gy, gz] = grads[g][i];
-            let w = vols[g];
-            f[0] -= w * ((s[0] - m) * gx + s[3] * gy + s[5] * gz);
-            f[1] -= w * (s[3] * gx + (s[1] - m) * gy + s[4] * gz);
-            f[2] -= w * (s[5] * gx + s[4] * gy + (s[2] - m) * gz);
+    let len = hex8::characteristic_length_coords(&xc, &vol);
+    let (full_t, fix) = (times.full_prev, times.full_prev - times.guess_prev);
+    let mut q = [0.0; N];
+    let mut viscous = [0.0; N];
+    let mut omega2 = [0.0; N];
+    let mut cm = [0.0; N];
+    let mut cw = [0.0; N];
+    let mut visc0 = [0.0; N];
+    let mut qv0 = [0.0; N];
+    let mut ev0 = [0.0; N];
+    for l in 0..N {
+        let (h, c) = (&h[lane(l)], &c[lane(l)]);
+        cm[l] = c.corner_mass;
+        cw[l] = c.wave_speed;
+        visc0[l] = h.viscous;
+        qv0[l] = h.bv_qv;
+        ev0[l] = h.bv_ev;
+    }
+    for l in 0..N {
+        let rho = 8.0 * cm[l] / vol[l];
+        let qc = rho * len[l] * (bv_q1 * len[l] * ev[l] * ev[l] - bv_q2 * cw[l] * ev[l]);
+        q[l] = if ev[l] < 0.0 { qc } else { 0.0 };
+        viscous[l] = visc0[l]
+            - (0.5 * qv0[l] * (full_t * ev[l] + fix * ev0[l]) + 0.5 * q[l] * vol[l] * ev[l] * dt);
+        let qv = bv_q2 * cw[l] + bv_q1 * len[l] * ev[l].abs();
+        let w = 2.0 * (qv + (qv * qv + cw[l] * cw[l]).sqrt()) / len[l];
+        omega2[l] = w * w;
+    }
+    // Forces: each point's deviatoric stress, and the element's mean pressure and bulk
+    // viscosity on the mean volumetric rate.
+    let mut fm = [[[0.0; N]; 8]; 3];
+    for g in 0..8 {
+        let mut s = stress[g];
+        for l in 0..N {
+            let shift = (mean[0][l] + mean[1][l] + mean[2][l]) / 3.0
+                - q[l]
+                - (s[0][l] + s[1][l] + s[2][l]) / 3.0;
             for k in 0..3 {
-                b[k] += w * grads[g][i][k];
+                s[k][l] += shift;
             }
         }
-        for k in 0..3 {
-            out[i][k] = f[k] - (sm - q) * b[k];
-        }
+        full::add_force_modes(&mut fm, &s, &cof[g], full::point(g));
     }
-    h.stress = mean;
-    h.eps_p = eps / vol;
-    h.plastic += plastic;
-    h.bv_qv = q * vol;
-    h.bv_ev = ev;
-    let qv = bv_q2 * cw + bv_q1 * len * ev.abs();
-    let w = 2.0 * (qv + (qv * qv + cw * cw).sqrt()) / len;
-    h.omega2 = w * w;
-    judge(h, c, e, p.erosion, p.mat, &mut pass);
+    let mut fc = [[[0.0; N]; 8]; 3];
+    for r in 0..3 {
+        for k in 0..8 {
+            for l in 0..N {
+                fm[r][k][l] *= -0.125;
+            }
+        }
+        fc[r] = full::nodal(&fm[r]);
+    }
+    let mut pass = Pass::default();
+    for l in 0..n {
+        let h = &mut h[l];
+        let o = &mut out[8 * l..8 * l + 8];
+        if !h.alive {
+            o.fill([0.0; 3]);
+            continue;
+        }
+        h.volume = vol[l];
+        if inverted[l] || !(vol[l] > 0.0) {
+            h.flag = if vol[l].is_finite() {
+                FLAG_INVERTED
+            } else {
+                FLAG_NONFINITE
+            };
+            o.fill([0.0; 3]);
+            pass.flagged += 1;
+            continue;
+        }
+        for (g, st) in gp[l].iter_mut().enumerate() {
+            for k in 0..6 {
+                st.stress[k] = stress[g][k][l];
+            }
+            st.eps_p = eps_p[g][l];
+            st.volume = det[g][l];
+        }
+        for k in 0..6 {
+            h.stress[k] = mean[k][l];
+        }
+        h.eps_p = eps[l];
+        h.plastic += plastic[l];
+        h.viscous = viscous[l];
+        h.bv_qv = q[l] * vol[l];
+        h.bv_ev = ev[l];
+        for i in 0..8 {
+            o[i] = [fc[0][i][l], fc[1][i][l], fc[2][i][l]];
+        }
+        h.omega2 = omega2[l];
+        judge(h, &c[l], e0 + l, erosion, mat, &mut pass);
+    }
     pass
 }
 
