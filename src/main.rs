@@ -11,6 +11,15 @@ use clap::{Parser, Subcommand};
 use icemill::mesh::{self, MeshError};
 use icemill::scene::{Scene, SceneError};
 
+/// `println!` that lets the reader go away: a closed pipe (`icemill run ... | head -1`)
+/// must not stop the run or panic, and every output that matters is a file.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 #[derive(Parser)]
 #[command(
     name = "icemill",
@@ -290,7 +299,7 @@ fn run(cli: Cli) -> Result<()> {
             let s = load(&scene)?;
             let m = mesh::build(&s)?;
             print_summary(&s, &m);
-            println!("{}: ok", scene.scene.display());
+            say!("{}: ok", scene.scene.display());
             Ok(())
         }
         Command::Mesh {
@@ -311,7 +320,7 @@ fn run(cli: Cli) -> Result<()> {
                 .with_context(|| format!("writing the mesh into {}", dir.display()))?;
             if !quiet {
                 print_summary(&s, &m);
-                println!(
+                say!(
                     "meshed in {:.2} s, written in {:.2} s to {}",
                     built.as_secs_f64(),
                     (t.elapsed() - built).as_secs_f64(),
@@ -399,7 +408,7 @@ fn study(what: StudyCommand) -> Result<()> {
         StudyCommand::Collect { dir } => {
             let st = Study::read(&dir)?;
             let (rows, missing) = study::aggregate(&dir, &st)?;
-            println!(
+            say!(
                 "{} cases aggregated, {} missing; {}",
                 rows.len(),
                 missing.len(),
@@ -446,7 +455,7 @@ fn study(what: StudyCommand) -> Result<()> {
     let mut st = Study::new(kind, &scene, &common.set, dofs, common.key_blade, post_args)?;
     if common.emit.is_some() {
         study::emit_slurm(&dir, &st, common.cpus_per_task)?;
-        println!(
+        say!(
             "{} cases in {}; submit with: sbatch {}; then: icemill study collect {}",
             st.cases.len(),
             dir.join("cases.txt").display(),
@@ -465,7 +474,7 @@ fn study(what: StudyCommand) -> Result<()> {
     if kind == "mesh" && !common.quiet {
         for r in &rows {
             if let Some(p) = r.predicted_s {
-                println!(
+                say!(
                     "{}: predicted {:.1} s, took {:.1} s (the prediction {:+.0}% off)",
                     r.case,
                     p,
@@ -475,7 +484,7 @@ fn study(what: StudyCommand) -> Result<()> {
             }
         }
     }
-    println!(
+    say!(
         "{} cases aggregated, {} missing; {}",
         rows.len(),
         missing.len(),
@@ -520,7 +529,7 @@ fn predict_mesh_costs(st: &mut icemill::post::study::Study, quiet: bool) -> Resu
         let p = e.element_updates * per_update;
         st.predicted_s[i] = Some(p);
         if !quiet {
-            println!(
+            say!(
                 "{}: {} hexes, {} steps to {} s: predicted {:.1} s ({:.0} ns per element update, measured on {})",
                 st.cases[i].name,
                 set.ice.hex_count(),
@@ -546,7 +555,7 @@ fn set_threads(threads: Option<usize>) -> Result<()> {
 }
 
 fn print_solve(summary: &icemill::solve::run::RunSummary, dir: &Path) {
-    println!(
+    say!(
         "{}: {} steps to t = {:.6} s in {:.2} s, {:.0} ns per hex-step, energy balance {:.3}%; results in {}",
         summary.scene,
         summary.steps,
@@ -562,14 +571,18 @@ fn print_post(dir: &Path, s: &icemill::post::PostSummary) {
     let key = format!("blade{}", s.key_blade);
     for dof in ["F_N", "M_Nm"] {
         if let Some(r) = s.stats.iter().find(|r| r.group == key && r.dof == dof) {
-            println!(
+            say!(
                 "{key} {dof} over [{}, {}] s: mean {:.4e}, std {:.4e}, max {:.4e}",
-                s.window_s[0], s.window_s[1], r.raw.mean, r.raw.std, r.raw.max
+                s.window_s[0],
+                s.window_s[1],
+                r.raw.mean,
+                r.raw.std,
+                r.raw.max
             );
         }
     }
     for m in &s.peak_means {
-        println!(
+        say!(
             "{}: mean peak measured {:.4e}, simulated {:.4e} ({:+.1}%)",
             m.column,
             m.measured,
@@ -577,7 +590,7 @@ fn print_post(dir: &Path, s: &icemill::post::PostSummary) {
             100.0 * m.relative_error
         );
     }
-    println!(
+    say!(
         "{} plots; report in {}",
         s.plots.len(),
         dir.join("report.md").display()
@@ -588,8 +601,8 @@ fn print_summary(s: &Scene, m: &mesh::MeshSet) {
     let sum = m.summary(s);
     let i = &sum.ice;
     let p = &sum.propeller;
-    println!("scene {}: effects [{}]", s.name, sum.effects.join(", "));
-    println!(
+    say!("scene {}: effects [{}]", s.name, sum.effects.join(", "));
+    say!(
         "propeller: {} ({} blades, D = {:.1} mm), {} triangles; measured EAR {:.4}, P(0.7R) {:.2} mm, PAR {:.3}, max radius {:.2} mm",
         p.source,
         p.blades,
@@ -600,7 +613,7 @@ fn print_summary(s: &Scene, m: &mesh::MeshSet) {
         p.checks.projected_area_ratio,
         p.checks.max_radius_m * 1e3
     );
-    println!(
+    say!(
         "ice: {} x {} x {} hexes of {:.3} x {:.3} x {:.3} mm ({} requested), {} nodes, {} cohesive, mass {:.3} kg",
         i.elements_per_axis[0],
         i.elements_per_axis[1],
@@ -614,7 +627,7 @@ fn print_summary(s: &Scene, m: &mesh::MeshSet) {
         i.mass_kg
     );
     let e = &sum.estimate;
-    println!(
+    say!(
         "estimate: dt {:.3e} s (bulk {:.3e}{}), {} steps to {} s, {:.3e} element updates, ~{:.0} MB",
         e.dt_s,
         e.dt_bulk_s,
@@ -629,7 +642,7 @@ fn print_summary(s: &Scene, m: &mesh::MeshSet) {
 }
 
 fn print_sizes(args: &SceneArgs) -> Result<()> {
-    println!(
+    say!(
         "{:<5} {:>8} {:>18} {:>9} {:>9} {:>10} {:>11} {:>10} {:>13} {:>8}",
         "size",
         "s [mm]",
@@ -651,7 +664,7 @@ fn print_sizes(args: &SceneArgs) -> Result<()> {
         let ice = mesh::ice::mesh_block(block, s.mesh.size, s.effects.fracture);
         let e = mesh::estimate_for(&s, &ice);
         let [nx, ny, nz] = ice.dims;
-        println!(
+        say!(
             "{:<5} {:>8.3} {:>18} {:>9} {:>9} {:>10.3e} {:>11.3e} {:>10} {:>13.3e} {:>8.0}",
             label,
             s.mesh.size * 1e3,
@@ -691,7 +704,7 @@ fn bench_mesh(size: &str, repeat: usize) -> Result<()> {
     let t_prop = t.elapsed().as_secs_f64();
     times.sort_by(f64::total_cmp);
     let median = times[times.len() / 2];
-    println!(
+    say!(
         "bench mesh {size}: {} hexes, {} cohesive, {} nodes: median {:.3} s over {} runs ({:.1} ns per hex); propeller ({} triangles) {:.3} s; peak RSS {:.0} MB",
         counts.0,
         counts.1,
@@ -725,13 +738,13 @@ fn bench_solve(size: &str, steps: u64, threads: &[usize], baseline: bool) -> Res
         bench_solve_kernels(size, steps, threads)?;
     }
     icemill::solve::simd::force_baseline(false);
-    println!("peak RSS {:.0} MB", peak_rss_mb().unwrap_or(f64::NAN));
+    say!("peak RSS {:.0} MB", peak_rss_mb().unwrap_or(f64::NAN));
     Ok(())
 }
 
 fn bench_solve_kernels(size: &str, steps: u64, threads: &[usize]) -> Result<()> {
     let text = include_str!("../assets/scenes/baseline.yaml");
-    println!(
+    say!(
         "bench solve {size}, {} kernels: {steps} steps after 20 warm-up; ns per hex per step (bulk, cohesive per cohesive element, nodes per node)",
         icemill::solve::simd::name()
     );
@@ -786,7 +799,7 @@ fn bench_solve_kernels(size: &str, steps: u64, threads: &[usize]) -> Result<()> 
             } else {
                 format!("{:>6}", "-")
             };
-            println!(
+            say!(
                 "  {element:<7} {:<22} threads {n}: step {:>7.1} ns/hex  (bulk {:>6.1} ns/hex, cohesive {cohesive} ns/elem, nodes {:>5.1} ns/node)  {:.2} ms/step",
                 effects,
                 wall * 1e9 / (steps as f64 * m.hex_count() as f64),

@@ -173,3 +173,23 @@ fn sizes_table_lists_s1_to_s4_with_falling_cost() {
         .collect();
     assert!(updates.windows(2).all(|w| w[0] > w[1]));
 }
+
+/// A reader that goes away (`icemill ... | head -1`) neither panics the binary nor fails
+/// it: the table's remaining lines are dropped and the command ends normally.
+#[test]
+fn a_closed_stdout_pipe_is_not_an_error() {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_icemill"))
+        .args(["mesh", "assets/scenes/baseline.yaml", "--sizes"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the read end before the binary writes anything.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = text(&o.stderr);
+    assert!(o.status.success(), "{:?}: {err}", o.status);
+    assert!(!err.contains("panicked"), "{err}");
+}
