@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use icemill::solve::model::Element;
 use icemill::solve::{Model, SolveError};
 
 fn finite(m: &Model) -> bool {
@@ -15,8 +16,13 @@ fn finite(m: &Model) -> bool {
 }
 
 /// A block with a fixed base hit by the rest of itself moving at `speed` (m/s) downward.
-fn impact(mesh: &icemill::mesh::ice::IceMesh, names: &[&str], speed: f64) -> Model {
-    strike(model(mesh, names), speed)
+fn impact(
+    mesh: &icemill::mesh::ice::IceMesh,
+    names: &[&str],
+    speed: f64,
+    element: Element,
+) -> Model {
+    strike(model_with(mesh, names, element), speed)
 }
 
 /// The block's base fixed, the rest moving down at `speed`.
@@ -49,19 +55,27 @@ fn run(m: &mut Model, steps: usize) -> icemill::solve::Ledger {
 #[test]
 fn block_hit_at_20_mps_crushes_fractures_and_erodes_with_a_closed_ledger() {
     let mesh = block([5, 5, 5], 0.005, true);
-    let mut m = impact(&mesh, &["crushing", "erosion", "fracture"], 20.0);
-    let l = run(&mut m, 4000);
-    assert!(l.plastic > 0.0 && l.fracture > 0.0, "{l:?}");
-    assert!(m.counters.eroded_hexes > 0, "heavy impact must erode");
-    assert!(m.counters.deleted_cohesive > 0);
-    // Bulk viscosity and plasticity take most of the impact energy; nothing is created.
-    assert!(l.kinetic < l.initial);
+    for element in ELEMENTS {
+        let mut m = impact(&mesh, &["crushing", "erosion", "fracture"], 20.0, element);
+        let l = run(&mut m, 4000);
+        assert!(l.plastic > 0.0 && l.fracture > 0.0, "{element:?}: {l:?}");
+        assert!(
+            m.counters.eroded_hexes > 0,
+            "{element:?}: heavy impact must erode"
+        );
+        assert!(m.counters.deleted_cohesive > 0, "{element:?}");
+        // Bulk viscosity and plasticity take most of the impact energy; nothing is created.
+        assert!(l.kinetic < l.initial, "{element:?}");
+    }
 }
 
 #[test]
 fn strongly_distorted_mesh_stays_stable() {
     let h = 0.005;
-    for fracture in [false, true] {
+    for (fracture, element) in [false, true]
+        .into_iter()
+        .flat_map(|f| ELEMENTS.map(|e| (f, e)))
+    {
         let mut mesh = block([5, 5, 5], h, fracture);
         // Move every node that is not on the base by up to +-25% of h (per hex corner in
         // the fractured mesh: the corner copies stay coincident as they are moved alike).
@@ -82,7 +96,7 @@ fn strongly_distorted_mesh_stays_stable() {
         } else {
             &["crushing", "erosion"]
         };
-        let mut m = impact(&mesh, names, 5.0);
+        let mut m = impact(&mesh, names, 5.0, element);
         run(&mut m, 3000);
     }
 }
@@ -90,46 +104,51 @@ fn strongly_distorted_mesh_stays_stable() {
 #[test]
 fn non_finite_state_names_the_element_step_and_time() {
     let mesh = block([3, 3, 3], 0.01, false);
-    let mut m = model(&mesh, &["crushing"]);
-    for _ in 0..5 {
-        m.step().unwrap();
-    }
-    m.x[13] = [f64::NAN, 0.0, 0.0];
-    match m.step() {
-        Err(SolveError::NonFinite {
-            what, step, time, ..
-        }) => {
-            assert_eq!(what, "hex");
-            assert_eq!(step, 5);
-            assert!(time > 0.0);
-            let msg = m.step().err().map(|e| e.to_string()).unwrap_or_default();
-            let _ = msg;
+    for element in ELEMENTS {
+        let mut m = model_with(&mesh, &["crushing"], element);
+        for _ in 0..5 {
+            m.step().unwrap();
         }
-        other => panic!("{other:?}"),
+        m.x[13] = [f64::NAN, 0.0, 0.0];
+        match m.step() {
+            Err(
+                e @ SolveError::NonFinite {
+                    what, step, time, ..
+                },
+            ) => {
+                assert_eq!(what, "hex", "{element:?}");
+                assert_eq!(step, 5, "{element:?}");
+                assert!(time > 0.0);
+                assert!(e.to_string().contains("step 5"), "{e}");
+            }
+            other => panic!("{element:?}: {other:?}"),
+        }
     }
 }
 
 #[test]
 fn inverted_hex_without_erosion_stops_with_its_id() {
     let mesh = block([2, 2, 2], 0.01, false);
-    let mut m = model(&mesh, &[]);
-    // Push one corner through the opposite face of hex 0.
-    m.x[0] = [0.02, 0.02, 0.02];
-    let e = m.step().unwrap_err();
-    match &e {
-        SolveError::Inverted { element, step, .. } => {
-            assert_eq!(*element, 0);
-            assert_eq!(*step, 0);
+    for el in ELEMENTS {
+        let mut m = model_with(&mesh, &[], el);
+        // Push one corner through the opposite face of hex 0.
+        m.x[0] = [0.02, 0.02, 0.02];
+        let e = m.step().unwrap_err();
+        match &e {
+            SolveError::Inverted { element, step, .. } => {
+                assert_eq!(*element, 0, "{el:?}");
+                assert_eq!(*step, 0, "{el:?}");
+            }
+            other => panic!("{el:?}: {other:?}"),
         }
-        other => panic!("{other:?}"),
+        assert!(e.to_string().contains("hex 0 inverted") && e.to_string().contains("erosion"));
+        // With erosion the same element is deleted and the run goes on.
+        let mut m = model_with(&mesh, &["erosion"], el);
+        m.x[0] = [0.02, 0.02, 0.02];
+        m.step().unwrap();
+        assert!(!m.hex[0].alive, "{el:?}");
+        assert_eq!(m.counters.eroded_hexes, 1, "{el:?}");
     }
-    assert!(e.to_string().contains("hex 0 inverted") && e.to_string().contains("erosion"));
-    // With erosion the same element is deleted and the run goes on.
-    let mut m = model(&mesh, &["erosion"]);
-    m.x[0] = [0.02, 0.02, 0.02];
-    m.step().unwrap();
-    assert!(!m.hex[0].alive);
-    assert_eq!(m.counters.eroded_hexes, 1);
 }
 
 /// The fully integrated hex through the 20 m/s impact with crushing, erosion and fracture:
@@ -171,7 +190,12 @@ fn results_are_bitwise_identical_with_one_and_two_threads() {
             .build()
             .unwrap()
             .install(|| {
-                let mut m = impact(&mesh, &["crushing", "erosion", "fracture"], 20.0);
+                let mut m = impact(
+                    &mesh,
+                    &["crushing", "erosion", "fracture"],
+                    20.0,
+                    Element::Reduced,
+                );
                 let mut ledgers = Vec::new();
                 for _ in 0..600 {
                     ledgers.push(m.step_with_ledger().unwrap());
@@ -200,7 +224,7 @@ fn effects_not_named_allocate_and_run_nothing() {
     let plain = block([4, 4, 4], 0.005, false);
     assert!(plain.cohesive.is_none());
     assert_eq!(plain.node_count(), 5 * 5 * 5);
-    let mut m = impact(&plain, &["crushing"], 20.0);
+    let mut m = impact(&plain, &["crushing"], 20.0, Element::Reduced);
     for _ in 0..50 {
         m.step().unwrap();
     }
@@ -210,7 +234,7 @@ fn effects_not_named_allocate_and_run_nothing() {
     // Naming fracture on a plain mesh is a wiring error the model refuses to hide: the
     // mesher is the one that inserts cohesive elements.
     // Without crushing: an elastic bulk law, no plastic work however hard the impact.
-    let mut e = impact(&plain, &[], 20.0);
+    let mut e = impact(&plain, &[], 20.0, Element::Reduced);
     for _ in 0..200 {
         e.step().unwrap();
     }
@@ -220,7 +244,7 @@ fn effects_not_named_allocate_and_run_nothing() {
     assert!(e.hex.iter().all(|h| h.eps_p == 0.0));
     // With both: the kernels run every step.
     let frac = block([4, 4, 4], 0.005, true);
-    let mut f = impact(&frac, &["crushing", "fracture"], 20.0);
+    let mut f = impact(&frac, &["crushing", "fracture"], 20.0, Element::Reduced);
     for _ in 0..50 {
         f.step().unwrap();
     }

@@ -3,6 +3,7 @@
 
 use icemill::mesh::ice::{Block, IceMesh, mesh_block};
 use icemill::scene::{Effects, Materials};
+use icemill::solve::model::Element;
 use icemill::solve::{Model, SolverOptions};
 
 /// SPEC's materials (the scene defaults).
@@ -55,12 +56,20 @@ pub fn block(n: [usize; 3], h: f64, fracture: bool) -> IceMesh {
 /// A model with the one-point hex: the solver-machinery tests were written for it (the
 /// fully integrated hex is chosen where a test says so, and scenes default to it).
 pub fn model(mesh: &IceMesh, names: &[&str]) -> Model {
+    model_with(mesh, names, Element::Reduced)
+}
+
+/// [`model`] with the given bulk element.
+pub fn model_with(mesh: &IceMesh, names: &[&str], element: Element) -> Model {
     let opts = SolverOptions {
-        element: icemill::solve::model::Element::Reduced,
+        element,
         ..SolverOptions::default()
     };
     Model::new(mesh, &materials(), effects(names), opts)
 }
+
+/// Both bulk elements, the default first.
+pub const ELEMENTS: [Element; 2] = [Element::Full, Element::Reduced];
 
 /// Nodes whose coordinate `axis` equals `value` (to 1e-12).
 pub fn nodes_at(m: &Model, axis: usize, value: f64) -> Vec<u32> {
