@@ -145,8 +145,25 @@ fn fast_pass(sets: &[&str]) -> (icemill::solve::Model, f64, f64, f64, usize, boo
     let tip = 7.0 * std::f64::consts::PI * 0.3 + 0.8;
     let (mut max_depth, mut max_speed, mut new_in_contact, mut touched): (f64, f64, usize, bool) =
         (0.0, 0.0, 0, false);
+    // The propeller's power from the mean loads, -omega Mx + advance Fx over every part,
+    // times each mean's time: it must account for the work booked per contact hit.
+    let (omega, advance) = {
+        let p = m.propeller.as_ref().unwrap();
+        (p.omega, p.advance)
+    };
+    let mut work_from_loads = 0.0;
+    let mut take = |m: &mut icemill::solve::Model| {
+        if let Some((mean, span)) = m.contact.as_mut().unwrap().take_mean_loads() {
+            for l in &mean {
+                work_from_loads += (-omega * l[3] + advance * l[0]) * span;
+            }
+        }
+    };
     while m.time < scene.time.end {
         m.step().unwrap();
+        if m.step % 97 == 0 {
+            take(&mut m);
+        }
         let c = m.contact.as_ref().unwrap();
         for (hit, n) in c.hits.iter().zip(&c.nodes) {
             if hit.active {
@@ -165,6 +182,13 @@ fn fast_pass(sets: &[&str]) -> (icemill::solve::Model, f64, f64, f64, usize, boo
             }
         }
     }
+    take(&mut m);
+    let booked = m.propeller_work;
+    assert!(booked > 0.0);
+    assert!(
+        (work_from_loads - booked).abs() <= 1e-9 * booked,
+        "work from the mean loads {work_from_loads:e} J, booked {booked:e} J"
+    );
     (m, tip, max_depth, max_speed, new_in_contact, touched)
 }
 

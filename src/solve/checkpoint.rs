@@ -1,7 +1,7 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! Format (little endian): the magic `ICEMILL-CKPT-5\n`, a fingerprint of the resolved
+//! Format (little endian): the magic `ICEMILL-CKPT-6\n`, a fingerprint of the resolved
 //! scene and mesh (so a checkpoint is never applied to another model), then every field
 //! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly).
 //! Derived data (mesh, constants, boundary conditions) is rebuilt from the scene.
@@ -11,7 +11,7 @@ use std::path::Path;
 use crate::io::{OutputError, write_atomic};
 use crate::solve::model::{CohState, HexState, Model};
 
-const MAGIC: &[u8] = b"ICEMILL-CKPT-5\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-6\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -173,10 +173,15 @@ pub fn write(
                     .into_iter(),
             );
             o.vecs(&c.tangential);
+            // The loads' impulse since the last loads.csv row, and its time.
+            let mut l: Vec<f64> = c.load_sum.iter().flatten().copied().collect();
+            l.push(c.load_time);
+            o.arr(l.into_iter());
         }
         None => {
-            o.arr(Vec::new().into_iter());
-            o.arr(Vec::new().into_iter());
+            for _ in 0..3 {
+                o.arr(Vec::new().into_iter());
+            }
         }
     }
     match &model.ice_contact {
@@ -299,6 +304,12 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     let coh = arr("cohesive", Some(7 * nc))?;
     let contact_nodes = arr("contact nodes", None)?;
     let tangential = arr("contact forces", Some(3 * contact_nodes.len()))?;
+    let n_loads = model
+        .propeller
+        .as_ref()
+        .filter(|_| model.contact.is_some())
+        .map_or(0, |p| 6 * (p.blades as usize + 1) + 1);
+    let load_sums = arr("contact loads", Some(n_loads))?;
     let ice_pairs = arr("ice contact pairs", None)?;
     let ice_tangential = arr("ice contact forces", Some(3 * ice_pairs.len() / 2))?;
     let ice_faces = arr("ice contact faces", Some(ice_pairs.len() / 2))?;
@@ -354,6 +365,13 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
             .collect();
         c.hits = vec![Default::default(); c.nodes.len()];
         c.next_rebuild = s[18] as u64;
+        if let Some((&time, sums)) = load_sums.split_last() {
+            c.load_sum = sums
+                .chunks_exact(6)
+                .map(|l| l.try_into().unwrap())
+                .collect();
+            c.load_time = time;
+        }
     }
     if let Some(c) = &mut model.ice_contact {
         c.pairs = ice_pairs

@@ -193,6 +193,12 @@ pub struct ContactState {
     pub hits: Vec<ContactHit>,
     /// Step at which the candidate list is rebuilt next.
     pub next_rebuild: u64,
+    /// The ice's impulse on each part (the blades, then the hub) since the loads were last
+    /// taken ([`ContactState::take_mean_loads`]): each step's 6-DOF load, as
+    /// [`blade_loads`], times the step.
+    pub load_sum: Vec<[Real; 6]>,
+    /// The time that `load_sum` covers.
+    pub load_time: Real,
     /// Scratch of the rebuild (kept so that rebuilding does not allocate).
     near: Vec<bool>,
     spare_nodes: Vec<u32>,
@@ -240,6 +246,7 @@ pub fn rebuild_candidates(
         near,
         spare_nodes,
         spare_tangential,
+        ..
     } = state;
     spare_nodes.clear();
     spare_tangential.clear();
@@ -394,8 +401,39 @@ pub fn propeller_contact(
     count
 }
 
+impl ContactState {
+    /// Add this step's hits, at time `t`, held for `dt`, to the impulse sums.
+    pub fn add_loads(&mut self, prop: &Propeller, t: Real, dt: Real) {
+        let (_, c) = prop.pose(t);
+        for h in self.hits.iter().filter(|h| h.active) {
+            let fb = [-h.force[0], -h.force[1], -h.force[2]];
+            let m = cross(sub(h.point, c), fb);
+            let l = &mut self.load_sum[h.blade as usize];
+            for k in 0..3 {
+                l[k] += fb[k] * dt;
+                l[3 + k] += m[k] * dt;
+            }
+        }
+        self.load_time += dt;
+    }
+
+    /// The mean load on each part over the time since the last call (the impulse over the
+    /// time), with that time; the sums start again. None before the first step.
+    pub fn take_mean_loads(&mut self) -> Option<(Vec<[Real; 6]>, Real)> {
+        if !(self.load_time > 0.0) {
+            return None;
+        }
+        let span = self.load_time;
+        let mean = self.load_sum.iter().map(|l| l.map(|v| v / span)).collect();
+        self.load_sum.iter_mut().for_each(|l| *l = [0.0; 6]);
+        self.load_time = 0.0;
+        Some((mean, span))
+    }
+}
+
 /// 6-DOF loads on each blade (force on the blade = minus the force on the ice) about the
-/// propeller centre, in the global frame. Summed in node order: deterministic.
+/// propeller centre, in the global frame, at this instant. Summed in node order:
+/// deterministic.
 pub fn blade_loads(prop: &Propeller, hits: &[ContactHit], t: Real) -> Vec<[Real; 6]> {
     let (_, c) = prop.pose(t);
     let mut loads = vec![[0.0; 6]; prop.blades as usize + 1];

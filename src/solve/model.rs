@@ -555,8 +555,10 @@ impl Model {
     /// `contact`): interior nodes that the blade reaches take part as soon as it reaches
     /// them, whether or not erosion or separation has exposed them yet.
     pub fn add_propeller(&mut self, prop: crate::solve::contact::Propeller, mu: Option<Real>) {
+        let mut state = crate::solve::contact::ContactState::default();
+        state.load_sum = vec![[0.0; 6]; prop.blades as usize + 1];
         self.propeller = Some(prop);
-        self.contact = Some(crate::solve::contact::ContactState::default());
+        self.contact = Some(state);
         self.friction_mu = mu;
     }
 
@@ -989,6 +991,8 @@ impl Model {
         self.contact_energy = stored;
         self.friction_energy += fric;
         self.propeller_work += work;
+        // Held for the step that the work is booked with.
+        state.add_loads(prop, self.time, dt);
         self.counters.contact_calls += 1;
     }
 

@@ -170,16 +170,23 @@ pub fn loads_header(blades: u32) -> String {
     h.join(",")
 }
 
-/// One `loads.csv` row at time t from the model's current contact hits.
-pub fn loads_row(m: &Model, scene: &Scene, t: f64) -> Option<String> {
-    let (prop, state) = (m.propeller.as_ref()?, m.contact.as_ref()?);
-    let loads = crate::solve::contact::blade_loads(prop, &state.hits, t);
+/// One `loads.csv` row at time t: the mean load over the steps since the last row (their
+/// impulse over their time), not the load of the last step alone. A contact force changes
+/// from step to step as nodes touch and let go, far faster than rows are written; a row
+/// that took one step's value would alias that into the band the filter keeps. The blade
+/// frames are taken at the middle of the row's interval.
+pub fn loads_row(m: &mut Model, scene: &Scene, t: f64) -> Option<String> {
+    let (prop, state) = (m.propeller.as_ref()?, m.contact.as_mut()?);
+    let (loads, mid) = match state.take_mean_loads() {
+        Some((mean, span)) => (mean, t - 0.5 * span),
+        None => (crate::solve::contact::blade_loads(prop, &state.hits, t), t),
+    };
     let mut row = vec![format!("{t:.9e}")];
     let mut total = [0.0; 6];
     let norm = |a: &[f64]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     for k in 0..prop.blades {
         let g = loads[k as usize];
-        let r = crate::solve::contact::to_blade_frame(prop, &g, k, t, scene.propeller.hand);
+        let r = crate::solve::contact::to_blade_frame(prop, &g, k, mid, scene.propeller.hand);
         for v in g.iter().chain(r.iter()) {
             row.push(format!("{v:.6e}"));
         }
@@ -354,7 +361,8 @@ pub fn run(
                 schedule.next_output = (l.time / t.output_interval).floor() as u64 + 1;
                 writeln!(energy, "{}", l.csv_row()).map_err(io_err(&energy_path))?;
                 energy.flush().map_err(io_err(&energy_path))?;
-                if let (Some(f), Some(row)) = (loads.as_mut(), loads_row(&model, scene, l.time)) {
+                if let (Some(f), Some(row)) = (loads.as_mut(), loads_row(&mut model, scene, l.time))
+                {
                     writeln!(f, "{row}").map_err(io_err(&loads_path))?;
                     f.flush().map_err(io_err(&loads_path))?;
                 }
