@@ -146,6 +146,23 @@ enum StudyCommand {
         #[command(flatten)]
         common: StudyArgs,
     },
+    /// Copies of the scene with the ice block moved by 0, 1, 2, ... nm: how much of each
+    /// load statistic is chance (the spread of the copies), the yardstick for other studies.
+    Scatter {
+        /// The scene file (YAML).
+        scene: PathBuf,
+        /// How many copies (2 to 100).
+        #[arg(long, default_value_t = 6)]
+        copies: usize,
+        /// The shift between consecutive copies, nm (0.001 to 1000).
+        #[arg(long, default_value_t = 1.0)]
+        shift_nm: f64,
+        /// Cases at a time (default: the number of cores; each case then gets one thread).
+        #[arg(long)]
+        jobs: Option<usize>,
+        #[command(flatten)]
+        common: StudyArgs,
+    },
     /// Aggregate the finished cases of a study directory (wherever they ran).
     Collect {
         /// The study directory.
@@ -431,6 +448,45 @@ fn study(what: StudyCommand) -> Result<()> {
         } => {
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             ("sweep", scene, common, jobs.unwrap_or(cores))
+        }
+        StudyCommand::Scatter {
+            scene,
+            copies,
+            shift_nm,
+            jobs,
+            mut common,
+        } => {
+            if !(2..=100).contains(&copies) {
+                return Err(icemill::post::PostError::Option(format!(
+                    "--copies {copies}: must be 2 to 100 (the spread needs two at least)"
+                ))
+                .into());
+            }
+            if !(shift_nm.is_finite() && (1e-3..=1e3).contains(&shift_nm)) {
+                return Err(icemill::post::PostError::Option(format!(
+                    "--shift-nm {shift_nm}: must be 0.001 to 1000 nm (a shift far below any \
+                     physical meaning, that still moves every node)"
+                ))
+                .into());
+            }
+            if let Some(s) = common.set.iter().find(|s| {
+                s.split_once('=').is_some_and(|(_, v)| {
+                    let v = v.trim();
+                    v.contains(',') && !v.starts_with('[') && !v.starts_with('{')
+                })
+            }) {
+                return Err(icemill::post::PostError::Option(format!(
+                    "--set {s}: a scatter study sweeps nothing but the block's position; \
+                     run a sweep for each value instead"
+                ))
+                .into());
+            }
+            let own = Scene::load(&scene, &common.set)?;
+            let values =
+                study::scatter_clearances(own.ice.clearance * 1e3, copies, shift_nm).join(",");
+            common.set.push(format!("ice.clearance_mm={values}"));
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            ("scatter", scene, common, jobs.unwrap_or(cores))
         }
     };
     let base = Scene::load(&scene, &[])?;

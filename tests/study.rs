@@ -245,3 +245,90 @@ fn an_emitted_slurm_study_is_valid_shell_runs_a_task_and_collects() {
         100.0
     );
 }
+
+/// Copies of a scene a nanometre apart: one case per copy, their clearances 1 nm apart; the
+/// shift reaches the loads (the copies' loads.csv differ) but not the energy (the
+/// propeller's work agrees within 1%); and the spread table is the spread of the cases'
+/// own statistics.
+#[test]
+fn a_scatter_study_gives_the_spread_of_copies_a_nanometre_apart() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("scatter");
+    let o = study("scatter", &dir, &["--copies", "3"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let t = table(&dir.join("study.csv"));
+    assert_eq!(t.1.len(), 3);
+    let c: Vec<f64> = (0..3)
+        .map(|r| field(&t, r, "ice.clearance_mm").parse().unwrap())
+        .collect();
+    for k in 0..2 {
+        assert!((c[k + 1] - c[k] - 1e-6).abs() < 1e-12, "{c:?}");
+    }
+    let case = |r: usize| dir.join("cases").join(&t.1[r][0]);
+    let loads = |r: usize| std::fs::read_to_string(case(r).join("loads.csv")).unwrap();
+    assert_ne!(
+        loads(0),
+        loads(1),
+        "a 1 nm shift must reach the computation"
+    );
+    // The raw mean of blade 0's F over each case, from its own post/stats.csv.
+    let means: Vec<f64> = (0..3)
+        .map(|r| {
+            let s = table(&case(r).join("post/stats.csv"));
+            let row = s.1.iter().position(|l| l[0] == "blade0" && l[1] == "F_N");
+            field(&s, row.unwrap(), "mean").parse().unwrap()
+        })
+        .collect();
+    assert!(
+        means.iter().all(|&m| m > 0.0),
+        "the blade must cut: {means:?}"
+    );
+    let mean = means.iter().sum::<f64>() / 3.0;
+    let sd = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / 2.0).sqrt();
+    let s = table(&dir.join("spread.csv"));
+    let row = |q: &str, what: &str| {
+        s.1.iter()
+            .position(|l| l[0] == q && l[1] == what)
+            .unwrap_or_else(|| panic!("{q} {what}"))
+    };
+    let num = |r: usize, n: &str| field(&s, r, n).parse::<f64>().unwrap();
+    let r = row("F_N", "mean");
+    assert_eq!(field(&s, r, "copies"), "3");
+    assert!(
+        (num(r, "mean") - mean).abs() <= 1e-5 * mean,
+        "{} vs {mean}",
+        num(r, "mean")
+    );
+    assert!(
+        (num(r, "sd") - sd).abs() <= 1e-5 * mean + 1e-9,
+        "{} vs {sd}",
+        num(r, "sd")
+    );
+    let w = row("energy_J", "propeller work");
+    assert!(num(w, "mean") > 0.0);
+    assert!(
+        num(w, "sd_pct_of_mean") < 1.0,
+        "{}",
+        num(w, "sd_pct_of_mean")
+    );
+    let md = std::fs::read_to_string(dir.join("study.md")).unwrap();
+    assert!(
+        md.contains("## Spread over the 3 copies") && md.contains("1.000 nm"),
+        "{md}"
+    );
+    // Bad input is named.
+    let o = study("scatter", &dir, &["--copies", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("--copies 1"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = study("scatter", &dir, &["--set", "motion.rotation_rps=4,5"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("motion.rotation_rps=4,5"),
+        "{}",
+        text(&o.stderr)
+    );
+}

@@ -2,7 +2,7 @@
 # The validation case of SPEC section 9 (assets/scenes/baseline.yaml) on a coarse d/40 mesh,
 # for the first 20 ms: the first blade enters the ice after about 2 ms.
 name: quick
-description: quick look - the baseline propeller and ice on a coarse d/40 mesh for the first 20 ms (first blade entering and milling); about two minutes on 2 cores
+description: quick look - the baseline propeller and ice on a coarse d/40 mesh for the first 20 ms (first blade entering and milling); about a minute on 2 cores
 
 propeller:
   blades: 4

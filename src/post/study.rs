@@ -13,6 +13,11 @@
 //!   plots give the mean and standard deviation of the chosen DOF (default Fx and My of the
 //!   key blade) in units and in percent of the base case (the case with the scene's own
 //!   values), and the key blade's force over the rotation angle for every case.
+//! - `icemill study scatter SCENE --copies 6`: copies of the scene with the block moved by
+//!   0, 1, 2, ... nm (`--shift-nm`), run as the sweep runs; `spread.csv` and the study's
+//!   table give, for each load statistic of the key blade (raw and filtered mean, std and
+//!   peak) and the final energies, the mean over the copies and their spread. The copies'
+//!   differences are chance (milling is chaotic), the yardstick for any other study.
 //! - `--emit slurm`: write the cases and a Slurm job-array script instead of running them;
 //!   `icemill study collect DIR` aggregates whatever cases have finished, wherever they ran.
 //!
@@ -291,6 +296,54 @@ pub struct Row {
     pub predicted_s: Option<f64>,
     /// (DOF, mean, std) of the key blade over the case's window.
     pub loads: Vec<(String, f64, f64)>,
+    /// The same DOFs in more detail: raw mean, std and peak (largest magnitude), then the
+    /// same of the filtered signal.
+    pub detail: Vec<(String, [f64; 6])>,
+    /// The final ledger's propeller work, plastic, fracture and friction energy, J.
+    pub energies: Vec<(String, f64)>,
+}
+
+/// The statistics a scatter study gives the spread of, in [`Row::detail`]'s order.
+pub const DETAIL: [&str; 6] = [
+    "mean",
+    "std",
+    "peak",
+    "filtered mean",
+    "filtered std",
+    "filtered peak",
+];
+
+/// The energies of [`Row::energies`]: the ledger's names and the table's.
+const ENERGIES: [(&str, &str); 4] = [
+    ("external_work", "propeller work"),
+    ("plastic", "plastic"),
+    ("fracture", "fracture"),
+    ("friction", "friction"),
+];
+
+/// The clearances of a scatter study's copies: `c0_mm` and `copies - 1` more, each
+/// `shift_nm` further, written to the nanometre's thousandth.
+pub fn scatter_clearances(c0_mm: f64, copies: usize, shift_nm: f64) -> Vec<String> {
+    (0..copies)
+        .map(|k| {
+            let v = format!("{:.9}", c0_mm + k as f64 * shift_nm * 1e-6);
+            v.trim_end_matches('0').trim_end_matches('.').to_string()
+        })
+        .collect()
+}
+
+/// Mean, sample standard deviation, min and max of `v`.
+pub fn spread(v: &[f64]) -> (f64, f64, f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (mean, var.sqrt(), lo, hi)
 }
 
 fn json(path: &Path) -> Result<serde_json::Value, PostError> {
@@ -325,6 +378,7 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
         let post = json(&cd.join("post/post.json"))?;
         let stats = post["stats"].as_array().cloned().unwrap_or_default();
         let mut loads = Vec::new();
+        let mut detail = Vec::new();
         for d in study
             .dofs
             .iter()
@@ -340,12 +394,26 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
                     path: cd.join("post/post.json").display().to_string(),
                     message: format!("no statistics of {key} {d}"),
                 })?;
-            loads.push((
+            let num = |part: &str, k: &str| s[part][k].as_f64().unwrap_or(f64::NAN);
+            let peak = |part: &str| num(part, "max").abs().max(num(part, "min").abs());
+            loads.push((d.clone(), num("raw", "mean"), num("raw", "std")));
+            detail.push((
                 d.clone(),
-                s["raw"]["mean"].as_f64().unwrap_or(f64::NAN),
-                s["raw"]["std"].as_f64().unwrap_or(f64::NAN),
+                [
+                    num("raw", "mean"),
+                    num("raw", "std"),
+                    peak("raw"),
+                    num("filtered", "mean"),
+                    num("filtered", "std"),
+                    peak("filtered"),
+                ],
             ));
         }
+        let ledger = &run["final_ledger"];
+        let energies = ENERGIES
+            .iter()
+            .map(|(k, label)| (label.to_string(), ledger[k].as_f64().unwrap_or(f64::NAN)))
+            .collect();
         let size = &mesh["ice"]["element_size_m"];
         let h = (0..3).filter_map(|k| size[k].as_f64()).fold(0.0, f64::max);
         rows.push(Row {
@@ -360,6 +428,8 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             grind_ns: run["grind_ns_per_hex"].as_f64().unwrap_or(f64::NAN),
             predicted_s: study.predicted_s.get(i).copied().flatten(),
             loads,
+            detail,
+            energies,
         });
     }
     Ok((rows, missing))
@@ -682,12 +752,75 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
         .write(&plots.join("sweep_force_over_angle"))?;
         names.push("sweep_force_over_angle".into());
     }
+    if study.kind == "scatter" {
+        md.push_str(&scatter_section(dir, study, &rows)?);
+    }
     let _ = writeln!(md, "## Plots\n");
     for n in &names {
         let _ = writeln!(md, "![{n}](plots/{n}.png)\n");
     }
     io::write_atomic(&dir.join("study.md"), |w| w.write_all(md.as_bytes()))?;
     Ok((rows, missing))
+}
+
+/// A scatter study's spread: for each statistic of the key blade and each energy, the mean
+/// over the copies, their standard deviation (absolute and of the mean), min and max, as
+/// `spread.csv` and the markdown table returned.
+fn scatter_section(dir: &Path, study: &Study, rows: &[Row]) -> Result<String, PostError> {
+    let mut lines: Vec<(String, String, Vec<f64>)> = Vec::new();
+    for (k, (d, _)) in rows[0].detail.iter().enumerate() {
+        for (j, what) in DETAIL.iter().enumerate() {
+            let v = rows.iter().map(|r| r.detail[k].1[j]).collect();
+            lines.push((d.clone(), what.to_string(), v));
+        }
+    }
+    for (k, (name, _)) in rows[0].energies.iter().enumerate() {
+        let v = rows.iter().map(|r| r.energies[k].1).collect();
+        lines.push(("energy_J".into(), name.clone(), v));
+    }
+    let mut csv = String::from("quantity,statistic,copies,mean,sd,sd_pct_of_mean,min,max\n");
+    let mut md = format!(
+        "## Spread over the {} copies\n\nThe copies differ only in where the block starts, by {} \
+         (`ice.clearance_mm` {}): what differs between them is chance, and a difference \
+         between two studies' cases smaller than the spread here is not a difference. Loads: \
+         blade {}; the peak is the largest magnitude in the window.\n\n\
+         | quantity | statistic | mean | sd | sd/mean | min | max |\n|---|---|---:|---:|---:|---:|---:|\n",
+        rows.len(),
+        study
+            .swept
+            .first()
+            .and_then(|(_, v)| {
+                let a: f64 = v.first()?.parse().ok()?;
+                let b: f64 = v.get(1)?.parse().ok()?;
+                Some(format!("{:.3} nm", (b - a) * 1e6))
+            })
+            .unwrap_or_else(|| "a shift".into()),
+        study
+            .swept
+            .first()
+            .map_or(String::new(), |(_, v)| v.join(", ")),
+        study.key_blade
+    );
+    for (q, what, v) in &lines {
+        let (mean, sd, lo, hi) = spread(v);
+        let pct = if mean != 0.0 {
+            100.0 * sd / mean.abs()
+        } else {
+            f64::NAN
+        };
+        let _ = writeln!(
+            csv,
+            "{q},{what},{},{mean:.6e},{sd:.6e},{pct:.4},{lo:.6e},{hi:.6e}",
+            v.len()
+        );
+        let _ = writeln!(
+            md,
+            "| {q} | {what} | {mean:.4e} | {sd:.3e} | {pct:.1}% | {lo:.4e} | {hi:.4e} |"
+        );
+    }
+    md.push('\n');
+    io::write_atomic(&dir.join("spread.csv"), |w| w.write_all(csv.as_bytes()))?;
+    Ok(md)
 }
 
 fn curve<'a>(label: &str, x: &'a [f64], y: &'a [f64], k: usize) -> Curve<'a> {
