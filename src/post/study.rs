@@ -813,9 +813,15 @@ fn scatter_section(dir: &Path, study: &Study, rows: &[Row]) -> Result<String, Po
             "{q},{what},{},{mean:.6e},{sd:.6e},{pct:.4},{lo:.6e},{hi:.6e}",
             v.len()
         );
+        // Enough digits to tell 0.01% from 0.4%.
+        let shown = if pct >= 1.0 {
+            format!("{pct:.1}%")
+        } else {
+            format!("{pct:.2e}%")
+        };
         let _ = writeln!(
             md,
-            "| {q} | {what} | {mean:.4e} | {sd:.3e} | {pct:.1}% | {lo:.4e} | {hi:.4e} |"
+            "| {q} | {what} | {mean:.4e} | {sd:.3e} | {shown} | {lo:.4e} | {hi:.4e} |"
         );
     }
     md.push('\n');
