@@ -469,12 +469,11 @@ fn study(what: StudyCommand) -> Result<()> {
                 ))
                 .into());
             }
-            if let Some(s) = common.set.iter().find(|s| {
-                s.split_once('=').is_some_and(|(_, v)| {
-                    let v = v.trim();
-                    v.contains(',') && !v.starts_with('[') && !v.starts_with('{')
-                })
-            }) {
+            if let Some(s) = common
+                .set
+                .iter()
+                .find(|s| s.split_once('=').is_some_and(|(_, v)| study::is_swept(v)))
+            {
                 return Err(icemill::post::PostError::Option(format!(
                     "--set {s}: a scatter study sweeps nothing but the block's position; \
                      run a sweep for each value instead"

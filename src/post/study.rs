@@ -66,6 +66,13 @@ pub struct Case {
     pub values: Vec<String>,
 }
 
+/// Whether an override's value is a comma list of values to sweep (not a bracketed YAML
+/// list or map, which is one value).
+pub fn is_swept(value: &str) -> bool {
+    let v = value.trim();
+    v.contains(',') && !v.starts_with('[') && !v.starts_with('{')
+}
+
 impl Study {
     /// The study of `scene` over the grid of `sets`: an override whose value is a comma
     /// list (not a bracketed YAML list) is swept, any other is fixed. Every case's scene
@@ -87,7 +94,7 @@ impl Study {
                 )));
             };
             let v = value.trim();
-            if v.contains(',') && !v.starts_with('[') && !v.starts_with('{') {
+            if is_swept(v) {
                 let values: Vec<String> = v.split(',').map(|x| x.trim().to_string()).collect();
                 if values.iter().any(String::is_empty) {
                     return Err(PostError::Option(format!("--set {s}: an empty value")));

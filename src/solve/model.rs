@@ -47,7 +47,7 @@ use crate::solve::cohesive::{self, CohesiveLaw};
 use crate::solve::crushing::{self, BulkMaterial};
 use crate::solve::energy::Ledger;
 use crate::solve::full::{self, GaussPoint};
-use crate::solve::hex8::{self, Coords, Voigt};
+use crate::solve::hex8::{self, Coords, Lanes, Voigt};
 use crate::solve::hourglass::{self, HourglassForm};
 use crate::solve::simd;
 
@@ -1441,7 +1441,6 @@ fn hex_batch(
     let BulkParams {
         mat,
         hg: (hg_form, qh),
-        bv: (bv_q1, bv_q2),
         times,
         erosion,
         ..
@@ -1471,39 +1470,26 @@ fn hex_batch(
     let len = hex8::characteristic_length_coords(&xc, &vol);
     let (full, fix) = (times.full_prev, times.full_prev - times.guess_prev);
     let mut ev = [0.0; N];
-    let mut q = [0.0; N];
-    let mut viscous = [0.0; N];
-    let mut rho = [0.0; N];
-    let mut a_h = [0.0; N];
+    for l in 0..N {
+        ev[l] = lg[0][0][l] + lg[1][1][l] + lg[2][2][l];
+    }
+    let Viscosity {
+        rho,
+        q,
+        viscous,
+        omega2,
+    } = viscosity(&hs, &cs, &vol, &len, &ev, p);
     // The per-hex scalars as lanes first, so that the arithmetic below is vector code.
-    let mut cm = [0.0; N];
     let mut cw = [0.0; N];
     let mut vol0 = [0.0; N];
     let mut cbrt0 = [0.0; N];
-    let mut visc0 = [0.0; N];
-    let mut qv0 = [0.0; N];
-    let mut ev0 = [0.0; N];
     for l in 0..N {
-        cm[l] = cs[l].corner_mass;
         cw[l] = cs[l].wave_speed;
         vol0[l] = cs[l].volume0;
         cbrt0[l] = cs[l].cbrt_volume0;
-        visc0[l] = hs[l].viscous;
-        qv0[l] = hs[l].bv_qv;
-        ev0[l] = hs[l].bv_ev;
     }
+    let mut a_h = [0.0; N];
     for l in 0..N {
-        // Bulk viscosity in compression: q = rho l (Q1 l e_v^2 - Q2 c e_v).
-        ev[l] = lg[0][0][l] + lg[1][1][l] + lg[2][2][l];
-        // Current density and wave speed (mass scaling lowers c by sqrt(rho0 / rho_scaled)).
-        rho[l] = 8.0 * cm[l] / vol[l];
-        let qc = rho[l] * len[l] * (bv_q1 * len[l] * ev[l] * ev[l] - bv_q2 * cw[l] * ev[l]);
-        q[l] = if ev[l] < 0.0 { qc } else { 0.0 };
-        // Dissipation consistent with the leapfrog kinetic energy (see StepTimes): the
-        // last step's force with the velocity after it (known now), the correction of its
-        // guessed step, and the first half of this step's force.
-        viscous[l] = visc0[l]
-            - (0.5 * qv0[l] * (full * ev[l] + fix * ev0[l]) + 0.5 * q[l] * vol[l] * ev[l] * dt);
         // a_h = Q rho c V^(2/3) / 4 = Q c m V^(-1/3) / 4, with V^(-1/3) linearised about
         // V0 (ice's volume changes by well under 1%: J2 plasticity keeps it elastic).
         let r = vol[l] / vol0[l];
@@ -1579,33 +1565,11 @@ fn hex_batch(
     for l in 0..N {
         hourglass[l] = hg0[l] + 0.5 * (full * on[l] + fix * power0[l] + dt * power[l]);
     }
-    let mut omega2 = [0.0; N];
-    for l in 0..N {
-        // Stable frequency of the hex, omega = 2 (Q + sqrt(Q^2 + c^2)) / l with the
-        // viscosity term Q = Q2 c + Q1 l |e_v| taken whatever the sign of e_v: a step that
-        // is stable for either sign does not jump by 6% each time an element turns from
-        // tension to compression (which would spoil the leapfrog energy balance).
-        let qv = bv_q2 * cw[l] + bv_q1 * len[l] * ev[l].abs();
-        let w = 2.0 * (qv + (qv * qv + cw[l] * cw[l]).sqrt()) / len[l];
-        omega2[l] = w * w;
-    }
     let mut pass = Pass::default();
     for l in 0..n {
         let h = &mut h[l];
         let o = &mut out[8 * l..8 * l + 8];
-        if !h.alive {
-            o.fill([0.0; 3]);
-            continue;
-        }
-        h.volume = vol[l];
-        if !(vol[l] > 0.0) {
-            h.flag = if vol[l].is_finite() {
-                FLAG_INVERTED
-            } else {
-                FLAG_NONFINITE
-            };
-            o.fill([0.0; 3]);
-            pass.flagged += 1;
+        if !accept(h, o, vol[l], false, &mut pass) {
             continue;
         }
         for k in 0..6 {
@@ -1630,6 +1594,99 @@ fn hex_batch(
         judge(h, &c[l], e0 + l, erosion, mat, &mut pass);
     }
     pass
+}
+
+/// Bulk viscosity and stable frequency of a batch of hexes, the same for both elements.
+struct Viscosity<const N: usize> {
+    /// Current density.
+    rho: Lanes<N>,
+    /// The viscous pressure (compression only).
+    q: Lanes<N>,
+    /// The hex's viscous dissipation so far, this step's share booked.
+    viscous: Lanes<N>,
+    /// The stable frequency squared.
+    omega2: Lanes<N>,
+}
+
+/// [`Viscosity`] of the hexes `hs`, `cs` with current volume, characteristic length and
+/// volumetric rate.
+#[inline(always)]
+fn viscosity<const N: usize>(
+    hs: &[&HexState; N],
+    cs: &[&HexConst; N],
+    vol: &Lanes<N>,
+    len: &Lanes<N>,
+    ev: &Lanes<N>,
+    p: &BulkParams,
+) -> Viscosity<N> {
+    let (bv_q1, bv_q2) = p.bv;
+    let (full, fix, dt) = (
+        p.times.full_prev,
+        p.times.full_prev - p.times.guess_prev,
+        p.times.half,
+    );
+    // The per-hex scalars as lanes first, so that the arithmetic below is vector code.
+    let mut cm = [0.0; N];
+    let mut cw = [0.0; N];
+    let mut visc0 = [0.0; N];
+    let mut qv0 = [0.0; N];
+    let mut ev0 = [0.0; N];
+    for l in 0..N {
+        cm[l] = cs[l].corner_mass;
+        cw[l] = cs[l].wave_speed;
+        visc0[l] = hs[l].viscous;
+        qv0[l] = hs[l].bv_qv;
+        ev0[l] = hs[l].bv_ev;
+    }
+    let mut v = Viscosity {
+        rho: [0.0; N],
+        q: [0.0; N],
+        viscous: [0.0; N],
+        omega2: [0.0; N],
+    };
+    for l in 0..N {
+        // Bulk viscosity in compression: q = rho l (Q1 l e_v^2 - Q2 c e_v), with the
+        // current density and wave speed (mass scaling lowers c by sqrt(rho0 / rho_scaled)).
+        v.rho[l] = 8.0 * cm[l] / vol[l];
+        let qc = v.rho[l] * len[l] * (bv_q1 * len[l] * ev[l] * ev[l] - bv_q2 * cw[l] * ev[l]);
+        v.q[l] = if ev[l] < 0.0 { qc } else { 0.0 };
+        // Dissipation consistent with the leapfrog kinetic energy (see StepTimes): the
+        // last step's force with the velocity after it (known now), the correction of its
+        // guessed step, and the first half of this step's force.
+        v.viscous[l] = visc0[l]
+            - (0.5 * qv0[l] * (full * ev[l] + fix * ev0[l]) + 0.5 * v.q[l] * vol[l] * ev[l] * dt);
+        // Stable frequency of the hex, omega = 2 (Q + sqrt(Q^2 + c^2)) / l with the
+        // viscosity term Q = Q2 c + Q1 l |e_v| taken whatever the sign of e_v: a step that
+        // is stable for either sign does not jump by 6% each time an element turns from
+        // tension to compression (which would spoil the leapfrog energy balance).
+        let qv = bv_q2 * cw[l] + bv_q1 * len[l] * ev[l].abs();
+        let w = 2.0 * (qv + (qv * qv + cw[l] * cw[l]).sqrt()) / len[l];
+        v.omega2[l] = w * w;
+    }
+    v
+}
+
+/// The head of a lane's write-back: a dead hex gives zero forces; an inverted one (or one
+/// whose volume is not positive) is flagged with zero forces. Returns whether the lane's
+/// results are to be stored; records the volume of a live hex.
+#[inline(always)]
+fn accept(h: &mut HexState, o: &mut [Vec3], vol: Real, inverted: bool, pass: &mut Pass) -> bool {
+    if !h.alive {
+        o.fill([0.0; 3]);
+        return false;
+    }
+    h.volume = vol;
+    if inverted || !(vol > 0.0) {
+        h.flag = if vol.is_finite() {
+            FLAG_INVERTED
+        } else {
+            FLAG_NONFINITE
+        };
+        o.fill([0.0; 3]);
+        pass.flagged += 1;
+        return false;
+    }
+    true
 }
 
 /// The elastic energy a live hex stores: at its one point, or summed over its Gauss points.
@@ -1751,7 +1808,6 @@ fn full_batch(
     const N: usize = LANES;
     let BulkParams {
         mat,
-        bv: (bv_q1, bv_q2),
         times,
         erosion,
         ..
@@ -1845,33 +1901,14 @@ fn full_batch(
     }
     // Bulk viscosity and the stable frequency as in `hex_batch`.
     let len = hex8::characteristic_length_coords(&xc, &vol);
-    let (full_t, fix) = (times.full_prev, times.full_prev - times.guess_prev);
-    let mut q = [0.0; N];
-    let mut viscous = [0.0; N];
-    let mut omega2 = [0.0; N];
-    let mut cm = [0.0; N];
-    let mut cw = [0.0; N];
-    let mut visc0 = [0.0; N];
-    let mut qv0 = [0.0; N];
-    let mut ev0 = [0.0; N];
-    for l in 0..N {
-        let (h, c) = (&h[lane(l)], &c[lane(l)]);
-        cm[l] = c.corner_mass;
-        cw[l] = c.wave_speed;
-        visc0[l] = h.viscous;
-        qv0[l] = h.bv_qv;
-        ev0[l] = h.bv_ev;
-    }
-    for l in 0..N {
-        let rho = 8.0 * cm[l] / vol[l];
-        let qc = rho * len[l] * (bv_q1 * len[l] * ev[l] * ev[l] - bv_q2 * cw[l] * ev[l]);
-        q[l] = if ev[l] < 0.0 { qc } else { 0.0 };
-        viscous[l] = visc0[l]
-            - (0.5 * qv0[l] * (full_t * ev[l] + fix * ev0[l]) + 0.5 * q[l] * vol[l] * ev[l] * dt);
-        let qv = bv_q2 * cw[l] + bv_q1 * len[l] * ev[l].abs();
-        let w = 2.0 * (qv + (qv * qv + cw[l] * cw[l]).sqrt()) / len[l];
-        omega2[l] = w * w;
-    }
+    let Viscosity {
+        q, viscous, omega2, ..
+    } = {
+        // Spelled out for N = 4, as in `hex_batch`.
+        let hs: [&HexState; N] = [&h[0], &h[lane(1)], &h[lane(2)], &h[lane(3)]];
+        let cs: [&HexConst; N] = [&c[0], &c[lane(1)], &c[lane(2)], &c[lane(3)]];
+        viscosity(&hs, &cs, &vol, &len, &ev, p)
+    };
     // Forces: each point's deviatoric stress, and the element's mean pressure and bulk
     // viscosity on the mean volumetric rate.
     let mut fm = [[[0.0; N]; 8]; 3];
@@ -1900,19 +1937,7 @@ fn full_batch(
     for l in 0..n {
         let h = &mut h[l];
         let o = &mut out[8 * l..8 * l + 8];
-        if !h.alive {
-            o.fill([0.0; 3]);
-            continue;
-        }
-        h.volume = vol[l];
-        if inverted[l] || !(vol[l] > 0.0) {
-            h.flag = if vol[l].is_finite() {
-                FLAG_INVERTED
-            } else {
-                FLAG_NONFINITE
-            };
-            o.fill([0.0; 3]);
-            pass.flagged += 1;
+        if !accept(h, o, vol[l], inverted[l], &mut pass) {
             continue;
         }
         for (g, st) in gp[l].iter_mut().enumerate() {
