@@ -269,7 +269,32 @@ enum BenchCommand {
         /// Also time the baseline (non-AVX2) kernels, for the ratio.
         #[arg(long)]
         baseline: bool,
+        /// Elements to time.
+        #[arg(long, value_delimiter = ',', default_value = "full,reduced")]
+        element: Vec<BenchElement>,
+        /// With fracture (cohesive elements), without, or both.
+        #[arg(long, value_delimiter = ',', default_value = "true,false")]
+        fracture: Vec<bool>,
+        /// Timed windows of `steps` each; the fastest is reported per stage (this
+        /// machine's timings vary by a third from run to run).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        repeat: u64,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BenchElement {
+    Full,
+    Reduced,
+}
+
+/// What `icemill bench solve` times.
+struct BenchSolve<'a> {
+    size: &'a str,
+    steps: u64,
+    repeat: u64,
+    threads: &'a [usize],
+    cases: Vec<(&'static str, bool)>,
 }
 
 fn main() -> ExitCode {
@@ -414,7 +439,27 @@ fn run(cli: Cli) -> Result<()> {
                 steps,
                 threads,
                 baseline,
-            } => bench_solve(&size, steps, &threads, baseline),
+                element,
+                fracture,
+                repeat,
+            } => {
+                let mut cases = Vec::new();
+                for e in element {
+                    let name = match e {
+                        BenchElement::Full => "full",
+                        BenchElement::Reduced => "reduced",
+                    };
+                    cases.extend(fracture.iter().map(|&f| (name, f)));
+                }
+                let b = BenchSolve {
+                    size: &size,
+                    steps,
+                    repeat,
+                    threads: &threads,
+                    cases,
+                };
+                bench_solve(&b, baseline)
+            }
         },
     }
 }
@@ -782,7 +827,7 @@ fn peak_rss_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-fn bench_solve(size: &str, steps: u64, threads: &[usize], baseline: bool) -> Result<()> {
+fn bench_solve(b: &BenchSolve, baseline: bool) -> Result<()> {
     let kernels: &[bool] = if baseline && icemill::solve::simd::available() {
         &[false, true]
     } else {
@@ -790,25 +835,26 @@ fn bench_solve(size: &str, steps: u64, threads: &[usize], baseline: bool) -> Res
     };
     for &base in kernels {
         icemill::solve::simd::force_baseline(base);
-        bench_solve_kernels(size, steps, threads)?;
+        bench_solve_kernels(b)?;
     }
     icemill::solve::simd::force_baseline(false);
     say!("peak RSS {:.0} MB", peak_rss_mb().unwrap_or(f64::NAN));
     Ok(())
 }
 
-fn bench_solve_kernels(size: &str, steps: u64, threads: &[usize]) -> Result<()> {
+fn bench_solve_kernels(b: &BenchSolve) -> Result<()> {
     let text = include_str!("../assets/scenes/baseline.yaml");
+    let (size, steps) = (b.size, b.steps);
+    let best = if b.repeat > 1 {
+        format!(", fastest of {} windows", b.repeat)
+    } else {
+        String::new()
+    };
     say!(
-        "bench solve {size}, {} kernels: {steps} steps after 20 warm-up; ns per hex per step (bulk, cohesive per cohesive element, nodes per node)",
+        "bench solve {size}, {} kernels: {steps} steps after 20 warm-up{best}; ns per hex per step (bulk, cohesive per cohesive element, nodes per node)",
         icemill::solve::simd::name()
     );
-    for (element, fracture) in [
-        ("full", true),
-        ("full", false),
-        ("reduced", true),
-        ("reduced", false),
-    ] {
+    for &(element, fracture) in &b.cases {
         let effects = if fracture {
             "[crushing, erosion, fracture]"
         } else {
@@ -824,9 +870,19 @@ fn bench_solve_kernels(size: &str, steps: u64, threads: &[usize]) -> Result<()> 
             ],
         )?;
         let set = mesh::build(&s)?;
-        for &n in threads {
+        say!(
+            "  {element} {effects}: {} hexes, {} cohesive elements, {} nodes",
+            set.ice.hex_count(),
+            if fracture {
+                set.ice.cohesive_count()
+            } else {
+                0
+            },
+            set.ice.nodes.len()
+        );
+        for &n in b.threads {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build()?;
-            let (wall, m) = pool.install(|| -> Result<_> {
+            let (wall, c, m) = pool.install(|| -> Result<_> {
                 let mut m = icemill::solve::run::build_model(&s, &set)?;
                 // Load the block: a downward velocity on its upper half so every kernel works.
                 let zmid = 0.5 * (set.ice.block.min[2] + set.ice.block.max[2]);
@@ -837,14 +893,32 @@ fn bench_solve_kernels(size: &str, steps: u64, threads: &[usize]) -> Result<()> 
                 for _ in 0..20 {
                     m.step()?;
                 }
-                m.counters = Default::default();
-                let t = Instant::now();
-                for _ in 0..steps {
-                    m.step()?;
+                // The fastest window per stage.
+                let (mut wall, mut best) = (f64::INFINITY, None::<icemill::solve::model::Counters>);
+                for _ in 0..b.repeat {
+                    m.counters = Default::default();
+                    let t = Instant::now();
+                    for _ in 0..steps {
+                        m.step()?;
+                    }
+                    wall = wall.min(t.elapsed().as_secs_f64());
+                    let c = m.counters;
+                    best = Some(match best {
+                        None => c,
+                        Some(o) => icemill::solve::model::Counters {
+                            bulk: o.bulk.min(c.bulk),
+                            cohesive: o.cohesive.min(c.cohesive),
+                            nodes: o.nodes.min(c.nodes),
+                            erosion: o.erosion.min(c.erosion),
+                            contact: o.contact.min(c.contact),
+                            ice_contact: o.ice_contact.min(c.ice_contact),
+                            ..o
+                        },
+                    });
                 }
-                Ok((t.elapsed().as_secs_f64(), m))
+                Ok((wall, best.unwrap_or_default(), m))
             })?;
-            let c = &m.counters;
+            let c = &c;
             let per = |d: std::time::Duration, count: usize| {
                 d.as_secs_f64() * 1e9 / (steps as f64 * count.max(1) as f64)
             };
@@ -855,11 +929,12 @@ fn bench_solve_kernels(size: &str, steps: u64, threads: &[usize]) -> Result<()> 
                 format!("{:>6}", "-")
             };
             say!(
-                "  {element:<7} {:<22} threads {n}: step {:>7.1} ns/hex  (bulk {:>6.1} ns/hex, cohesive {cohesive} ns/elem, nodes {:>5.1} ns/node)  {:.2} ms/step",
+                "  {element:<7} {:<22} threads {n}: step {:>7.1} ns/hex  (bulk {:>6.1} ns/hex, cohesive {cohesive} ns/elem, nodes {:>5.1} ns/node, other {:>5.1} ns/hex)  {:.2} ms/step",
                 effects,
                 wall * 1e9 / (steps as f64 * m.hex_count() as f64),
                 per(c.bulk, m.hex_count()),
                 per(c.nodes, m.node_count()),
+                per(c.erosion + c.contact + c.ice_contact, m.hex_count()),
                 wall * 1e3 / steps as f64
             );
         }
