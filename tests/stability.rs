@@ -196,9 +196,14 @@ fn results_are_bitwise_identical_with_one_and_two_threads() {
                     20.0,
                     Element::Reduced,
                 );
+                // Ledger steps and plain steps both (they take different node paths).
                 let mut ledgers = Vec::new();
-                for _ in 0..600 {
-                    ledgers.push(m.step_with_ledger().unwrap());
+                for i in 0..600 {
+                    if i % 7 == 0 {
+                        ledgers.push(m.step_with_ledger().unwrap());
+                    } else {
+                        m.step().unwrap();
+                    }
                 }
                 (m, ledgers)
             })
@@ -216,6 +221,42 @@ fn results_are_bitwise_identical_with_one_and_two_threads() {
         a.counters.eroded_hexes > 0,
         "the case must exercise erosion"
     );
+}
+
+#[test]
+fn taking_the_ledger_changes_nothing_and_a_sampled_ledger_is_the_same() {
+    // The steps without a ledger skip the cohesive stored energy and take the vector node
+    // pass; the ledger's steps take neither. Neither may change a bit of the motion, and a
+    // ledger taken every 50th step must be the one taken at every step (erosion books the
+    // energy its cohesive faces hold either way).
+    let mesh = block([6, 4, 5], 0.005, true);
+    for element in ELEMENTS {
+        let names = ["crushing", "erosion", "fracture", "gravity"];
+        let mut every = impact(&mesh, &names, 20.0, element);
+        let mut sampled = impact(&mesh, &names, 20.0, element);
+        for i in 0..600 {
+            let a = every.step_with_ledger().unwrap();
+            if i % 50 == 49 {
+                let b = sampled.step_with_ledger().unwrap();
+                assert_eq!(a, b, "{element:?}: ledgers differ at step {i}");
+                assert!(a.balance_error().abs() < 0.05, "{element:?}: {a:?}");
+            } else {
+                sampled.step().unwrap();
+            }
+        }
+        assert!(every.x == sampled.x && every.v == sampled.v, "{element:?}");
+        assert!(every.hex == sampled.hex, "{element:?}");
+        let (ca, cb) = (every.cohesive.unwrap(), sampled.cohesive.unwrap());
+        for (a, b) in ca.state.iter().zip(&cb.state) {
+            assert_eq!(
+                (a.damage, a.dissipated, a.alive),
+                (b.damage, b.dissipated, b.alive),
+                "{element:?}"
+            );
+        }
+        assert!(every.counters.eroded_hexes > 0 && every.counters.deleted_cohesive > 0);
+        assert_eq!(every.counters.eroded_hexes, sampled.counters.eroded_hexes);
+    }
 }
 
 #[test]

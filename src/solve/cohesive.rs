@@ -37,7 +37,7 @@
 // form the compiler vectorizes, so clippy's iterator advice does not apply here.
 #![allow(clippy::needless_range_loop)]
 
-use crate::math::{Real, Vec3, cross, norm, sub};
+use crate::math::Real;
 use crate::scene::CohesiveMaterial;
 use crate::solve::hex8::Lanes;
 
@@ -158,7 +158,10 @@ pub struct CohesiveOut<const N: usize> {
 /// Update `N` cohesive elements with one law (lanes as in `hex8::Coords`: `xa[k][pair][lane]`):
 /// gaps in the current mid-plane frame, damage, tractions and forces. `area` is the
 /// reference face area (a quarter per pair). Each lane takes the IEEE operations of an
-/// element alone; the damage law runs only for the pairs past the lowest onset.
+/// element alone; the damage law runs only for the pairs past the lowest onset, and so
+/// does the dissipation (below every onset the damage cannot grow: none is dissipated).
+/// The stored energy is only computed with `energy` (it is zero otherwise): the ledger's
+/// steps need it, the others do not.
 #[inline(always)]
 pub fn update<const N: usize>(
     xa: &[[Lanes<N>; 4]; 3],
@@ -166,24 +169,34 @@ pub fn update<const N: usize>(
     area: &Lanes<N>,
     law: &CohesiveLaw,
     damage: &mut [Lanes<N>; 4],
+    energy: bool,
 ) -> CohesiveOut<N> {
-    let mut nrm = [[0.0; N]; 3];
+    // Twice the mid-plane points' diagonals: the factor 2 is exact and drops out of the
+    // unit normal, bit for bit. Lane loops over plain arrays, so that they vectorize.
+    let mut d1 = [[0.0; N]; 3];
+    let mut d2 = [[0.0; N]; 3];
     let mut gap = [[[0.0; N]; 4]; 3];
-    for l in 0..N {
-        let mid = |p: usize| -> Vec3 {
-            [
-                0.5 * (xa[0][p][l] + xb[0][p][l]),
-                0.5 * (xa[1][p][l] + xb[1][p][l]),
-                0.5 * (xa[2][p][l] + xb[2][p][l]),
-            ]
-        };
-        let n = cross(sub(mid(2), mid(0)), sub(mid(3), mid(1)));
-        let inv = 1.0 / norm(n);
-        for k in 0..3 {
-            nrm[k][l] = n[k] * inv;
-            for p in 0..4 {
+    for k in 0..3 {
+        for l in 0..N {
+            d1[k][l] = (xa[k][2][l] + xb[k][2][l]) - (xa[k][0][l] + xb[k][0][l]);
+            d2[k][l] = (xa[k][3][l] + xb[k][3][l]) - (xa[k][1][l] + xb[k][1][l]);
+        }
+        for p in 0..4 {
+            for l in 0..N {
                 gap[k][p][l] = xb[k][p][l] - xa[k][p][l];
             }
+        }
+    }
+    let mut nrm = [[0.0; N]; 3];
+    for l in 0..N {
+        let n = [
+            d1[1][l] * d2[2][l] - d1[2][l] * d2[1][l],
+            d1[2][l] * d2[0][l] - d1[0][l] * d2[2][l],
+            d1[0][l] * d2[1][l] - d1[1][l] * d2[0][l],
+        ];
+        let inv = 1.0 / (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        for k in 0..3 {
+            nrm[k][l] = n[k] * inv;
         }
     }
     let mut out = CohesiveOut {
@@ -234,10 +247,20 @@ pub fn update<const N: usize>(
             for k in 0..3 {
                 out.force[k][p][l] = ap[l] * (tn * nrm[k][l] + tt * dt[k][l]);
             }
-            let open2 = law.k_n * d_i[l] * d_i[l] + law.k_t * d_ii2[l];
-            let closed = (-dn[l]).max(0.0);
-            out.stored_energy[l] += 0.5 * ap[l] * (keep * open2 + law.k_n * closed * closed);
-            out.dissipated[l] += 0.5 * ap[l] * open2 * (d[l] - d_old[l]);
+        }
+        if past_onset || energy {
+            for l in 0..N {
+                let open2 = law.k_n * d_i[l] * d_i[l] + law.k_t * d_ii2[l];
+                if energy {
+                    let closed = (-dn[l]).max(0.0);
+                    let keep = 1.0 - d[l];
+                    out.stored_energy[l] +=
+                        0.5 * ap[l] * (keep * open2 + law.k_n * closed * closed);
+                }
+                if past_onset {
+                    out.dissipated[l] += 0.5 * ap[l] * open2 * (d[l] - d_old[l]);
+                }
+            }
         }
     }
     out

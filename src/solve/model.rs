@@ -10,7 +10,7 @@
 //!    at its eight Gauss points and no hourglass forces (see `full`);
 //! 2. **erosion**: flagged hexes leave the model with their mass, their energy and their
 //!    cohesive faces;
-//! 3. **cohesive** (with `fracture`): the six colour groups in turn, each in parallel;
+//! 3. **cohesive** (with `fracture`): layer unit by layer unit, in parallel (below);
 //! 4. **nodes**: $\mathbf a_n = \mathbf f_n / m + \mathbf g$,
 //!    $\mathbf v_{n+1/2} = \mathbf v_{n-1/2} + \Delta t_n \mathbf a_n$ with
 //!    $\Delta t_n = \tfrac12(\Delta t_{n-1/2} + \Delta t_{n+1/2})$, boundary conditions,
@@ -26,8 +26,13 @@
 //! Nodal fields are flat arrays. With fracture every node belongs to one hex (node
 //! `8e + c`), so the hex kernel writes its 8 nodal forces directly (`par_chunks_mut(8 * LANES)`).
 //! Without fracture, nodes are shared: forces go to a per-corner buffer and each node
-//! sums its corners in a fixed order (LULESH). Cohesive faces of one colour group share
-//! no node, so a group scatters in parallel without races. Sums of energies are taken per
+//! sums its corners in a fixed order (LULESH). The cohesive pass goes through the block in
+//! units of [`UNIT_LAYERS`] layers of hexes (along z, the slowest hex index): a unit runs
+//! its layers' x and y faces and the z faces inside it, in order on one thread, while
+//! the units run in parallel (they share no node); then the z faces between units, in
+//! parallel too. So each node's cohesive forces are summed in one fixed order for any
+//! number of threads, and a unit's nodes stay in cache while its faces are summed into
+//! them (one sweep of the block instead of one per colour group). Sums of energies are taken per
 //! fixed-size chunk and then in chunk order, so results are bitwise the same for any
 //! number of threads. Per-element state is a small struct per hex (all of it is read by
 //! the kernel together); nothing is allocated in the time loop.
@@ -212,10 +217,38 @@ pub struct CohesiveModel {
     pub axis: Vec<u8>,
     pub area: Vec<Real>,
     pub groups: [std::ops::Range<usize>; 6],
+    pub layers: Vec<[std::ops::Range<usize>; 6]>,
     pub laws: [CohesiveLaw; 3],
     pub state: Vec<CohState>,
     /// Cohesive ids on each hex's faces (u32::MAX for none), -x,+x,-y,+y,-z,+z.
     pub hex_faces: Vec<[u32; 6]>,
+}
+
+impl CohesiveModel {
+    /// The energy element `q` holds at positions `x` (zero once separated): what the
+    /// step's kernel books, for one element.
+    pub fn stored_energy(&self, x: &[Vec3], q: usize) -> Real {
+        let s = &self.state[q];
+        if !s.alive {
+            return 0.0;
+        }
+        let (mut xa, mut xb) = ([[[0.0; 1]; 4]; 3], [[[0.0; 1]; 4]; 3]);
+        for p in 0..4 {
+            let (a, b) = (x[self.side_a[q][p] as usize], x[self.side_b[q][p] as usize]);
+            for k in 0..3 {
+                xa[k][p][0] = a[k];
+                xb[k][p][0] = b[k];
+            }
+        }
+        let mut damage = s.damage.map(|d| [d]);
+        let law = &self.laws[self.axis[q] as usize];
+        let out = cohesive::update(&xa, &xb, &[self.area[q]], law, &mut damage, true);
+        if out.separated[0] {
+            0.0
+        } else {
+            out.stored_energy[0]
+        }
+    }
 }
 
 /// Wall time per stage of the step.
@@ -250,8 +283,9 @@ pub struct Counters {
 /// A raw pointer to the nodal forces for the colour-group scatter.
 #[derive(Clone, Copy)]
 struct ForcePtr(*mut Vec3);
-// SAFETY: used only inside one colour group, whose elements touch pairwise disjoint nodes
-// (the mesher's colouring, tested in tests/ice_mesh.rs), so no two threads write one node.
+// SAFETY: the cohesive pass runs the elements of one layer unit (or one unit boundary) in
+// order on one thread, and units and boundaries touch disjoint layers of hexes (the mesh
+// is disjoint with fracture: a node is in one hex), so no two threads write one node.
 unsafe impl Send for ForcePtr {}
 unsafe impl Sync for ForcePtr {}
 impl ForcePtr {
@@ -395,7 +429,21 @@ impl Model {
                     hex_faces[ha as usize][2 * a + 1] = q as u32;
                     hex_faces[hb as usize][2 * a] = q as u32;
                 }
+                let per_layer = mesh.dims[0] * mesh.dims[1];
+                let mut layers = vec![std::array::from_fn::<_, 6, _>(|_| 0..0); mesh.dims[2]];
+                for (g, r) in set.groups.iter().enumerate() {
+                    let mut q = r.start;
+                    while q < r.end {
+                        let k = set.hexes[q][0] as usize / per_layer;
+                        let s0 = q;
+                        while q < r.end && set.hexes[q][0] as usize / per_layer == k {
+                            q += 1;
+                        }
+                        layers[k][g] = s0..q;
+                    }
+                }
                 CohesiveModel {
+                    layers,
                     side_a: set.side_a.clone(),
                     side_b: set.side_b.clone(),
                     hexes: set.hexes.clone(),
@@ -646,7 +694,7 @@ impl Model {
         let t2 = Instant::now();
         self.counters.erosion += t2 - t1;
         if self.cohesive.is_some() {
-            self.cohesive_update();
+            self.cohesive_update(want_ledger);
         }
         let t3 = Instant::now();
         self.counters.cohesive += t3 - t2;
@@ -713,6 +761,8 @@ impl Model {
 
     /// Step 1: stress update and internal forces of every live hex. Returns how many
     /// hexes were flagged for erosion and the stiffest hex that stays.
+    // Out of line: a stage of its own in profiles (`callgrind`, `perf`).
+    #[inline(never)]
     fn bulk_update(&mut self) -> Pass {
         let dt = StepTimes {
             half: self.dt_prev,
@@ -901,8 +951,9 @@ impl Model {
         if let Some(coh) = &mut self.cohesive {
             for q in coh.hex_faces[e] {
                 if q != u32::MAX && coh.state[q as usize].alive {
+                    // The energy it holds now (the steps only keep it for the ledger's).
+                    self.eroded_energy += coh.stored_energy(&self.x, q as usize);
                     let s = &mut coh.state[q as usize];
-                    self.eroded_energy += s.stored;
                     s.stored = 0.0;
                     s.alive = false;
                     self.counters.deleted_cohesive += 1;
@@ -911,45 +962,49 @@ impl Model {
         }
     }
 
-    /// Step 3: cohesive forces, colour group by colour group. Returns how many elements
-    /// separated.
-    fn cohesive_update(&mut self) -> u64 {
+    /// Step 3: cohesive forces, in layer units (see [`CohesiveModel::layers`]); with
+    /// `energy`, the stored energies too. Returns how many elements separated.
+    // Out of line: a stage of its own in profiles (`callgrind`, `perf`).
+    #[inline(never)]
+    fn cohesive_update(&mut self, energy: bool) -> u64 {
         let Some(coh) = &mut self.cohesive else {
             return 0;
         };
-        let x = &self.x;
-        let fp = ForcePtr(self.f.as_mut_ptr());
-        let simd = simd::isa();
-        let mut separated = 0u64;
-        for g in 0..6 {
-            let range = coh.groups[g].clone();
-            if range.is_empty() {
-                continue;
-            }
-            // A colour group is one axis: one law.
-            let law = &coh.laws[coh.axis[range.start] as usize];
-            let (sa, sb, area) = (&coh.side_a, &coh.side_b, &coh.area);
-            separated += coh.state[range.clone()]
-                .par_chunks_mut(LANES)
-                .enumerate()
-                .map(|(k, s)| {
-                    let q0 = range.start + k * LANES;
-                    simd::dispatch(
-                        simd,
-                        CohesiveBatch {
-                            q0,
-                            state: s,
-                            side_a: sa,
-                            side_b: sb,
-                            area,
-                            law,
-                            x,
-                            f: fp,
-                        },
-                    )
-                })
-                .sum::<u64>();
-        }
+        let run = CohesiveRun {
+            x: &self.x,
+            f: ForcePtr(self.f.as_mut_ptr()),
+            state: StatePtr(coh.state.as_mut_ptr()),
+            coh,
+            simd: simd::isa(),
+            energy,
+        };
+        let nz = coh.layers.len();
+        let units = nz.div_ceil(UNIT_LAYERS);
+        // Phase 1: each unit's own faces; units touch disjoint layers of hexes.
+        let mut separated: u64 = (0..units)
+            .into_par_iter()
+            .map(|u| {
+                let (k0, k1) = (u * UNIT_LAYERS, ((u + 1) * UNIT_LAYERS).min(nz));
+                let mut n = 0;
+                for k in k0..k1 {
+                    for g in 0..4 {
+                        n += run.range(coh.layers[k][g].clone());
+                    }
+                    if k > k0 {
+                        n += run.range(coh.layers[k - 1][4 + (k - 1) % 2].clone());
+                    }
+                }
+                n
+            })
+            .sum();
+        // Phase 2: the z faces between units, UNIT_LAYERS layers apart.
+        separated += (1..units)
+            .into_par_iter()
+            .map(|u| {
+                let k = u * UNIT_LAYERS - 1;
+                run.range(coh.layers[k][4 + k % 2].clone())
+            })
+            .sum::<u64>();
         self.counters.cohesive_calls += 1;
         self.counters.deleted_cohesive += separated;
         separated
@@ -1071,6 +1126,8 @@ impl Model {
 
     /// Step 4: accelerations, velocities (with boundary conditions), positions. With
     /// `energy`, leaves $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$ per node in `scratch`.
+    // Out of line: a stage of its own in profiles (`callgrind`, `perf`).
+    #[inline(never)]
     fn node_update(&mut self, energy: bool) {
         let dt_n = 0.5 * (self.dt_prev + self.dt);
         let dt = self.dt;
@@ -1080,8 +1137,7 @@ impl Model {
             [0.0; 3]
         };
         let scratch = &mut self.scratch[..self.x.len()];
-        // Chunks of plain slices with a branch-free body: the compiler vectorizes the
-        // inner loop (a rayon item per node would not).
+        let simd = simd::isa();
         const NODES: usize = 256;
         self.x
             .par_chunks_mut(NODES)
@@ -1091,25 +1147,18 @@ impl Model {
             .zip(self.bc.par_chunks(NODES))
             .zip(scratch.par_chunks_mut(NODES))
             .for_each(|(((((x, v), f), mass), bc), ke)| {
-                for i in 0..x.len() {
-                    let (m, old) = (mass[i], v[i]);
-                    let free = m > 0.0 && bc[i] != NodeBc::Fixed;
-                    let inv = 1.0 / m;
-                    let mut vn = [0.0; 3];
-                    for k in 0..3 {
-                        let moved = old[k] + dt_n * (f[i][k] * inv + g[k]);
-                        vn[k] = if free { moved } else { 0.0 };
-                    }
-                    v[i] = vn;
-                    if energy {
-                        ke[i] = 0.5 * m * (old[0] * vn[0] + old[1] * vn[1] + old[2] * vn[2]);
-                    }
-                    let step = bc[i] != NodeBc::Velocity;
-                    for k in 0..3 {
-                        let moved = x[i][k] + dt * vn[k];
-                        x[i][k] = if step { moved } else { x[i][k] };
-                    }
-                }
+                let k = NodeKernel {
+                    x,
+                    v,
+                    f,
+                    mass,
+                    bc,
+                    ke: energy.then_some(ke),
+                    dt_n,
+                    dt,
+                    g,
+                };
+                simd::dispatch(simd, k)
             });
         // Prescribed velocities: the constraint force R = m (v_p - v_free)/dt_n does work
         // R . (v_old + v_p)/2 dt_n.
@@ -1151,6 +1200,18 @@ impl Model {
     /// form that leapfrog conserves.
     pub fn ledger(&mut self) -> Ledger {
         let kinetic = self.kinetic_energy_plain();
+        // The steps keep the cohesive stored energy for their own ledgers only.
+        if let Some(coh) = &mut self.cohesive {
+            let stored = &mut self.scratch[..coh.state.len()];
+            let (coh_ref, x) = (&*coh, &self.x);
+            stored
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(q, o)| *o = coh_ref.stored_energy(x, q));
+            for (s, &e) in coh.state.iter_mut().zip(stored.iter()) {
+                s.stored = e;
+            }
+        }
         self.ledger_with_kinetic_at(kinetic, false)
     }
 
@@ -1245,6 +1306,176 @@ pub struct StepTimes {
 }
 
 /// One batch of up to [`LANES`] cohesive elements `q0..` of one colour group.
+/// The node pass over one chunk of nodes (step 4 of the step).
+struct NodeKernel<'a> {
+    x: &'a mut [Vec3],
+    v: &'a mut [Vec3],
+    f: &'a [Vec3],
+    mass: &'a [Real],
+    bc: &'a [NodeBc],
+    /// With the ledger: $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$ per node.
+    ke: Option<&'a mut [Real]>,
+    dt_n: Real,
+    dt: Real,
+    g: Vec3,
+}
+
+impl NodeKernel<'_> {
+    /// Node `i` alone.
+    #[inline(always)]
+    fn node(&mut self, i: usize) {
+        let (m, old) = (self.mass[i], self.v[i]);
+        let free = m > 0.0 && self.bc[i] != NodeBc::Fixed;
+        let inv = 1.0 / m;
+        let mut vn = [0.0; 3];
+        for k in 0..3 {
+            let moved = old[k] + self.dt_n * (self.f[i][k] * inv + self.g[k]);
+            vn[k] = if free { moved } else { 0.0 };
+        }
+        self.v[i] = vn;
+        if let Some(ke) = &mut self.ke {
+            ke[i] = 0.5 * m * (old[0] * vn[0] + old[1] * vn[1] + old[2] * vn[2]);
+        }
+        let step = self.bc[i] != NodeBc::Velocity;
+        for k in 0..3 {
+            let moved = self.x[i][k] + self.dt * vn[k];
+            self.x[i][k] = if step { moved } else { self.x[i][k] };
+        }
+    }
+}
+
+impl simd::Kernel for NodeKernel<'_> {
+    type Output = ();
+    /// Four nodes at a time as twelve flat components (three 4-lane vectors, with each
+    /// node's factors spread over its three components), then the rest one by one:
+    /// the same IEEE operations per component as [`NodeKernel::node`].
+    #[inline(always)]
+    fn run(mut self) {
+        let n = self.x.len();
+        let blocks = if self.ke.is_some() { 0 } else { n / 4 };
+        let (dt_n, dt, g) = (self.dt_n, self.dt, self.g);
+        let gc = [
+            [g[0], g[1], g[2], g[0]],
+            [g[1], g[2], g[0], g[1]],
+            [g[2], g[0], g[1], g[2]],
+        ];
+        {
+            let xs = self.x.as_flattened_mut();
+            let vs = self.v.as_flattened_mut();
+            let fs = self.f.as_flattened();
+            for b in 0..blocks {
+                let i = 4 * b;
+                let (m, bc) = (&self.mass[i..i + 4], &self.bc[i..i + 4]);
+                let mut inv4 = [0.0; 4];
+                let mut free4 = [0.0; 4];
+                let mut step4 = [0.0; 4];
+                for l in 0..4 {
+                    inv4[l] = 1.0 / m[l];
+                    free4[l] = if m[l] > 0.0 && bc[l] != NodeBc::Fixed {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                    step4[l] = if bc[l] != NodeBc::Velocity { 1.0 } else { 0.0 };
+                }
+                // Component c = 4 j + l of the block is node c / 3's component c % 3.
+                let spread = |a: [Real; 4]| -> [[Real; 4]; 3] {
+                    [
+                        [a[0], a[0], a[0], a[1]],
+                        [a[1], a[1], a[2], a[2]],
+                        [a[2], a[3], a[3], a[3]],
+                    ]
+                };
+                let (inv, free, step) = (spread(inv4), spread(free4), spread(step4));
+                let load = |s: &[Real]| -> [[Real; 4]; 3] {
+                    let mut o = [[0.0; 4]; 3];
+                    for j in 0..3 {
+                        o[j].copy_from_slice(&s[4 * j..4 * j + 4]);
+                    }
+                    o
+                };
+                let r = 3 * i..3 * i + 12;
+                let (mut x, mut v, f) = (
+                    load(&xs[r.clone()]),
+                    load(&vs[r.clone()]),
+                    load(&fs[r.clone()]),
+                );
+                for j in 0..3 {
+                    for l in 0..4 {
+                        let moved = v[j][l] + dt_n * (f[j][l] * inv[j][l] + gc[j][l]);
+                        let vn = if free[j][l] != 0.0 { moved } else { 0.0 };
+                        v[j][l] = vn;
+                        let xm = x[j][l] + dt * vn;
+                        x[j][l] = if step[j][l] != 0.0 { xm } else { x[j][l] };
+                    }
+                }
+                for j in 0..3 {
+                    xs[3 * i + 4 * j..3 * i + 4 * j + 4].copy_from_slice(&x[j]);
+                    vs[3 * i + 4 * j..3 * i + 4 * j + 4].copy_from_slice(&v[j]);
+                }
+            }
+        }
+        for i in 4 * blocks..n {
+            self.node(i);
+        }
+    }
+}
+
+/// Layers of hexes per unit of the cohesive pass: a fixed number, so that the order in
+/// which a node's cohesive forces are summed does not depend on the threads.
+const UNIT_LAYERS: usize = 4;
+
+/// A raw pointer to the cohesive states, for the layer units.
+#[derive(Clone, Copy)]
+struct StatePtr(*mut CohState);
+// SAFETY: each element is in exactly one range of `CohesiveModel::layers`, and each range
+// is run by one unit or one boundary of the cohesive pass, never by two at once.
+unsafe impl Send for StatePtr {}
+unsafe impl Sync for StatePtr {}
+
+/// One cohesive pass: what every range of elements needs.
+struct CohesiveRun<'a> {
+    x: &'a [Vec3],
+    f: ForcePtr,
+    state: StatePtr,
+    coh: &'a CohesiveModel,
+    simd: simd::Isa,
+    energy: bool,
+}
+
+impl CohesiveRun<'_> {
+    /// Run the elements `r` (of one colour group in one layer) in order, [`LANES`] at a
+    /// time. Returns how many separated.
+    fn range(&self, r: std::ops::Range<usize>) -> u64 {
+        if r.is_empty() {
+            return 0;
+        }
+        // A colour group is one axis: one law.
+        let law = &self.coh.laws[self.coh.axis[r.start] as usize];
+        let mut separated = 0;
+        for q0 in r.clone().step_by(LANES) {
+            let n = LANES.min(r.end - q0);
+            // SAFETY: see StatePtr; the range is in bounds of the states.
+            let state = unsafe { std::slice::from_raw_parts_mut(self.state.0.add(q0), n) };
+            separated += simd::dispatch(
+                self.simd,
+                CohesiveBatch {
+                    q0,
+                    state,
+                    side_a: &self.coh.side_a,
+                    side_b: &self.coh.side_b,
+                    area: &self.coh.area,
+                    law,
+                    x: self.x,
+                    f: self.f,
+                    energy: self.energy,
+                },
+            );
+        }
+        separated
+    }
+}
+
 struct CohesiveBatch<'a> {
     q0: usize,
     state: &'a mut [CohState],
@@ -1254,6 +1485,7 @@ struct CohesiveBatch<'a> {
     law: &'a CohesiveLaw,
     x: &'a [Vec3],
     f: ForcePtr,
+    energy: bool,
 }
 
 impl simd::Kernel for CohesiveBatch<'_> {
@@ -1288,7 +1520,7 @@ impl simd::Kernel for CohesiveBatch<'_> {
             }
             area[l] = self.area[q];
         }
-        let out = cohesive::update(&xa, &xb, &area, self.law, &mut damage);
+        let out = cohesive::update(&xa, &xb, &area, self.law, &mut damage, self.energy);
         let mut separated = 0;
         for (l, s) in s.iter_mut().enumerate() {
             if !s.alive {
@@ -1298,14 +1530,16 @@ impl simd::Kernel for CohesiveBatch<'_> {
             for p in 0..4 {
                 s.damage[p] = damage[p][l];
                 let fa = [out.force[0][p][l], out.force[1][p][l], out.force[2][p][l]];
-                // SAFETY: see ForcePtr; nodes of one colour group are disjoint.
+                // SAFETY: see ForcePtr; the elements of one range touch disjoint nodes.
                 unsafe {
                     self.f.add(self.side_a[q][p], fa);
                     self.f.add(self.side_b[q][p], fa.map(|v| -v));
                 }
             }
             s.dissipated += out.dissipated[l];
-            s.stored = out.stored_energy[l];
+            if self.energy {
+                s.stored = out.stored_energy[l];
+            }
             if out.separated[l] {
                 s.alive = false;
                 s.stored = 0.0;
