@@ -217,6 +217,9 @@ pub struct CohesiveModel {
     pub axis: Vec<u8>,
     pub area: Vec<Real>,
     pub groups: [std::ops::Range<usize>; 6],
+    /// Per layer k of hexes (along z), the part of each colour group whose lower hex is in
+    /// layer k (contiguous: a group runs k, j, i in order). The z faces of layer k join it
+    /// to layer k + 1. The cohesive pass runs these ranges unit by unit.
     pub layers: Vec<[std::ops::Range<usize>; 6]>,
     pub laws: [CohesiveLaw; 3],
     pub state: Vec<CohState>,
@@ -280,7 +283,7 @@ pub struct Counters {
     pub deleted_cohesive: u64,
 }
 
-/// A raw pointer to the nodal forces for the colour-group scatter.
+/// A raw pointer to the nodal forces for the cohesive scatter.
 #[derive(Clone, Copy)]
 struct ForcePtr(*mut Vec3);
 // SAFETY: the cohesive pass runs the elements of one layer unit (or one unit boundary) in
@@ -450,9 +453,22 @@ impl Model {
                         while q < r.end && set.hexes[q][0] as usize / per_layer == k {
                             q += 1;
                         }
+                        assert!(
+                            layers[k][g].is_empty(),
+                            "a cohesive colour group is not in layer order"
+                        );
                         layers[k][g] = s0..q;
                     }
                 }
+                // The pass runs groups 0..4 of each layer and the z group of its parity:
+                // that must be every element, once.
+                let run: usize = (0..layers.len())
+                    .map(|k| {
+                        layers[k][..4].iter().map(|r| r.len()).sum::<usize>()
+                            + layers[k][4 + k % 2].len()
+                    })
+                    .sum();
+                assert_eq!(run, set.len(), "the cohesive pass would miss elements");
                 CohesiveModel {
                     layers,
                     side_a: set.side_a.clone(),
