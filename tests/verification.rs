@@ -456,7 +456,7 @@ fn hourglass_forms_oscillate_or_decay_as_derived() {
             HourglassForm::Viscous => 0.01,
         };
         let mut m = icemill::solve::Model::new(&mesh, &materials(), effects(&[]), opts);
-        let corners = m.conn[0];
+        let corners = m.conn()[0];
         for i in 0..8 {
             m.v[corners[i] as usize] = [u0 * gamma0[i], 0.0, 0.0];
         }
@@ -557,7 +557,7 @@ fn the_fully_integrated_hex_swings_in_an_hourglass_mode_at_its_physical_frequenc
         ..Default::default()
     };
     let mut m = icemill::solve::Model::new(&mesh, &materials(), effects(&[]), opts);
-    let corners = m.conn[0];
+    let corners = m.conn()[0];
     for i in 0..8 {
         m.v[corners[i] as usize] = [u0 * gamma0[i], -u0 * gamma1[i], 0.0];
     }
@@ -624,7 +624,7 @@ fn the_hourglass_force_is_held_to_the_elements_strength() {
         opts.hourglass = form;
         opts.bulk_viscosity = (0.0, 0.0);
         let mut m = icemill::solve::Model::new(&mesh, &materials(), effects(names), opts);
-        let corners = m.conn[0];
+        let corners = m.conn()[0];
         for i in 0..8 {
             let v = [speed * gamma0[i], 0.0, 0.0];
             m.v[corners[i] as usize] = v;
@@ -695,7 +695,7 @@ fn gauss_points_survive_a_checkpoint() {
     };
     let new = || icemill::solve::Model::new(&mesh, &materials(), effects(&["crushing"]), opts);
     let mut a = new();
-    let corners = a.conn[1];
+    let corners = a.conn()[1];
     a.set_velocity(&corners, [2.0, -1.0, 0.5]);
     for _ in 0..50 {
         a.step().unwrap();
@@ -726,7 +726,7 @@ fn stiffness_hourglass_forces_survive_a_checkpoint() {
     let new = || icemill::solve::Model::new(&mesh, &materials(), effects(&[]), opts);
     let mut a = new();
     let gamma0 = [1.0, 1.0, -1.0, -1.0, -1.0, -1.0, 1.0, 1.0];
-    let corners = a.conn[0];
+    let corners = a.conn()[0];
     for i in 0..8 {
         a.v[corners[i] as usize] = [0.01 * gamma0[i], 0.0, 0.0];
     }

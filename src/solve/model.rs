@@ -211,16 +211,20 @@ pub struct CohState {
 
 #[derive(Debug, Clone)]
 pub struct CohesiveModel {
-    pub side_a: Vec<[u32; 4]>,
-    pub side_b: Vec<[u32; 4]>,
+    /// Node quadruples of the two sides: checked against the node count when the model is
+    /// built and read without bounds checks, so not to be changed from outside the crate.
+    pub(crate) side_a: Vec<[u32; 4]>,
+    pub(crate) side_b: Vec<[u32; 4]>,
     pub hexes: Vec<[u32; 2]>,
     pub axis: Vec<u8>,
-    pub area: Vec<Real>,
+    pub(crate) area: Vec<Real>,
+    /// The element count when built (every per-element array keeps it; checked per pass).
+    pub(crate) count: usize,
     pub groups: [std::ops::Range<usize>; 6],
     /// Per layer k of hexes (along z), the part of each colour group whose lower hex is in
     /// layer k (contiguous: a group runs k, j, i in order). The z faces of layer k join it
     /// to layer k + 1. The cohesive pass runs these ranges unit by unit.
-    pub layers: Vec<[std::ops::Range<usize>; 6]>,
+    pub(crate) layers: Vec<[std::ops::Range<usize>; 6]>,
     pub laws: [CohesiveLaw; 3],
     pub state: Vec<CohState>,
     /// Cohesive ids on each hex's faces (u32::MAX for none), -x,+x,-y,+y,-z,+z.
@@ -320,7 +324,11 @@ pub struct Model {
     /// (node, velocity, component mask).
     pub prescribed: Vec<(u32, Vec3, [bool; 3])>,
     // Hexes.
-    pub conn: Vec<[u32; 8]>,
+    /// Hex connectivity: checked when the model is built and read without bounds checks
+    /// by the bulk kernels, so only [`Model::conn`] outside the crate.
+    pub(crate) conn: Vec<[u32; 8]>,
+    /// The node count when built (x and v keep it; checked per pass).
+    pub(crate) node_total: usize,
     /// Every node belongs to exactly one hex (the fractured mesh).
     pub disjoint: bool,
     pub hex: Vec<HexState>,
@@ -384,6 +392,19 @@ impl Model {
         let nn = mesh.node_count();
         let ne = mesh.hex_count();
         let disjoint = mesh.cohesive.is_some();
+        // The bulk kernels read nodes without bounds checks; with fracture they take hex
+        // e's nodes as 8e..8e+8.
+        assert!(
+            mesh.hexes.iter().flatten().all(|&n| (n as usize) < nn),
+            "a hex names a node out of range"
+        );
+        assert!(
+            !disjoint
+                || (nn == 8 * ne
+                    && (mesh.hexes.iter().enumerate())
+                        .all(|(e, c)| (0..8).all(|i| c[i] as usize == 8 * e + i))),
+            "a fractured mesh must number each hex's own nodes 8e..8e+8"
+        );
         let mut hex = vec![HexState::default(); ne];
         let mut hex_const = vec![HexConst::default(); ne];
         let mut mass = vec![0.0; nn];
@@ -429,6 +450,7 @@ impl Model {
                     "a cohesive element names a node out of range"
                 );
                 assert!(set.groups.iter().all(|r| r.end <= set.len()));
+                assert!(set.area.len() == set.len() && set.side_b.len() == set.len());
                 // The kernel takes one law per colour group: a group is one axis.
                 for r in &set.groups {
                     assert!(
@@ -471,6 +493,7 @@ impl Model {
                 assert_eq!(run, set.len(), "the cohesive pass would miss elements");
                 CohesiveModel {
                     layers,
+                    count: set.len(),
                     side_a: set.side_a.clone(),
                     side_b: set.side_b.clone(),
                     hexes: set.hexes.clone(),
@@ -577,6 +600,7 @@ impl Model {
             bc: vec![NodeBc::Free; nn],
             prescribed: Vec::new(),
             conn: mesh.hexes.clone(),
+            node_total: nn,
             disjoint,
             hex,
             hex_const,
@@ -619,6 +643,11 @@ impl Model {
         };
         m.dt = m.stable_dt().0;
         m
+    }
+
+    /// The hexes' nodes (VTK order).
+    pub fn conn(&self) -> &[[u32; 8]] {
+        &self.conn
     }
 
     pub fn node_count(&self) -> usize {
@@ -796,6 +825,8 @@ impl Model {
             full_prev: 0.5 * (self.dt_prev2 + self.dt_prev),
             guess_prev: self.dt_prev2,
         };
+        // The kernels index nodes without bounds checks (see `conn`).
+        assert!(self.x.len() == self.node_total && self.v.len() == self.node_total);
         let mat = self.material;
         let hg = (self.options.hourglass, self.options.hourglass_qh);
         let bv = self.options.bulk_viscosity;
@@ -821,7 +852,13 @@ impl Model {
                 .enumerate()
                 .map(|(k, ((f, h), c))| {
                     let base = 8 * LANES * k;
-                    let node = |l: usize, i: usize| (x[base + 8 * l + i], v[base + 8 * l + i]);
+                    // SAFETY: lane l < h.len() holds hex LANES k + l, whose nodes are
+                    // 8 (LANES k + l) + i < x.len() = v.len() (checked when the model is
+                    // built).
+                    let node = |l: usize, i: usize| unsafe {
+                        let j = base + 8 * l + i;
+                        (*x.get_unchecked(j), *v.get_unchecked(j))
+                    };
                     run_batch(&p, LANES * k, node, h, c, f)
                 })
                 .reduce(Pass::default, Pass::join)
@@ -834,9 +871,11 @@ impl Model {
                 .zip(self.conn.par_chunks(LANES))
                 .enumerate()
                 .map(|(k, (((f, h), c), conn))| {
-                    let node = |l: usize, i: usize| {
+                    // SAFETY: every node index is < x.len() = v.len() (checked when the
+                    // model is built).
+                    let node = |l: usize, i: usize| unsafe {
                         let k = conn[l][i] as usize;
-                        (x[k], v[k])
+                        (*x.get_unchecked(k), *v.get_unchecked(k))
                     };
                     run_batch(&p, LANES * k, node, h, c, f.as_flattened_mut())
                 })
@@ -884,7 +923,11 @@ impl Model {
                 .enumerate()
                 .map(|(k, (f, ((h, c), g)))| {
                     let base = 8 * LANES * k;
-                    let node = |l: usize, i: usize| (x[base + 8 * l + i], v[base + 8 * l + i]);
+                    // SAFETY: as in bulk_update's disjoint path.
+                    let node = |l: usize, i: usize| unsafe {
+                        let j = base + 8 * l + i;
+                        (*x.get_unchecked(j), *v.get_unchecked(j))
+                    };
                     run_full(p, LANES * k, node, h, c, g, f)
                 })
                 .reduce(Pass::default, Pass::join)
@@ -897,9 +940,10 @@ impl Model {
                 .enumerate()
                 .map(|(k, (f, ((h, c), g)))| {
                     let conn = &conn[LANES * k..];
-                    let node = |l: usize, i: usize| {
+                    // SAFETY: as in bulk_update's shared-node path.
+                    let node = |l: usize, i: usize| unsafe {
                         let k = conn[l][i] as usize;
-                        (x[k], v[k])
+                        (*x.get_unchecked(k), *v.get_unchecked(k))
                     };
                     run_full(p, LANES * k, node, h, c, g, f.as_flattened_mut())
                 })
@@ -997,6 +1041,10 @@ impl Model {
         let Some(coh) = &mut self.cohesive else {
             return 0;
         };
+        // The pass indexes nodes and elements without bounds checks.
+        let n = coh.count;
+        assert!(self.x.len() == self.node_total && coh.state.len() == n);
+        assert!(coh.side_a.len() == n && coh.side_b.len() == n && coh.area.len() == n);
         let run = CohesiveRun {
             x: &self.x,
             f: ForcePtr(self.f.as_mut_ptr()),
@@ -1554,7 +1602,8 @@ impl simd::Kernel for CohesiveBatch<'_> {
                 }
                 damage[p][l] = s[lane(l)].damage[p];
             }
-            area[l] = self.area[q];
+            // SAFETY: as for the gather.
+            area[l] = unsafe { *self.area.get_unchecked(q) };
         }
         let out = cohesive::update(&xa, &xb, &area, self.law, &mut damage, self.energy);
         let mut separated = 0;
@@ -1566,10 +1615,11 @@ impl simd::Kernel for CohesiveBatch<'_> {
             for p in 0..4 {
                 s.damage[p] = damage[p][l];
                 let fa = [out.force[0][p][l], out.force[1][p][l], out.force[2][p][l]];
-                // SAFETY: see ForcePtr; the elements of one range touch disjoint nodes.
+                // SAFETY: see ForcePtr; the elements of one range touch disjoint nodes,
+                // and q is in bounds (as for the gather above).
                 unsafe {
-                    self.f.add(self.side_a[q][p], fa);
-                    self.f.add(self.side_b[q][p], fa.map(|v| -v));
+                    self.f.add(self.side_a.get_unchecked(q)[p], fa);
+                    self.f.add(self.side_b.get_unchecked(q)[p], fa.map(|v| -v));
                 }
             }
             s.dissipated += out.dissipated[l];
