@@ -473,6 +473,16 @@ impl Model {
                         let k = set.hexes[q][0] as usize / per_layer;
                         let s0 = q;
                         while q < r.end && set.hexes[q][0] as usize / per_layer == k {
+                            // The units' threads write disjoint nodes only if each face
+                            // joins its own hexes' nodes, in layer k (x, y) or k, k + 1 (z).
+                            let [ha, hb] = set.hexes[q];
+                            assert!(
+                                hb as usize / per_layer == k + usize::from(g >= 4)
+                                    && (0..4).all(|p| {
+                                        set.side_a[q][p] / 8 == ha && set.side_b[q][p] / 8 == hb
+                                    }),
+                                "cohesive element {q} does not join its own hexes' nodes"
+                            );
                             q += 1;
                         }
                         assert!(
