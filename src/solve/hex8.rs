@@ -238,6 +238,12 @@ pub fn velocity_gradient_coords<const N: usize>(
 #[inline(always)]
 pub fn stress_forces_coords<const N: usize>(s: &[Lanes<N>; 6], b: &Coords<N>) -> Coords<N> {
     let rows = [[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]];
+    tensor_forces_coords(&rows, b)
+}
+
+/// [`stress_forces_coords`] of any 3x3 tensor `rows[k][j]` (not necessarily symmetric).
+#[inline(always)]
+pub fn tensor_forces_coords<const N: usize>(rows: &[[Lanes<N>; 3]; 3], b: &Coords<N>) -> Coords<N> {
     let mut f = [[[0.0; N]; 8]; 3];
     for k in 0..3 {
         for i in 0..8 {

@@ -111,66 +111,91 @@ pub enum Rule<'a, const N: usize> {
     },
 }
 
-/// The FB hourglass forces of `N` hexes: per mode the shape vectors $\gamma_{\alpha I}$, the
-/// rates $\mathbf q_\alpha = \sum_I\gamma_{\alpha I}\mathbf v_I$, the generalized force
-/// $\mathbf Q_\alpha$ by `rule`, held to $|\mathbf Q_\alpha| \le$ `cap` if given (the
-/// element's strength, [`strength_cap`]), and the nodal forces
-/// $-\gamma_{\alpha I}\mathbf Q_\alpha$ added to `f`. Returns the rates and the forces
-/// (`[alpha][k][lane]`).
+/// The four modes' sums $\sum_J \Gamma_{\alpha J} c_J$ of one coordinate row `c` of 8
+/// nodes, by pair sums and differences (18 additions in place of 28; [`GAMMA`] is a
+/// Walsh pattern). Exact for a rigid translation: equal `c` give exact zeros.
 #[inline(always)]
-#[allow(clippy::type_complexity)]
-pub fn forces<const N: usize>(
+pub fn base_sums<const N: usize>(c: &[Lanes<N>; 8]) -> [Lanes<N>; 4] {
+    let mut h = [[0.0; N]; 4];
+    for l in 0..N {
+        let (s01, d01) = (c[0][l] + c[1][l], c[0][l] - c[1][l]);
+        let (s23, d23) = (c[2][l] + c[3][l], c[2][l] - c[3][l]);
+        let (s45, d45) = (c[4][l] + c[5][l], c[4][l] - c[5][l]);
+        let (s67, d67) = (c[6][l] + c[7][l], c[6][l] - c[7][l]);
+        let (lo, hi) = (d01 + d23, d45 + d67);
+        h[0][l] = (s01 - s23) + (s67 - s45);
+        h[1][l] = (d01 - d23) + (d67 - d45);
+        h[2][l] = lo + hi;
+        h[3][l] = hi - lo;
+    }
+    h
+}
+
+/// Subtract $\sum_\alpha \Gamma_{\alpha I}\mathbf Q_\alpha$ from the nodal forces `f`, by
+/// the same pairs as [`base_sums`] (20 additions per component in place of 32).
+#[inline(always)]
+pub fn subtract_base_forces<const N: usize>(q: &[[Lanes<N>; 3]; 4], f: &mut Coords<N>) {
+    for k in 0..3 {
+        for l in 0..N {
+            let (up, um) = (q[0][k][l] + q[1][k][l], q[0][k][l] - q[1][k][l]);
+            let (wp, wm) = (q[2][k][l] + q[3][k][l], q[2][k][l] - q[3][k][l]);
+            let g = [
+                up + wm,
+                um - wm,
+                wm - up,
+                -(um + wm),
+                wp - up,
+                -(um + wp),
+                up + wp,
+                um - wp,
+            ];
+            for i in 0..8 {
+                f[k][i][l] -= g[i];
+            }
+        }
+    }
+}
+
+/// The FB hourglass control of `N` hexes, factored so that the shape vectors are never
+/// formed. With $\mathbf h_\alpha = \sum_J\Gamma_{\alpha J}\mathbf x_J$ and the mean velocity
+/// gradient $\mathbf L = \frac1V\sum_I \mathbf v_I\otimes\mathbf b_I$ (`lg`),
+/// $$\mathbf q_\alpha = \sum_I\gamma_{\alpha I}\mathbf v_I = \sum_J\Gamma_{\alpha J}\mathbf v_J - \mathbf L\,\mathbf h_\alpha,$$
+/// and the nodal forces split into a base part and a linear part,
+/// $$-\sum_\alpha\gamma_{\alpha I}\mathbf Q_\alpha = -\sum_\alpha\Gamma_{\alpha I}\mathbf Q_\alpha + \mathbf M\,\mathbf b_I,\qquad \mathbf M = \frac1V\sum_\alpha \mathbf Q_\alpha\otimes\mathbf h_\alpha:$$
+/// the linear part has the form of a stress's forces $-\boldsymbol\sigma\mathbf b_I$, so the
+/// caller subtracts $\mathbf M$ from the stress and adds the base part with
+/// [`subtract_base_forces`]. Per mode the generalized force $\mathbf Q_\alpha$ follows from
+/// the rate by `rule`, held to $|\mathbf Q_\alpha| \le$ `cap` if given (the element's
+/// strength, [`strength_cap`]). (The same algebra as [`add_forces`], in a third of the
+/// operations.)
+#[inline(always)]
+pub fn modes<const N: usize>(
     x: &Coords<N>,
     v: &Coords<N>,
-    b: &Coords<N>,
+    lg: &[[Lanes<N>; 3]; 3],
     volume: &Lanes<N>,
     rule: &Rule<N>,
     cap: Option<&Lanes<N>>,
-    f: &mut Coords<N>,
-) -> ([[Lanes<N>; 3]; 4], [[Lanes<N>; 3]; 4]) {
-    let mut inv_v = [0.0; N];
-    for l in 0..N {
-        inv_v[l] = 1.0 / volume[l];
-    }
-    let mut rates = [[[0.0; N]; 3]; 4];
-    let mut force = [[[0.0; N]; 3]; 4];
-    for (a, g) in GAMMA.iter().enumerate() {
-        // h = sum_J Gamma_J x_J with Gamma_J = +-1: an add or a subtract (the same bits
-        // as the product), one vector per coordinate.
-        let mut h = [[0.0; N]; 3];
-        for (k, hk) in h.iter_mut().enumerate() {
-            for j in 0..8 {
-                let xj = &x[k][j];
-                if g[j] > 0.0 {
-                    for l in 0..N {
-                        hk[l] += xj[l];
-                    }
-                } else {
-                    for l in 0..N {
-                        hk[l] -= xj[l];
-                    }
-                }
-            }
-        }
-        let mut gamma = [[0.0; N]; 8];
-        for i in 0..8 {
-            for l in 0..N {
-                gamma[i][l] = g[i]
-                    - inv_v[l]
-                        * (h[0][l] * b[0][i][l] + h[1][l] * b[1][i][l] + h[2][l] * b[2][i][l]);
-            }
-        }
-        let q = &mut rates[a];
+) -> Modes<N> {
+    // hx[j][alpha], hv[k][alpha].
+    let hx = [base_sums(&x[0]), base_sums(&x[1]), base_sums(&x[2])];
+    let hv = [base_sums(&v[0]), base_sums(&v[1]), base_sums(&v[2])];
+    let mut out = Modes {
+        rates: [[[0.0; N]; 3]; 4],
+        force: [[[0.0; N]; 3]; 4],
+        tensor: [[[0.0; N]; 3]; 3],
+    };
+    for a in 0..4 {
+        let q = &mut out.rates[a];
         for k in 0..3 {
-            let mut s = [0.0; N];
-            for i in 0..8 {
-                for l in 0..N {
-                    s[l] += gamma[i][l] * v[k][i][l];
-                }
+            for l in 0..N {
+                q[k][l] = hv[k][a][l]
+                    - (lg[k][0][l] * hx[0][a][l]
+                        + lg[k][1][l] * hx[1][a][l]
+                        + lg[k][2][l] * hx[2][a][l]);
             }
-            q[k] = s;
         }
-        let fa = &mut force[a];
+        let fa = &mut out.force[a];
         match rule {
             Rule::Viscous { a_h } => {
                 for k in 0..3 {
@@ -221,16 +246,34 @@ pub fn forces<const N: usize>(
                 }
             }
         }
-        for k in 0..3 {
+    }
+    let mut inv_v = [0.0; N];
+    for l in 0..N {
+        inv_v[l] = 1.0 / volume[l];
+    }
+    let f = &out.force;
+    for k in 0..3 {
+        for j in 0..3 {
             for l in 0..N {
-                let c = fa[k][l];
-                for i in 0..8 {
-                    f[k][i][l] -= c * gamma[i][l];
-                }
+                out.tensor[k][j][l] = inv_v[l]
+                    * (f[0][k][l] * hx[j][0][l]
+                        + f[1][k][l] * hx[j][1][l]
+                        + f[2][k][l] * hx[j][2][l]
+                        + f[3][k][l] * hx[j][3][l]);
             }
         }
     }
-    (rates, force)
+    out
+}
+
+/// What [`modes`] gives the bulk kernel (`[alpha][k][lane]`, `tensor[k][j][lane]`).
+pub struct Modes<const N: usize> {
+    /// The hourglass rates $\mathbf q_\alpha$.
+    pub rates: [[Lanes<N>; 3]; 4],
+    /// The generalized forces $\mathbf Q_\alpha$ (after the cap).
+    pub force: [[Lanes<N>; 3]; 4],
+    /// $\mathbf M$, the linear part of the nodal forces (to subtract from the stress).
+    pub tensor: [[Lanes<N>; 3]; 3],
 }
 
 /// The largest generalized hourglass force an element of flow stress $\sigma_y$ can carry,
@@ -307,7 +350,10 @@ pub fn rates_dot_lanes<const N: usize>(a: &[[Lanes<N>; 3]; 4], b: &[[Lanes<N>; 3
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::hex8::{b_vectors, tests::distorted, volume_from_b};
+    use crate::solve::hex8::{
+        b_coords, b_vectors, tests::distorted, to_coords, velocity_gradient_coords, volume_coords,
+        volume_from_b,
+    };
 
     #[test]
     fn no_force_for_rigid_or_linear_motion_of_a_distorted_hex() {
@@ -335,7 +381,9 @@ mod tests {
 
     #[test]
     fn coordinate_major_form_agrees() {
-        use crate::solve::hex8::{b_coords, to_coords};
+        use crate::solve::hex8::{
+            b_coords, tensor_forces_coords, to_coords, velocity_gradient_coords,
+        };
         let x = distorted();
         let b = b_vectors(&x);
         let vol = volume_from_b(&x, &b);
@@ -352,19 +400,80 @@ mod tests {
         let cube = crate::solve::hex8::tests::unit_cube();
         let xc: Coords<2> = to_coords(|l, i| if l == 0 { x[i] } else { cube[i] });
         let vc: Coords<2> = to_coords(|l, i| if l == 0 { v[i] } else { [0.0; 3] });
-        let mut fc = [[[0.0; 2]; 8]; 3];
+        let bc = b_coords(&xc);
+        let vols = [vol, 1.0];
+        let lg = velocity_gradient_coords(&vc, &bc, &vols);
         let rule = Rule::Viscous { a_h: &[0.7, 0.7] };
-        let (qc, _) = forces(&xc, &vc, &b_coords(&xc), &[vol, 1.0], &rule, None, &mut fc);
+        let m = modes(&xc, &vc, &lg, &vols, &rule, None);
+        // The nodal forces as the kernel forms them: the linear part like a stress's
+        // forces (of -M), then the base part.
+        let neg = m.tensor.map(|r| r.map(|c| c.map(|v| -v)));
+        let mut fc = tensor_forces_coords(&neg, &bc);
+        subtract_base_forces(&m.force, &mut fc);
         for a in 0..4 {
             for k in 0..3 {
-                assert!((q[a][k] - qc[a][k][0]).abs() < 1e-13);
-                assert_eq!(qc[a][k][1], 0.0);
+                assert!((q[a][k] - m.rates[a][k][0]).abs() < 1e-13);
+                assert!((0.7 * q[a][k] - m.force[a][k][0]).abs() < 1e-13);
+                assert!(m.rates[a][k][1].abs() < 1e-15);
             }
         }
         for i in 0..8 {
             for k in 0..3 {
                 assert!((f[i][k] - fc[k][i][0]).abs() < 1e-13);
-                assert_eq!(fc[k][i][1], 0.0);
+                assert!(fc[k][i][1].abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn the_pair_sums_are_the_base_vectors() {
+        // Node J alone (a unit row) gives Gamma_{alpha J}; a unit force in mode alpha
+        // gives -Gamma_{alpha I} at every node, in each component.
+        for j in 0..8 {
+            let mut c = [[0.0; 1]; 8];
+            c[j][0] = 1.0;
+            let h = base_sums(&c);
+            for a in 0..4 {
+                assert_eq!(h[a][0], GAMMA[a][j], "node {j} mode {a}");
+            }
+        }
+        for a in 0..4 {
+            for k in 0..3 {
+                let mut q = [[[0.0; 1]; 3]; 4];
+                q[a][k][0] = 1.0;
+                let mut f = [[[0.0; 1]; 8]; 3];
+                subtract_base_forces(&q, &mut f);
+                for i in 0..8 {
+                    for kk in 0..3 {
+                        let want = if kk == k { -GAMMA[a][i] } else { 0.0 };
+                        assert_eq!(f[kk][i][0], want, "mode {a} component {k} node {i}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_factored_form_gives_no_force_for_rigid_or_linear_motion() {
+        let x = distorted();
+        let w = [0.3, -1.1, 0.7];
+        let v: [Vec3; 8] = x.map(|p| {
+            let c = crate::math::cross(w, p);
+            [
+                c[0] + 1.0 + 0.2 * p[0],
+                c[1] - 0.5 + 0.1 * p[2],
+                c[2] + 0.3 * p[1],
+            ]
+        });
+        let xc: Coords<1> = to_coords(|_, i| x[i]);
+        let vc: Coords<1> = to_coords(|_, i| v[i]);
+        let bc = b_coords(&xc);
+        let vol = volume_coords(&xc, &bc);
+        let lg = velocity_gradient_coords(&vc, &bc, &vol);
+        let m = modes(&xc, &vc, &lg, &vol, &Rule::Viscous { a_h: &[1.0] }, None);
+        for a in 0..4 {
+            for k in 0..3 {
+                assert!(m.rates[a][k][0].abs() < 1e-13, "{}", m.rates[a][k][0]);
             }
         }
     }

@@ -1829,13 +1829,6 @@ fn hex_batch(
         a_h[l] =
             0.25 * qh * cw[l] * (rho[l] * vol[l]) * (1.0 - (r - 1.0) / 3.0).max(0.5) / cbrt0[l];
     }
-    let mut sv = stress;
-    for k in 0..3 {
-        for l in 0..N {
-            sv[k][l] = stress[k][l] - q[l];
-        }
-    }
-    let mut fc = hex8::stress_forces_coords(&sv, &b);
     let mut old_force = [[[0.0; N]; 3]; 4];
     let mut power0 = [0.0; N];
     let mut hg0 = [0.0; N];
@@ -1865,10 +1858,10 @@ fn hex_batch(
         hourglass::strength_cap(&flow, &vol, &cbrt0)
     });
     let cap = cap.as_ref();
-    let (rates, force) = match hg_form {
+    let modes = match hg_form {
         HourglassForm::Viscous => {
             let rule = hourglass::Rule::Viscous { a_h: &a_h };
-            hourglass::forces(&xc, &vc, &b, &vol, &rule, cap, &mut fc)
+            hourglass::modes(&xc, &vc, &lg, &vol, &rule, cap)
         }
         HourglassForm::Stiffness => {
             // Carried with the element's spin, so a spinning chip keeps its hourglass
@@ -1886,9 +1879,27 @@ fn hex_batch(
                 old: &old_force,
                 dt,
             };
-            hourglass::forces(&xc, &vc, &b, &vol, &rule, cap, &mut fc)
+            hourglass::modes(&xc, &vc, &lg, &vol, &rule, cap)
         }
     };
+    let (rates, force) = (modes.rates, modes.force);
+    // The nodal forces: those of the stress less the bulk viscosity and the hourglass
+    // forces' linear part (one tensor), then their base part.
+    let m = &modes.tensor;
+    let mut rows = [[[0.0; N]; 3]; 3];
+    // Voigt index of (k, j): xx yy zz xy yz xz.
+    const VOIGT: [[usize; 3]; 3] = [[0, 3, 5], [3, 1, 4], [5, 4, 2]];
+    for k in 0..3 {
+        for j in 0..3 {
+            for l in 0..N {
+                let s = stress[VOIGT[k][j]][l];
+                let s = if k == j { s - q[l] } else { s };
+                rows[k][j][l] = s - m[k][j][l];
+            }
+        }
+    }
+    let mut fc = hex8::tensor_forces_coords(&rows, &b);
+    hourglass::subtract_base_forces(&force, &mut fc);
     // Hourglass work, booked as in `StepTimes`: the last step's force with this step's
     // rates and its guess's correction (with its own rates), and the first half of this
     // step's force.
