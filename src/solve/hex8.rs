@@ -153,21 +153,85 @@ pub fn to_coords<const N: usize>(p: impl Fn(usize, usize) -> Vec3) -> Coords<N> 
     c
 }
 
-/// One component of dV/dx_I from the two other coordinate rows `p`, `q` and the node's
-/// neighbourhood `n` (the bilinear-face formula of [`volume_derivative`]).
+/// The twelve edges of the hexahedron.
+const EDGES: [[usize; 2]; 12] = [
+    [0, 1],
+    [1, 2],
+    [2, 3],
+    [3, 0],
+    [4, 5],
+    [5, 6],
+    [6, 7],
+    [7, 4],
+    [0, 4],
+    [1, 5],
+    [2, 6],
+    [3, 7],
+];
+
+/// The index in [`EDGES`] of the edge joining nodes `a` and `b`.
+const fn edge(a: usize, b: usize) -> usize {
+    let mut e = 0;
+    while e < 12 {
+        let [p, q] = EDGES[e];
+        if (p == a && q == b) || (p == b && q == a) {
+            return e;
+        }
+        e += 1;
+    }
+    panic!("not an edge");
+}
+
+/// Per node, the six edges whose coordinate sums [`voluder`] multiplies, in its order:
+/// (n1 n2), (n0 n1), (n0 n4), (n3 n4), (n2 n5), (n3 n5) of the node's neighbourhood (the
+/// edges that do not touch the node).
+const NODE_EDGES: [[usize; 6]; 8] = {
+    let mut t = [[0; 6]; 8];
+    let mut i = 0;
+    while i < 8 {
+        let n = NEIGHBOURHOOD[i];
+        t[i] = [
+            edge(n[1], n[2]),
+            edge(n[0], n[1]),
+            edge(n[0], n[4]),
+            edge(n[3], n[4]),
+            edge(n[2], n[5]),
+            edge(n[3], n[5]),
+        ];
+        i += 1;
+    }
+    t
+};
+
+/// One coordinate row's sums along the twelve edges.
 #[inline(always)]
-fn voluder<const N: usize>(p: &[Lanes<N>; 8], q: &[Lanes<N>; 8], n: &[usize; 6]) -> Lanes<N> {
-    let [n0, n1, n2, n3, n4, n5] = *n;
-    // Plain loops over the lanes (not `array::from_fn`, whose closure the compiler may
-    // leave out of line, and then scalar).
+fn edge_sums<const N: usize>(p: &[Lanes<N>; 8]) -> [Lanes<N>; 12] {
+    let mut s = [[0.0; N]; 12];
+    for (e, &[a, b]) in EDGES.iter().enumerate() {
+        for l in 0..N {
+            s[e][l] = p[a][l] + p[b][l];
+        }
+    }
+    s
+}
+
+/// One component of dV/dx_I from the edge sums `p`, `q` ([`edge_sums`]) of the two other
+/// coordinate rows and the node's six edges `e` ([`NODE_EDGES`]): the bilinear-face formula
+/// of [`volume_derivative`], whose pair sums are all edge sums, so the 8 nodes share 12 sums
+/// per coordinate in place of 48 (the same IEEE additions: the same bits).
+#[inline(always)]
+fn voluder_edges<const N: usize>(
+    p: &[Lanes<N>; 12],
+    q: &[Lanes<N>; 12],
+    e: &[usize; 6],
+) -> Lanes<N> {
+    let [e12, e01, e04, e34, e25, e35] = *e;
     let mut r = [0.0; N];
     for l in 0..N {
-        r[l] = (p[n1][l] + p[n2][l]) * (q[n0][l] + q[n1][l])
-            - (p[n0][l] + p[n1][l]) * (q[n1][l] + q[n2][l])
-            + (p[n0][l] + p[n4][l]) * (q[n3][l] + q[n4][l])
-            - (p[n3][l] + p[n4][l]) * (q[n0][l] + q[n4][l])
-            - (p[n2][l] + p[n5][l]) * (q[n3][l] + q[n5][l])
-            + (p[n3][l] + p[n5][l]) * (q[n2][l] + q[n5][l]);
+        r[l] = p[e12][l] * q[e01][l] - p[e01][l] * q[e12][l] + p[e04][l] * q[e34][l]
+            - p[e34][l] * q[e04][l]
+            - p[e25][l] * q[e35][l]
+            + p[e35][l] * q[e25][l];
     }
     r
 }
@@ -176,10 +240,15 @@ fn voluder<const N: usize>(p: &[Lanes<N>; 8], q: &[Lanes<N>; 8], n: &[usize; 6])
 #[inline(always)]
 pub fn b_coords<const N: usize>(c: &Coords<N>) -> Coords<N> {
     let [x, y, z] = c;
+    let (ex, ey, ez) = (edge_sums(x), edge_sums(y), edge_sums(z));
     let mut b = [[[0.0; N]; 8]; 3];
     const TWELFTH: Real = 1.0 / 12.0;
-    for (i, nb) in NEIGHBOURHOOD.iter().enumerate() {
-        let (bx, by, bz) = (voluder(y, z, nb), voluder(z, x, nb), voluder(x, y, nb));
+    for (i, ne) in NODE_EDGES.iter().enumerate() {
+        let (bx, by, bz) = (
+            voluder_edges(&ey, &ez, ne),
+            voluder_edges(&ez, &ex, ne),
+            voluder_edges(&ex, &ey, ne),
+        );
         for l in 0..N {
             b[0][i][l] = bx[l] * TWELFTH;
             b[1][i][l] = by[l] * TWELFTH;
