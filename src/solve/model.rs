@@ -1554,6 +1554,7 @@ impl CohesiveRun<'_> {
                     x: self.x,
                     f: self.f,
                     energy: self.energy,
+                    avx2: self.simd.avx2(),
                 },
             );
         }
@@ -1574,6 +1575,8 @@ struct CohesiveBatch<'a> {
     x: &'a [Vec3],
     f: ForcePtr,
     energy: bool,
+    /// Gather and scatter a full batch's nodes with [`simd::avx2`] (run under AVX2 only).
+    avx2: bool,
 }
 
 impl simd::Kernel for CohesiveBatch<'_> {
@@ -1593,9 +1596,43 @@ impl simd::Kernel for CohesiveBatch<'_> {
         let mut xb = [[[0.0; N]; 4]; 3];
         let mut area = [0.0; N];
         let mut damage = [[0.0; N]; 4];
+        // A full batch's node quadruples, pair by pair, for the AVX2 gather and scatter.
+        let vector = cfg!(target_arch = "x86_64") && self.avx2 && n == N;
+        let quad = |side: &[[u32; 4]], p: usize| -> [u32; 4] {
+            // SAFETY: q0 + 3 < the element count (a full batch of a range inside it).
+            unsafe {
+                [
+                    side.get_unchecked(q0)[p],
+                    side.get_unchecked(q0 + 1)[p],
+                    side.get_unchecked(q0 + 2)[p],
+                    side.get_unchecked(q0 + 3)[p],
+                ]
+            }
+        };
+        #[cfg(target_arch = "x86_64")]
+        if vector {
+            for p in 0..4 {
+                // SAFETY: every node index is < x.len() (checked when the model is built);
+                // `avx2` is only set when the kernel runs under AVX2.
+                let (a, b) = unsafe {
+                    (
+                        simd::avx2::gather(self.x, quad(self.side_a, p)),
+                        simd::avx2::gather(self.x, quad(self.side_b, p)),
+                    )
+                };
+                for k in 0..3 {
+                    xa[k][p] = a[k];
+                    xb[k][p] = b[k];
+                }
+            }
+        }
         for l in 0..N {
             let q = q0 + lane(l);
             for p in 0..4 {
+                damage[p][l] = s[lane(l)].damage[p];
+                if vector {
+                    continue;
+                }
                 // SAFETY: q < the element count (the ranges of `layers` are inside it) and
                 // every node index is < x.len(); both checked when the model is built, and
                 // neither changes. (The checked form costs 7% of the pass.)
@@ -1613,12 +1650,25 @@ impl simd::Kernel for CohesiveBatch<'_> {
                     xa[k][p][l] = a[k];
                     xb[k][p][l] = b[k];
                 }
-                damage[p][l] = s[lane(l)].damage[p];
             }
             // SAFETY: as for the gather.
             area[l] = unsafe { *self.area.get_unchecked(q) };
         }
         let out = cohesive::update(&xa, &xb, &area, self.law, &mut damage, self.energy);
+        #[cfg(target_arch = "x86_64")]
+        if vector {
+            let live = [s[0].alive, s[1].alive, s[2].alive, s[3].alive];
+            for p in 0..4 {
+                let fa = [out.force[0][p], out.force[1][p], out.force[2][p]];
+                // SAFETY: see ForcePtr (the elements of one range touch disjoint nodes);
+                // every node index is < f.len() (checked when the model is built);
+                // `avx2` is only set under AVX2.
+                unsafe {
+                    simd::avx2::scatter_add(self.f.0, quad(self.side_a, p), &fa, live, false);
+                    simd::avx2::scatter_add(self.f.0, quad(self.side_b, p), &fa, live, true);
+                }
+            }
+        }
         let mut separated = 0;
         for (l, s) in s.iter_mut().enumerate() {
             if !s.alive {
@@ -1627,6 +1677,9 @@ impl simd::Kernel for CohesiveBatch<'_> {
             let q = q0 + l;
             for p in 0..4 {
                 s.damage[p] = damage[p][l];
+                if vector {
+                    continue;
+                }
                 let fa = [out.force[0][p][l], out.force[1][p][l], out.force[2][p][l]];
                 // SAFETY: see ForcePtr; the elements of one range touch disjoint nodes,
                 // and q is in bounds (as for the gather above).

@@ -76,3 +76,147 @@ pub fn dispatch<K: Kernel>(isa: Isa, k: K) -> K::Output {
 fn with_avx2<K: Kernel>(k: K) -> K::Output {
     k.run()
 }
+
+impl Isa {
+    /// Whether this is the AVX2 instruction set (for kernels with an explicit AVX2 form).
+    pub fn avx2(self) -> bool {
+        self.avx2
+    }
+}
+
+/// Node gathers and scatters in AVX2 registers, for kernels whose lanes read scattered
+/// nodes (the cohesive elements): each node's three components come in one masked load
+/// and go out in one masked store, and a 4x4 shuffle turns four nodes into the three
+/// lane vectors (x, y, z) and back. No memory past a node's three components is touched.
+#[cfg(target_arch = "x86_64")]
+pub mod avx2 {
+    use std::arch::x86_64::*;
+
+    use crate::math::Vec3;
+
+    /// The mask of a node's three components in a 4-lane register.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn xyz() -> __m256i {
+        _mm256_set_epi64x(0, -1, -1, -1)
+    }
+
+    /// `[x, y, z]` of nodes `idx` as lane vectors: `out[k][l]` = component k of node
+    /// `idx[l]`.
+    ///
+    /// # Safety
+    /// Every `idx[l]` < `x.len()`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn gather(x: &[Vec3], idx: [u32; 4]) -> [[f64; 4]; 3] {
+        let p = x.as_ptr() as *const f64;
+        let m = xyz();
+        // SAFETY: each node is in x (the caller's contract); the mask reads its three
+        // components only.
+        let [a, b, c, d] = idx.map(|i| unsafe { _mm256_maskload_pd(p.add(3 * i as usize), m) });
+        let (t0, t1) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+        let (t2, t3) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+        let out = [
+            _mm256_permute2f128_pd(t0, t2, 0x20),
+            _mm256_permute2f128_pd(t1, t3, 0x20),
+            _mm256_permute2f128_pd(t0, t2, 0x31),
+        ];
+        // SAFETY: __m256d and [f64; 4] have the same size and any bits are valid.
+        out.map(|v| unsafe { std::mem::transmute::<__m256d, [f64; 4]>(v) })
+    }
+
+    /// Add the lane vectors `v` (`v[k][l]` component k for node `idx[l]`) to the nodes, or
+    /// subtract them with `negate`, for the lanes with `live[l]`; the same IEEE operation
+    /// per component as `f[idx[l]][k] += v[k][l]` (or `-=`).
+    ///
+    /// # Safety
+    /// `f` points to at least `idx[l] + 1` nodes for every live lane, no two live lanes
+    /// share a node, and no other thread accesses these nodes during the call.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn scatter_add(
+        f: *mut Vec3,
+        idx: [u32; 4],
+        v: &[[f64; 4]; 3],
+        live: [bool; 4],
+        negate: bool,
+    ) {
+        let p = f as *mut f64;
+        let m = xyz();
+        // SAFETY: [f64; 4] and __m256d have the same size and alignment requirements
+        // that loadu does not need.
+        let [x, y, z] = v.map(|r| unsafe { _mm256_loadu_pd(r.as_ptr()) });
+        let zero = _mm256_setzero_pd();
+        let (t0, t1) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
+        let (t2, t3) = (_mm256_unpacklo_pd(z, zero), _mm256_unpackhi_pd(z, zero));
+        let nodes = [
+            _mm256_permute2f128_pd(t0, t2, 0x20),
+            _mm256_permute2f128_pd(t1, t3, 0x20),
+            _mm256_permute2f128_pd(t0, t2, 0x31),
+            _mm256_permute2f128_pd(t1, t3, 0x31),
+        ];
+        for l in 0..4 {
+            if live[l] {
+                // SAFETY: the caller's contract; the mask touches the node's three
+                // components only.
+                unsafe {
+                    let q = p.add(3 * idx[l] as usize);
+                    let old = _mm256_maskload_pd(q, m);
+                    let new = if negate {
+                        _mm256_sub_pd(old, nodes[l])
+                    } else {
+                        _mm256_add_pd(old, nodes[l])
+                    };
+                    _mm256_maskstore_pd(q, m, new);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::avx2;
+    use crate::math::Vec3;
+
+    #[test]
+    fn the_avx2_gather_and_scatter_move_exactly_three_components_per_node() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let nodes: Vec<Vec3> = (0..9)
+            .map(|i| [i as f64 + 0.1, -(i as f64) - 0.2, 1e3 * i as f64 + 0.3])
+            .collect();
+        // The last node too: the masked load reads nothing past it.
+        let idx = [8, 0, 5, 3];
+        // SAFETY: AVX2 is present; the indices are in bounds.
+        let g = unsafe { avx2::gather(&nodes, idx) };
+        for l in 0..4 {
+            for k in 0..3 {
+                assert_eq!(g[k][l], nodes[idx[l] as usize][k]);
+            }
+        }
+        let v = [
+            [1.5, 2.5, 3.5, 4.5],
+            [-1.0, -2.0, -3.0, -4.0],
+            [0.25, 0.5, 0.75, 1.0],
+        ];
+        for negate in [false, true] {
+            let mut f = nodes.clone();
+            let live = [true, true, false, true];
+            // SAFETY: AVX2 is present; distinct in-bounds nodes, one thread.
+            unsafe { avx2::scatter_add(f.as_mut_ptr(), idx, &v, live, negate) };
+            for n in 0..nodes.len() {
+                let lane = idx.iter().position(|&i| i as usize == n);
+                for k in 0..3 {
+                    let want = match lane {
+                        Some(l) if live[l] && negate => nodes[n][k] - v[k][l],
+                        Some(l) if live[l] => nodes[n][k] + v[k][l],
+                        _ => nodes[n][k],
+                    };
+                    assert_eq!(f[n][k].to_bits(), want.to_bits(), "node {n} component {k}");
+                }
+            }
+        }
+    }
+}
