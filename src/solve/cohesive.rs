@@ -152,6 +152,9 @@ pub struct CohesiveOut<const N: usize> {
     pub force: [[Lanes<N>; 4]; 3],
     pub stored_energy: Lanes<N>,
     pub dissipated: Lanes<N>,
+    /// Whether any pair of any lane was past the lowest onset: otherwise the damage is
+    /// unchanged and nothing was dissipated.
+    pub damaging: bool,
     pub separated: [bool; N],
 }
 
@@ -175,16 +178,10 @@ pub fn update<const N: usize>(
     // unit normal, bit for bit. Lane loops over plain arrays, so that they vectorize.
     let mut d1 = [[0.0; N]; 3];
     let mut d2 = [[0.0; N]; 3];
-    let mut gap = [[[0.0; N]; 4]; 3];
     for k in 0..3 {
         for l in 0..N {
             d1[k][l] = (xa[k][2][l] + xb[k][2][l]) - (xa[k][0][l] + xb[k][0][l]);
             d2[k][l] = (xa[k][3][l] + xb[k][3][l]) - (xa[k][1][l] + xb[k][1][l]);
-        }
-        for p in 0..4 {
-            for l in 0..N {
-                gap[k][p][l] = xb[k][p][l] - xa[k][p][l];
-            }
         }
     }
     let mut nrm = [[0.0; N]; 3];
@@ -203,24 +200,33 @@ pub fn update<const N: usize>(
         force: [[[0.0; N]; 4]; 3],
         stored_energy: [0.0; N],
         dissipated: [0.0; N],
+        damaging: false,
         separated: [true; N],
     };
     for p in 0..4 {
+        // The pair's gap, formed where it is used (fewer vectors live at once).
+        let mut gap = [[0.0; N]; 3];
+        for k in 0..3 {
+            for l in 0..N {
+                gap[k][l] = xb[k][p][l] - xa[k][p][l];
+            }
+        }
         let mut dn = [0.0; N];
         let mut dt = [[0.0; N]; 3];
         let mut d_i = [0.0; N];
         let mut d_ii2 = [0.0; N];
         let mut past_onset = false;
         for l in 0..N {
-            dn[l] = gap[0][p][l] * nrm[0][l] + gap[1][p][l] * nrm[1][l] + gap[2][p][l] * nrm[2][l];
+            dn[l] = gap[0][l] * nrm[0][l] + gap[1][l] * nrm[1][l] + gap[2][l] * nrm[2][l];
             for k in 0..3 {
-                dt[k][l] = gap[k][p][l] - dn[l] * nrm[k][l];
+                dt[k][l] = gap[k][l] - dn[l] * nrm[k][l];
             }
             d_i[l] = dn[l].max(0.0);
             d_ii2[l] = dt[0][l] * dt[0][l] + dt[1][l] * dt[1][l] + dt[2][l] * dt[2][l];
             past_onset |= d_i[l] * d_i[l] + d_ii2[l] > law.onset_min2;
         }
         let d_old = damage[p];
+        out.damaging |= past_onset;
         // Below every onset no damage can grow: skip the square root and the law.
         if past_onset {
             let grown = law.damage_lanes(&d_i, &d_ii2);
@@ -236,7 +242,6 @@ pub fn update<const N: usize>(
         let d = damage[p];
         let ap = area.map(|a| 0.25 * a);
         for l in 0..N {
-            out.separated[l] &= d[l] >= 1.0;
             let keep = 1.0 - d[l];
             let tn = if dn[l] > 0.0 {
                 keep * law.k_n * dn[l]
@@ -262,6 +267,14 @@ pub fn update<const N: usize>(
                 }
             }
         }
+    }
+    // Separated when all four pairs are fully damaged (damage is never NaN: the law's
+    // `max` with the old value drops one).
+    for l in 0..N {
+        let least = damage[0][l]
+            .min(damage[1][l])
+            .min(damage[2][l].min(damage[3][l]));
+        out.separated[l] = least >= 1.0;
     }
     out
 }

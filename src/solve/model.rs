@@ -1675,20 +1675,25 @@ impl simd::Kernel for CohesiveBatch<'_> {
                 continue;
             }
             let q = q0 + l;
-            for p in 0..4 {
-                s.damage[p] = damage[p][l];
-                if vector {
-                    continue;
-                }
-                let fa = [out.force[0][p][l], out.force[1][p][l], out.force[2][p][l]];
-                // SAFETY: see ForcePtr; the elements of one range touch disjoint nodes,
-                // and q is in bounds (as for the gather above).
-                unsafe {
-                    self.f.add(self.side_a.get_unchecked(q)[p], fa);
-                    self.f.add(self.side_b.get_unchecked(q)[p], fa.map(|v| -v));
+            if !vector {
+                for p in 0..4 {
+                    let fa = [out.force[0][p][l], out.force[1][p][l], out.force[2][p][l]];
+                    // SAFETY: see ForcePtr; the elements of one range touch disjoint
+                    // nodes, and q is in bounds (as for the gather above).
+                    unsafe {
+                        self.f.add(self.side_a.get_unchecked(q)[p], fa);
+                        self.f.add(self.side_b.get_unchecked(q)[p], fa.map(|v| -v));
+                    }
                 }
             }
-            s.dissipated += out.dissipated[l];
+            // Below every onset the damage is as it was and nothing was dissipated
+            // (adding the zero would change no bit either).
+            if out.damaging {
+                for p in 0..4 {
+                    s.damage[p] = damage[p][l];
+                }
+                s.dissipated += out.dissipated[l];
+            }
             if self.energy {
                 s.stored = out.stored_energy[l];
             }
