@@ -1967,6 +1967,7 @@ fn hex_batch(
     for l in 0..N {
         hourglass[l] = hg0[l] + 0.5 * (full * on[l] + fix * power0[l] + dt * power[l]);
     }
+    let dt_e = stable_steps(&omega2, c);
     let mut pass = Pass::default();
     for l in 0..n {
         let h = &mut h[l];
@@ -1993,7 +1994,7 @@ fn hex_batch(
         h.hourglass = hourglass[l];
         h.hg_power = power[l];
         h.omega2 = omega2[l];
-        judge(h, &c[l], e0 + l, erosion, mat, &mut pass);
+        judge(h, &c[l], e0 + l, erosion, mat, dt_e[l], &mut pass);
     }
     pass
 }
@@ -2105,8 +2106,25 @@ fn hex_elastic_energy(mat: &BulkMaterial, h: &HexState, gauss: Option<&[GaussPoi
     }
 }
 
+/// The stable steps $2/\omega$ of a batch's hexes with their cohesive springs, from their
+/// new `omega2` (a vector square root and division for the lanes, where [`judge`] would
+/// take one of each per hex).
+#[inline(always)]
+fn stable_steps<const N: usize>(omega2: &Lanes<N>, c: &[HexConst]) -> Lanes<N> {
+    let n = c.len();
+    let mut w2 = [0.0; N];
+    for l in 0..N {
+        w2[l] = omega2[l] + c[if l < n { l } else { 0 }].omega2_cohesive;
+    }
+    let mut dt = [0.0; N];
+    for l in 0..N {
+        dt[l] = 2.0 / w2[l].sqrt();
+    }
+    dt
+}
+
 /// After its update: flag hex `e` for erosion (non-finite stress, failure strain, collapsed
-/// step), or count it in the pass's stiffest hex.
+/// step `dt_e`, see [`stable_steps`]), or count it in the pass's stiffest hex.
 #[inline(always)]
 fn judge(
     h: &mut HexState,
@@ -2114,6 +2132,7 @@ fn judge(
     e: usize,
     erosion: bool,
     mat: &BulkMaterial,
+    dt_e: Real,
     pass: &mut Pass,
 ) {
     if !h.stress.iter().all(|v| v.is_finite()) {
@@ -2129,7 +2148,6 @@ fn judge(
             pass.flagged += 1;
             return;
         }
-        let dt_e = 2.0 / (h.omega2 + c.omega2_cohesive).sqrt();
         if dt_e < DT_COLLAPSE * c.dt0 {
             h.flag = FLAG_DT;
             pass.flagged += 1;
@@ -2335,6 +2353,7 @@ fn full_batch(
         }
         fc[r] = full::nodal(&fm[r]);
     }
+    let dt_e = stable_steps(&omega2, c);
     let mut pass = Pass::default();
     for l in 0..n {
         let h = &mut h[l];
@@ -2361,7 +2380,7 @@ fn full_batch(
             o[i] = [fc[0][i][l], fc[1][i][l], fc[2][i][l]];
         }
         h.omega2 = omega2[l];
-        judge(h, &c[l], e0 + l, erosion, mat, &mut pass);
+        judge(h, &c[l], e0 + l, erosion, mat, dt_e[l], &mut pass);
     }
     pass
 }
