@@ -14,7 +14,8 @@
 //! $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$: the force of step n does the work
 //! $-\mathbf f_n\cdot\tfrac12(\mathbf v_{n-1/2} + \mathbf v_{n+1/2})\Delta t$, i.e.
 //! $\tfrac12 a_h\Delta t \sum_\alpha \mathbf q^n_\alpha\cdot(\mathbf q^n_\alpha + \mathbf q^{n+1}_\alpha)$,
-//! the second half booked at the next step (see `model`).
+//! the second half booked at the next step (see `model`). The kernel evaluates all this
+//! without forming the $\gamma_{\alpha I}$ ([`modes`]).
 //!
 //! The stiffness form resists the hourglass displacement instead: the generalized forces
 //! $\mathbf Q_\alpha$ (nodal forces $-\sum_\alpha\gamma_{\alpha I}\mathbf Q_\alpha$) grow as
@@ -49,7 +50,9 @@ const GAMMA: [[Real; 8]; 4] = [
 pub const QH_DEFAULT: Real = 0.1;
 
 /// Add the viscous hourglass forces to `f` and return the hourglass rates $\mathbf q_\alpha$
-/// (the dissipated power is $a_h \sum_\alpha |\mathbf q_\alpha|^2$).
+/// (the dissipated power is $a_h \sum_\alpha |\mathbf q_\alpha|^2$): the textbook form with
+/// the shape vectors, for one hex, which the tests hold [`modes`] (the kernel's factored
+/// form) to.
 #[inline]
 pub fn add_forces(
     x: &[Vec3; 8],
