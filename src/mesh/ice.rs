@@ -9,9 +9,12 @@
 //!   A cohesive element sits on each internal face and holds the 4 node pairs
 //!   (`side_a` on the lower hex, `side_b` on the upper, pair `q` coincident at creation),
 //!   its two hexes, its reference normal (from a to b, along +x, +y or +z) and area.
-//!   Cohesive elements are stored in six colour groups, (axis, parity of the lower hex's
-//!   index along that axis): two faces of one group never share a node, so a group's
-//!   forces can be scattered in parallel without races, in a fixed order.
+//!   Cohesive elements are stored in six colour groups, (axis, parity): two faces of one
+//!   group never share a node, so a group's forces can be scattered in parallel without
+//!   races, in a fixed order. A node is on one face per axis, so the x and y faces need
+//!   no parity split: each axis is one group in row order (the odd groups are empty),
+//!   and the solver sweeps a layer's nodes once per axis. The z faces split by the parity
+//!   of their lower layer.
 //! - **Without fracture** the mesh is the plain grid with shared nodes
 //!   `i + (nx+1)(j + (ny+1) k)` and no cohesive arrays at all.
 
@@ -226,7 +229,11 @@ pub fn mesh_block(block: Block, size: Real, cohesive: bool) -> IceMesh {
                     for j in 0..ny {
                         for i in 0..nx {
                             let idx = [i, j, k];
-                            if idx[axis] % 2 != parity || idx[axis] + 1 >= dims[axis] {
+                            // x and y faces never share a node (a node is on one face
+                            // per axis), so they form one group each, in row order; the
+                            // z faces split by the parity of their layer.
+                            let p = if axis == 2 { idx[axis] % 2 } else { 0 };
+                            if p != parity || idx[axis] + 1 >= dims[axis] {
                                 continue;
                             }
                             let mut up = idx;

@@ -1390,7 +1390,6 @@ pub struct StepTimes {
     pub guess_prev: Real,
 }
 
-/// One batch of up to [`LANES`] cohesive elements `q0..` of one colour group.
 /// The node pass over one chunk of nodes (step 4 of the step).
 struct NodeKernel<'a> {
     x: &'a mut [Vec3],
