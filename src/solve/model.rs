@@ -1608,6 +1608,14 @@ impl simd::Kernel for CohesiveBatch<'_> {
                 ]
             }
         };
+        // The quadruples, read once for the gather and the scatter.
+        let (mut qa, mut qb) = ([[0u32; 4]; 4], [[0u32; 4]; 4]);
+        if vector {
+            for p in 0..4 {
+                qa[p] = quad(self.side_a, p);
+                qb[p] = quad(self.side_b, p);
+            }
+        }
         #[cfg(target_arch = "x86_64")]
         if vector {
             for p in 0..4 {
@@ -1615,8 +1623,8 @@ impl simd::Kernel for CohesiveBatch<'_> {
                 // `avx2` is only set when the kernel runs under AVX2.
                 let (a, b) = unsafe {
                     (
-                        simd::avx2::gather(self.x, quad(self.side_a, p)),
-                        simd::avx2::gather(self.x, quad(self.side_b, p)),
+                        simd::avx2::gather(self.x, qa[p]),
+                        simd::avx2::gather(self.x, qb[p]),
                     )
                 };
                 for k in 0..3 {
@@ -1663,9 +1671,14 @@ impl simd::Kernel for CohesiveBatch<'_> {
                 // every node index is < f.len() (checked when the model is built);
                 // `avx2` is only set under AVX2.
                 unsafe {
-                    simd::avx2::scatter_add(self.f.0, quad(self.side_a, p), &fa, live, false);
-                    simd::avx2::scatter_add(self.f.0, quad(self.side_b, p), &fa, live, true);
+                    simd::avx2::scatter_add(self.f.0, qa[p], &fa, live, false);
+                    simd::avx2::scatter_add(self.f.0, qb[p], &fa, live, true);
                 }
+            }
+            // Below every onset, off the ledger's steps and with none separated, the
+            // states are as they were: nothing to write back.
+            if !out.damaging && !self.energy && !out.separated.iter().any(|&d| d) {
+                return 0;
             }
         }
         let mut separated = 0;
