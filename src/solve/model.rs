@@ -1902,10 +1902,25 @@ fn hex_batch(
     let mut old_force = [[[0.0; N]; 3]; 4];
     let mut power0 = [0.0; N];
     let mut hg0 = [0.0; N];
-    for l in 0..N {
+    let avx2 = cfg!(target_arch = "x86_64") && p.simd.avx2();
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is only set under AVX2.
+        let flat = unsafe {
+            simd::avx2::gather12(hs.map(|h| h.hg_force.as_flattened().try_into().unwrap()))
+        };
         for a in 0..4 {
             for k in 0..3 {
-                old_force[a][k][l] = hs[l].hg_force[a][k];
+                old_force[a][k] = flat[3 * a + k];
+            }
+        }
+    }
+    for l in 0..N {
+        if !avx2 {
+            for a in 0..4 {
+                for k in 0..3 {
+                    old_force[a][k][l] = hs[l].hg_force[a][k];
+                }
             }
         }
         power0[l] = hs[l].hg_power;
@@ -1980,6 +1995,8 @@ fn hex_batch(
         hourglass[l] = hg0[l] + 0.5 * (full * on[l] + fix * power0[l] + dt * power[l]);
     }
     let dt_e = stable_steps(&omega2, c);
+    // The lanes whose results are stored (their hourglass forces go back below).
+    let mut stored = [false; N];
     let mut pass = Pass::default();
     for l in 0..n {
         let h = &mut h[l];
@@ -1998,15 +2015,35 @@ fn hex_batch(
         for i in 0..8 {
             o[i] = [fc[0][i][l], fc[1][i][l], fc[2][i][l]];
         }
-        for a in 0..4 {
-            for k in 0..3 {
-                h.hg_force[a][k] = force[a][k][l];
+        if !avx2 {
+            for a in 0..4 {
+                for k in 0..3 {
+                    h.hg_force[a][k] = force[a][k][l];
+                }
             }
         }
+        stored[l] = true;
         h.hourglass = hourglass[l];
         h.hg_power = power[l];
         h.omega2 = omega2[l];
         judge(h, &c[l], e0 + l, erosion, mat, dt_e[l], &mut pass);
+    }
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        let mut flat = [[0.0; N]; 12];
+        for a in 0..4 {
+            for k in 0..3 {
+                flat[3 * a + k] = force[a][k];
+            }
+        }
+        let rows: [*mut [f64; 12]; N] = std::array::from_fn(|l| {
+            let l = lane(l);
+            let r: &mut [f64; 12] = h[l].hg_force.as_flattened_mut().try_into().unwrap();
+            r as *mut [f64; 12]
+        });
+        // SAFETY: the stored lanes are distinct hexes of `h` (padding lanes are never
+        // stored); `avx2` is only set under AVX2.
+        unsafe { simd::avx2::scatter12(&flat, rows, stored) };
     }
     pass
 }

@@ -94,6 +94,61 @@ pub mod avx2 {
 
     use crate::math::Vec3;
 
+    /// Transpose the 4x4 block of rows `r` (row l = lane l's four values).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
+        let (t0, t1) = (
+            _mm256_unpacklo_pd(r[0], r[1]),
+            _mm256_unpackhi_pd(r[0], r[1]),
+        );
+        let (t2, t3) = (
+            _mm256_unpacklo_pd(r[2], r[3]),
+            _mm256_unpackhi_pd(r[2], r[3]),
+        );
+        [
+            _mm256_permute2f128_pd(t0, t2, 0x20),
+            _mm256_permute2f128_pd(t1, t3, 0x20),
+            _mm256_permute2f128_pd(t0, t2, 0x31),
+            _mm256_permute2f128_pd(t1, t3, 0x31),
+        ]
+    }
+
+    /// Twelve values per lane (`rows[l]`, e.g. a hex's four hourglass force vectors) as
+    /// twelve lane vectors: `out[c][l] = rows[l][c]`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn gather12(rows: [&[f64; 12]; 4]) -> [[f64; 4]; 12] {
+        let mut out = [[0.0; 4]; 12];
+        for b in 0..3 {
+            // SAFETY: each row has 12 values; 4 b + 4 <= 12.
+            let r = rows.map(|row| unsafe { _mm256_loadu_pd(row.as_ptr().add(4 * b)) });
+            let t = transpose(r);
+            for c in 0..4 {
+                // SAFETY: out[4 b + c] has 4 values.
+                unsafe { _mm256_storeu_pd(out[4 * b + c].as_mut_ptr(), t[c]) };
+            }
+        }
+        out
+    }
+
+    /// The inverse of [`gather12`] for the lanes with `live[l]`: `rows[l][c] = v[c][l]`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn scatter12(v: &[[f64; 4]; 12], rows: [*mut [f64; 12]; 4], live: [bool; 4]) {
+        for b in 0..3 {
+            // SAFETY: each v[c] has 4 values.
+            let c = [0, 1, 2, 3].map(|c| unsafe { _mm256_loadu_pd(v[4 * b + c].as_ptr()) });
+            let t = transpose(c);
+            for l in 0..4 {
+                if live[l] {
+                    // SAFETY: the caller passes valid rows for its live lanes; 4 b + 4 <= 12.
+                    unsafe { _mm256_storeu_pd((rows[l] as *mut f64).add(4 * b), t[l]) };
+                }
+            }
+        }
+    }
+
     /// The mask of a node's three components in a 4-lane register.
     #[inline]
     #[target_feature(enable = "avx2")]
@@ -178,6 +233,31 @@ pub mod avx2 {
 mod tests {
     use super::avx2;
     use crate::math::Vec3;
+
+    #[test]
+    fn the_avx2_row_transposes_are_exact_and_write_only_live_lanes() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let rows: [[f64; 12]; 4] =
+            std::array::from_fn(|l| std::array::from_fn(|c| (100 * l + c) as f64 + 0.5));
+        // SAFETY: AVX2 is present.
+        let v = unsafe { avx2::gather12([&rows[0], &rows[1], &rows[2], &rows[3]]) };
+        for c in 0..12 {
+            for l in 0..4 {
+                assert_eq!(v[c][l], rows[l][c]);
+            }
+        }
+        let mut out = [[-1.0; 12]; 4];
+        let live = [true, false, true, true];
+        let ptrs = out.each_mut().map(|r| r as *mut [f64; 12]);
+        // SAFETY: AVX2 is present; four distinct rows.
+        unsafe { avx2::scatter12(&v, ptrs, live) };
+        for l in 0..4 {
+            let want = if live[l] { rows[l] } else { [-1.0; 12] };
+            assert_eq!(out[l], want, "lane {l}");
+        }
+    }
 
     #[test]
     fn the_avx2_gather_and_scatter_move_exactly_three_components_per_node() {
