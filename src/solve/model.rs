@@ -2298,16 +2298,22 @@ fn full_batch(
         full::modes(&vc[1]),
         full::modes(&vc[2]),
     ];
-    let mut cof = [[[[0.0; N]; 3]; 3]; 8];
+    // Each point's cofactors and velocity gradient are written whole below: left
+    // uninitialised until then (zeroing them first cost two 2.3 kB memsets per batch).
+    type Tensor = [[Lanes<LANES>; 3]; 3];
+    let mut cof = [std::mem::MaybeUninit::<Tensor>::uninit(); 8];
+    let mut lg = [std::mem::MaybeUninit::<Tensor>::uninit(); 8];
     let mut det = [[0.0; N]; 8];
-    let mut lg = [[[[0.0; N]; 3]; 3]; 8];
     let mut vol = [0.0; N];
     let mut trace = [0.0; N];
     let mut inverted = [false; N];
     for g in 0..8 {
         let pt = full::point(g);
-        (cof[g], det[g]) = full::cofactors(&full::jacobian(&xm, pt));
-        let t = full::rate_times_volume(&full::jacobian(&vm, pt), &cof[g]);
+        let (cg, dg) = full::cofactors(&full::jacobian(&xm, pt));
+        det[g] = dg;
+        let t = full::rate_times_volume(&full::jacobian(&vm, pt), &cg);
+        cof[g].write(cg);
+        let mut lgg = [[[0.0; N]; 3]; 3];
         for l in 0..N {
             let d = det[g][l];
             vol[l] += d;
@@ -2316,11 +2322,20 @@ fn full_batch(
             let inv = 1.0 / d;
             for r in 0..3 {
                 for k in 0..3 {
-                    lg[g][r][k][l] = t[r][k][l] * inv;
+                    lgg[r][k][l] = t[r][k][l] * inv;
                 }
             }
         }
+        lg[g].write(lgg);
     }
+    // SAFETY: every element was written in the loop above; MaybeUninit<T> has T's layout
+    // (read in place: no copy).
+    let (cof, lg) = unsafe {
+        (
+            &*(cof.as_ptr() as *const [Tensor; 8]),
+            &*(lg.as_ptr() as *const [Tensor; 8]),
+        )
+    };
     // The element's mean volumetric rate, and each point's deviatoric one.
     let mut ev = [0.0; N];
     for l in 0..N {
