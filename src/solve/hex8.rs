@@ -303,14 +303,8 @@ pub fn velocity_gradient_coords<const N: usize>(
     g
 }
 
-/// Internal forces of a stress, coordinate-major: $f_{kI} = -\sigma_{kj} b_{jI}$.
-#[inline(always)]
-pub fn stress_forces_coords<const N: usize>(s: &[Lanes<N>; 6], b: &Coords<N>) -> Coords<N> {
-    let rows = [[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]];
-    tensor_forces_coords(&rows, b)
-}
-
-/// [`stress_forces_coords`] of any 3x3 tensor `rows[k][j]` (not necessarily symmetric).
+/// Internal forces of a tensor `rows[k][j]` (a stress, or the stress with the hourglass
+/// forces' linear part, not symmetric), coordinate-major: $f_{kI} = -\sigma_{kj} b_{jI}$.
 #[inline(always)]
 pub fn tensor_forces_coords<const N: usize>(rows: &[[Lanes<N>; 3]; 3], b: &Coords<N>) -> Coords<N> {
     let mut f = [[[0.0; N]; 8]; 3];
@@ -458,7 +452,8 @@ pub(crate) mod tests {
         let vc = volume_coords(&c, &bc);
         let lc = characteristic_length_coords(&c, &vc);
         let s = [1.0, 2.0, 3.0, 0.5, -0.4, 0.3];
-        let fc = stress_forces_coords(&s.map(|v| [v; 4]), &bc);
+        let rows = [[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]];
+        let fc = tensor_forces_coords(&rows.map(|r| r.map(|v| [v; 4])), &bc);
         for l in 0..4 {
             let xl = hex(l);
             let b = b_vectors(&xl);

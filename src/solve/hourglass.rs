@@ -358,21 +358,26 @@ mod tests {
         volume_from_b,
     };
 
-    #[test]
-    fn no_force_for_rigid_or_linear_motion_of_a_distorted_hex() {
-        let x = distorted();
-        let b = b_vectors(&x);
-        let vol = volume_from_b(&x, &b);
-        // Rigid spin about an arbitrary axis plus translation, and a linear stretch.
+    /// Velocities of a rigid spin about an arbitrary axis plus a translation and a linear
+    /// stretch, at the nodes `x`.
+    fn spin_and_stretch(x: &[Vec3; 8]) -> [Vec3; 8] {
         let w = [0.3, -1.1, 0.7];
-        let v: [Vec3; 8] = x.map(|p| {
+        x.map(|p| {
             let c = crate::math::cross(w, p);
             [
                 c[0] + 1.0 + 0.2 * p[0],
                 c[1] - 0.5 + 0.1 * p[2],
                 c[2] + 0.3 * p[1],
             ]
-        });
+        })
+    }
+
+    #[test]
+    fn no_force_for_rigid_or_linear_motion_of_a_distorted_hex() {
+        let x = distorted();
+        let b = b_vectors(&x);
+        let vol = volume_from_b(&x, &b);
+        let v = spin_and_stretch(&x);
         let mut f = [[0.0; 3]; 8];
         let q = add_forces(&x, &v, &b, vol, 1.0, &mut f);
         let p = rates_dot(&q, &q);
@@ -459,15 +464,7 @@ mod tests {
     #[test]
     fn the_factored_form_gives_no_force_for_rigid_or_linear_motion() {
         let x = distorted();
-        let w = [0.3, -1.1, 0.7];
-        let v: [Vec3; 8] = x.map(|p| {
-            let c = crate::math::cross(w, p);
-            [
-                c[0] + 1.0 + 0.2 * p[0],
-                c[1] - 0.5 + 0.1 * p[2],
-                c[2] + 0.3 * p[1],
-            ]
-        });
+        let v = spin_and_stretch(&x);
         let xc: Coords<1> = to_coords(|_, i| x[i]);
         let vc: Coords<1> = to_coords(|_, i| v[i]);
         let bc = b_coords(&xc);

@@ -168,16 +168,10 @@ pub mod avx2 {
         let m = xyz();
         // SAFETY: each node is in x (the caller's contract); the mask reads its three
         // components only.
-        let [a, b, c, d] = idx.map(|i| unsafe { _mm256_maskload_pd(p.add(3 * i as usize), m) });
-        let (t0, t1) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
-        let (t2, t3) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
-        let out = [
-            _mm256_permute2f128_pd(t0, t2, 0x20),
-            _mm256_permute2f128_pd(t1, t3, 0x20),
-            _mm256_permute2f128_pd(t0, t2, 0x31),
-        ];
+        let rows = idx.map(|i| unsafe { _mm256_maskload_pd(p.add(3 * i as usize), m) });
+        let [x, y, z, _] = transpose(rows);
         // SAFETY: __m256d and [f64; 4] have the same size and any bits are valid.
-        out.map(|v| unsafe { std::mem::transmute::<__m256d, [f64; 4]>(v) })
+        [x, y, z].map(|v| unsafe { std::mem::transmute::<__m256d, [f64; 4]>(v) })
     }
 
     /// Add the lane vectors `v` (`v[k][l]` component k for node `idx[l]`) to the nodes, or
@@ -201,15 +195,7 @@ pub mod avx2 {
         // SAFETY: [f64; 4] and __m256d have the same size and alignment requirements
         // that loadu does not need.
         let [x, y, z] = v.map(|r| unsafe { _mm256_loadu_pd(r.as_ptr()) });
-        let zero = _mm256_setzero_pd();
-        let (t0, t1) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
-        let (t2, t3) = (_mm256_unpacklo_pd(z, zero), _mm256_unpackhi_pd(z, zero));
-        let nodes = [
-            _mm256_permute2f128_pd(t0, t2, 0x20),
-            _mm256_permute2f128_pd(t1, t3, 0x20),
-            _mm256_permute2f128_pd(t0, t2, 0x31),
-            _mm256_permute2f128_pd(t1, t3, 0x31),
-        ];
+        let nodes = transpose([x, y, z, _mm256_setzero_pd()]);
         for l in 0..4 {
             if live[l] {
                 // SAFETY: the caller's contract; the mask touches the node's three
