@@ -165,6 +165,8 @@ pub struct CohesiveMaterial {
     pub mode2_energy: Real,
     pub stiffness_factor: Real,
     pub mixed_mode_exponent: Real,
+    /// Fully damaged points (of 4) at which the element is deleted (LS-DYNA INTFAIL).
+    pub failed_points_to_delete: u32,
 }
 
 impl CohesiveMaterial {

@@ -225,6 +225,9 @@ pub struct RawCohesive {
     pub stiffness_factor: f64,
     /// Exponent of the power-law mixed-mode criterion, default 1 (linear).
     pub mixed_mode_exponent: f64,
+    /// How many of the element's four points (node pairs) must be fully damaged for it to
+    /// be deleted (LS-DYNA's INTFAIL), 1 to 4; default 4 (see the cohesive module's notes).
+    pub failed_points_to_delete: u32,
 }
 
 impl Default for RawCohesive {
@@ -238,6 +241,7 @@ impl Default for RawCohesive {
             mode2_energy_jpm2: 30.0,
             stiffness_factor: 20.0,
             mixed_mode_exponent: 1.0,
+            failed_points_to_delete: 4,
         }
     }
 }

@@ -410,6 +410,17 @@ pub fn resolve(
             false,
             "",
         ),
+        failed_points_to_delete: {
+            let n = k.failed_points_to_delete;
+            if !(1..=4).contains(&n) {
+                c.fail(
+                    &format!("{pre}.failed_points_to_delete"),
+                    n,
+                    "must be 1, 2, 3 or 4 (of the element's four points)".to_string(),
+                );
+            }
+            n
+        },
     };
     let s = &m.propeller;
     let steel = SteelMaterial {

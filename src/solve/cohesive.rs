@@ -9,6 +9,19 @@
 //! $\delta_n = \boldsymbol\Delta\cdot\mathbf n$ and the tangential slip
 //! $\boldsymbol\delta_t = \boldsymbol\Delta - \delta_n\mathbf n$: the current mid-plane frame.
 //!
+//! # Forces: the gradient of the stored energy
+//! With $K_t|\boldsymbol\delta_t|^2 = K_t(|\boldsymbol\Delta|^2 - \delta_n^2)$ the energy of a pair
+//! is $\Psi_p = \tfrac12 A_p[(1-d)K_t|\boldsymbol\Delta_p|^2 + c\,\delta_{n,p}^2]$ ($c = (1-d)(K_n-K_t)$
+//! in opening, $K_n - (1-d)K_t$ in compression), and the nodal forces are minus its whole
+//! gradient: the tractions $\partial\Psi/\partial\boldsymbol\Delta_p$ (equal and opposite on the two
+//! nodes of a pair) and the force of the normal's turn, $\mathbf m = \sum_p
+//! \partial\Psi_p/\partial\delta_{n,p}\,\boldsymbol\Delta_p$ taken through $\mathbf n = \mathbf c/|\mathbf c|$,
+//! $\mathbf c = \mathbf d_1\times\mathbf d_2$ to the nodes (the same on both sides). Without that
+//! second part the element is not conservative: harmless while the gaps are small against
+//! the element, but a heavily damaged element whose pairs have slid a millimetre apart
+//! under the blade, pressed by its undamaged compression penalty, pumped energy into the
+//! baseline at d/70 (44% of the ledger by 21 ms, docs/validation.md).
+//!
 //! # Law
 //! Penalty stiffnesses $K_n = \alpha E/h$, $K_t = \alpha G/h$ ($h$ the edge across the face,
 //! $\alpha$ = `stiffness_factor`, default 20: the layers add $\approx 1/\alpha$ compliance).
@@ -27,11 +40,18 @@
 //! secant). Tractions $T_n = (1-d)K_n\delta_n$ in opening, $T_n = K_n\delta_n$ in compression
 //! (no damage from compression: a penalty), $\mathbf T_t = (1-d)K_t\boldsymbol\delta_t$.
 //!
-//! # Energy
-//! Stored: $\tfrac12 A_p[(1-d)(K_n\delta_I^2 + K_t\delta_{II}^2) + K_n\langle-\delta_n\rangle^2]$.
-//! Dissipated (fracture): $\tfrac12 A_p (K_n\delta_I^2 + K_t\delta_{II}^2)\,\Delta d$, the exact
-//! dissipation rate $-\partial\Psi/\partial d\,\dot d$ of the law. An element whose four
-//! pairs are fully damaged is deleted; its faces become free surface.
+//! # Deletion
+//! The element is deleted once `failed_points_to_delete` of its four pairs are fully
+//! damaged (LS-DYNA's INTFAIL of `*MAT_COHESIVE_MIXED_MODE`), and its faces become free
+//! surface for the ice-ice contact. The energy its pairs still hold leaves the model with
+//! it and is booked as eroded (the ledger's ΣE stays closed through a deletion). The
+//! default is 4, all of them: LS-DYNA's own default, 1, was measured on the baseline at
+//! d/70 and blew up a chip at 10 ms (docs/validation.md). Neither cures what breaks the
+//! ledger of that case: a heavily damaged element keeps its undamaged compression penalty
+//! between node pairs that have slid a large part of the element apart, along a normal
+//! from the warped mid-plane, and that force is not the gradient of its stored energy
+//! (the normal's dependence on the nodes is left out, which is only harmless while the
+//! gaps are small against the element).
 
 // Lane loops index several arrays in lockstep by lane (and node) number: that is the
 // form the compiler vectorizes, so clippy's iterator advice does not apply here.
@@ -54,6 +74,8 @@ pub struct CohesiveLaw {
     pub exponent: Real,
     /// Below this mixed-mode opening no mode mix can damage (min of the onsets), squared.
     pub onset_min2: Real,
+    /// The element is deleted once this many of its four pairs are fully damaged.
+    pub failed_to_delete: u32,
 }
 
 impl CohesiveLaw {
@@ -72,6 +94,7 @@ impl CohesiveLaw {
             onset_min2: (m.tensile_strength / k_n)
                 .min(m.shear_strength / k_t)
                 .powi(2),
+            failed_to_delete: m.failed_points_to_delete,
         }
     }
 
@@ -149,7 +172,11 @@ impl CohesiveLaw {
 /// whether all four pairs are fully damaged.
 #[derive(Debug, Clone, Copy)]
 pub struct CohesiveOut<const N: usize> {
+    /// Force on side a's node of each pair, and the force that side b's node takes the
+    /// negative of: the traction $\partial\Psi/\partial\mathbf g$ (equal and opposite on the two)
+    /// plus and minus the force of the normal's turn, which is the same on both sides.
     pub force: [[Lanes<N>; 4]; 3],
+    pub force_b: [[Lanes<N>; 4]; 3],
     pub stored_energy: Lanes<N>,
     pub dissipated: Lanes<N>,
     /// Whether any pair of any lane was past the lowest onset: otherwise the damage is
@@ -185,6 +212,7 @@ pub fn update<const N: usize>(
         }
     }
     let mut nrm = [[0.0; N]; 3];
+    let mut inv_c = [0.0; N];
     for l in 0..N {
         let n = [
             d1[1][l] * d2[2][l] - d1[2][l] * d2[1][l],
@@ -192,12 +220,17 @@ pub fn update<const N: usize>(
             d1[0][l] * d2[1][l] - d1[1][l] * d2[0][l],
         ];
         let inv = 1.0 / (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        inv_c[l] = inv;
         for k in 0..3 {
             nrm[k][l] = n[k] * inv;
         }
     }
+    // Sum over the pairs of dPsi/d(delta_n) times the gap: the energy's gradient with
+    // respect to the normal.
+    let mut m = [[0.0; N]; 3];
     let mut out = CohesiveOut {
         force: [[[0.0; N]; 4]; 3],
+        force_b: [[[0.0; N]; 4]; 3],
         stored_energy: [0.0; N],
         dissipated: [0.0; N],
         damaging: false,
@@ -252,6 +285,12 @@ pub fn update<const N: usize>(
             for k in 0..3 {
                 out.force[k][p][l] = ap[l] * (tn * nrm[k][l] + tt * dt[k][l]);
             }
+            // Psi_p = A_p/2 [(1-d) K_t |g|^2 + c delta_n^2]: its derivative in delta_n is
+            // A_p (t_n - t_t delta_n).
+            let dpsi = ap[l] * (tn - tt * dn[l]);
+            for k in 0..3 {
+                m[k][l] += dpsi * gap[k][l];
+            }
         }
         if past_onset || energy {
             for l in 0..N {
@@ -268,13 +307,40 @@ pub fn update<const N: usize>(
             }
         }
     }
-    // Separated when all four pairs are fully damaged (damage is never NaN: the law's
-    // `max` with the old value drops one).
+    // The normal's turn: n = c / |c| with c = d1 x d2, so dPsi/dc = (I - n n^T) m / |c|
+    // = w, dPsi/d(d1) = d2 x w, dPsi/d(d2) = w x d1; d1 is + at pair 2 and - at pair 0,
+    // d2 + at pair 3 and - at pair 1, on both sides alike. The force is minus that.
     for l in 0..N {
-        let least = damage[0][l]
-            .min(damage[1][l])
-            .min(damage[2][l].min(damage[3][l]));
-        out.separated[l] = least >= 1.0;
+        let mn = m[0][l] * nrm[0][l] + m[1][l] * nrm[1][l] + m[2][l] * nrm[2][l];
+        let w = [0, 1, 2].map(|k| (m[k][l] - mn * nrm[k][l]) * inv_c[l]);
+        let (a, b) = (
+            [d1[0][l], d1[1][l], d1[2][l]],
+            [d2[0][l], d2[1][l], d2[2][l]],
+        );
+        let e1 = [
+            b[1] * w[2] - b[2] * w[1],
+            b[2] * w[0] - b[0] * w[2],
+            b[0] * w[1] - b[1] * w[0],
+        ];
+        let e2 = [
+            w[1] * a[2] - w[2] * a[1],
+            w[2] * a[0] - w[0] * a[2],
+            w[0] * a[1] - w[1] * a[0],
+        ];
+        for k in 0..3 {
+            let turn = [e1[k], e2[k], -e1[k], -e2[k]];
+            for p in 0..4 {
+                let f = out.force[k][p][l];
+                out.force[k][p][l] = f + turn[p];
+                out.force_b[k][p][l] = f - turn[p];
+            }
+        }
+    }
+    // Separated when `failed_to_delete` of the four pairs are fully damaged (damage is
+    // never NaN: the law's `max` with the old value drops one).
+    for l in 0..N {
+        let failed = (0..4).filter(|&p| damage[p][l] >= 1.0).count() as u32;
+        out.separated[l] = failed >= law.failed_to_delete;
     }
     out
 }
@@ -328,5 +394,76 @@ mod tests {
         let d = l.damage(1e-15, 0.5 * (l.delta_t1 + l.delta_t_f));
         let e = l.damage(0.0, 0.5 * (l.delta_t1 + l.delta_t_f));
         assert!((d - e).abs() < 1e-6);
+    }
+
+    /// The element's nodes: side a the unit face scaled to `h` in z = 0, side b the same
+    /// shifted by `slip` per pair (pair p of side b at a + slip[p]).
+    fn element(h: Real, slip: [[Real; 3]; 4]) -> ([[Lanes<1>; 4]; 3], [[Lanes<1>; 4]; 3]) {
+        // Corners in the order the mid-plane diagonals assume (0-2 and 1-3 across).
+        let corner = [[0.0, 0.0], [h, 0.0], [h, h], [0.0, h]];
+        let (mut xa, mut xb) = ([[[0.0; 1]; 4]; 3], [[[0.0; 1]; 4]; 3]);
+        for p in 0..4 {
+            for k in 0..3 {
+                let base = if k < 2 { corner[p][k] } else { 0.0 };
+                xa[k][p][0] = base;
+                xb[k][p][0] = base + slip[p][k];
+            }
+        }
+        (xa, xb)
+    }
+
+    /// The forces are minus the gradient of the stored energy, compared with central
+    /// differences of it, in a hinge: three pairs fully damaged and pressed together
+    /// after sliding up to a millimetre apart (a third of the element), the fourth
+    /// damaged and unloaded. Without the normal's turn the forces miss a part of the
+    /// order of the slip over the element.
+    #[test]
+    fn forces_are_the_gradient_of_the_stored_energy_with_large_slips() {
+        let h = 0.003;
+        let l = law();
+        let slip = [
+            [1.0e-3, -0.4e-3, -2.0e-5],
+            [0.6e-3, 0.5e-3, -3.0e-5],
+            [-0.2e-3, 0.9e-3, -1.0e-5],
+            [1.0e-9, -2.0e-9, 1.0e-9],
+        ];
+        let damage0 = [[1.0], [1.0], [1.0], [0.95]];
+        let (xa, xb) = element(h, slip);
+        let energy = |xa: &[[Lanes<1>; 4]; 3], xb: &[[Lanes<1>; 4]; 3]| {
+            let mut d = damage0;
+            update(xa, xb, &[h * h], &l, &mut d, true).stored_energy[0]
+        };
+        let mut d = damage0;
+        let out = update(&xa, &xb, &[h * h], &l, &mut d, true);
+        assert_eq!(d, damage0, "the damage stays");
+        let scale = out.force.iter().flatten().map(|f| f[0].abs()).fold(0.0, Real::max);
+        assert!(scale > 1.0, "the pressed pairs push: {scale} N");
+        let eps = 1e-10;
+        for side in 0..2 {
+            for p in 0..4 {
+                for k in 0..3 {
+                    let (mut ap, mut bp) = (xa, xb);
+                    let (mut am, mut bm) = (xa, xb);
+                    if side == 0 {
+                        ap[k][p][0] += eps;
+                        am[k][p][0] -= eps;
+                    } else {
+                        bp[k][p][0] += eps;
+                        bm[k][p][0] -= eps;
+                    }
+                    let grad = (energy(&ap, &bp) - energy(&am, &bm)) / (2.0 * eps);
+                    let force = if side == 0 {
+                        out.force[k][p][0]
+                    } else {
+                        -out.force_b[k][p][0]
+                    };
+                    assert!(
+                        (force + grad).abs() < 1e-5 * scale,
+                        "side {side} pair {p} axis {k}: force {force} N, -dPsi/dx {} N",
+                        -grad
+                    );
+                }
+            }
+        }
     }
 }

@@ -27,8 +27,12 @@
 //! # Friction
 //! Coulomb with an elastic-slip (stick) spring: the tangential force is updated from the
 //! relative tangential velocity, $\mathbf f_t \leftarrow P_t(\mathbf f_t) - k\,\mathbf v_t\Delta t$,
-//! and returned to the cone $|\mathbf f_t| \le \mu|\mathbf f_n|$ (slip). The work of the friction
-//! force against the relative sliding is booked as friction dissipation.
+//! and returned to the cone $|\mathbf f_t| \le \mu|\mathbf f_n|$ (slip). Friction dissipation is
+//! the cone's force times the slip of the return, $\mu|\mathbf f_n|\,(|\mathbf f_t^{trial}| -
+//! \mu|\mathbf f_n|)/k$, never negative; the stick spring's energy $\tfrac12|\mathbf f_t|^2/k$ is
+//! stored, with the normal penalty's. (Booking the friction force's work against the
+//! relative velocity as dissipation, clipped at zero, booked the stick spring's energy as
+//! dissipated when it was loaded and dropped it when it was given back.)
 //!
 //! # No node passes through a blade undetected
 //! The relative motion of an ice node against the blade surface in one step is at most
@@ -348,7 +352,7 @@ pub fn propeller_contact(
             let mut force = [fn_mag * normal[0], fn_mag * normal[1], fn_mag * normal[2]];
             let vp = prop.velocity_at(point, t);
             let vrel = sub(v[n], vp);
-            let mut fric_diss = 0.0;
+            let (mut fric_diss, mut stick) = (0.0, 0.0);
             if let Some(mu) = friction {
                 let vn = dot(vrel, normal);
                 let vt = [
@@ -368,9 +372,12 @@ pub fn propeller_contact(
                 if mag > cap {
                     let s = cap / mag;
                     trial = [trial[0] * s, trial[1] * s, trial[2] * s];
+                    // The slip of the return to the cone, (|trial| - cap) / k, against
+                    // the cone's force: the dissipation of the step, never negative.
+                    fric_diss = cap * (mag - cap) / k;
                 }
                 *ft = trial;
-                fric_diss = -dot(trial, vt) * dt;
+                stick = 0.5 * dot(trial, trial) / k;
                 for k in 0..3 {
                     force[k] += trial[k];
                 }
@@ -382,8 +389,8 @@ pub fn propeller_contact(
                 blade: prop.part[tri],
                 active: true,
                 depth,
-                stored: 0.5 * k * depth * depth,
-                friction: fric_diss.max(0.0),
+                stored: 0.5 * k * depth * depth + stick,
+                friction: fric_diss,
                 // Work done by the propeller on the ice: force on the ice along the surface's motion.
                 work: dot(force, vp) * dt,
             };

@@ -56,7 +56,8 @@
 //! contact load among the pair's nodes, at least 2, see [`LOAD_BUDGET`]), and
 //! $-w_i \mathbf f$ on the face's nodes, so the pair exerts no net force (momentum is
 //! conserved exactly). Friction is an elastic-slip spring returned to the Coulomb cone
-//! $\mu |\mathbf f_n|$.
+//! $\mu |\mathbf f_n|$; as against the propeller, the return's slip is dissipated and the
+//! stick spring's energy is stored.
 //!
 //! # Broad phase: a sorted spatial hash, rebuilt when the margin is used up
 //! At a rebuild, every live hex with a free face is entered into the cells of a uniform
@@ -576,7 +577,7 @@ fn pair_force(
     }
     let vrel = sub(m.v[n], vface);
     let mut stick = [0.0; 3];
-    let mut friction = 0.0;
+    let (mut friction, mut stick_energy) = (0.0, 0.0);
     if let Some(mu) = mu {
         let vn = dot(vrel, nrm);
         let vt = [0, 1, 2].map(|c| vrel[c] - vn * nrm[c]);
@@ -586,15 +587,21 @@ fn pair_force(
         let mag = dot(trial, trial).sqrt();
         if mag > cap {
             trial = trial.map(|c| c * cap / mag);
+            // Dissipated: the cone's force times the return's slip (see contact.rs).
+            if k > 0.0 {
+                friction = cap * (mag - cap) / k;
+            }
         }
         stick = trial;
-        friction = (-dot(trial, vt) * dt).max(0.0);
+        if k > 0.0 {
+            stick_energy = 0.5 * dot(trial, trial) / k;
+        }
         for c in 0..3 {
             force[c] += trial[c];
         }
     }
     hit.force = force;
-    hit.stored = 0.5 * k * g * g;
+    hit.stored = 0.5 * k * g * g + stick_energy;
     hit.friction = friction;
     stick
 }
