@@ -599,45 +599,40 @@ fn study(what: StudyCommand) -> Result<()> {
     Ok(())
 }
 
-/// Predict each mesh-study case's wall time: its estimated element updates times the time
-/// per element update measured over 100 steps of the coarsest case.
+/// Predict each mesh-study case's wall time on this machine: its estimated steps times its
+/// hexes times the cost of a hex-step, the machine's calibration times the measured ratio
+/// of a milling run to it (see `solve::calibrate`).
 fn predict_mesh_costs(st: &mut icemill::post::study::Study, quiet: bool) -> Result<()> {
-    let mut est = Vec::new();
-    for c in &st.cases {
-        let s = Scene::load(&st.scene, &st.overrides(c))?;
-        let m = mesh::build(&s)?;
-        est.push((s, m));
+    let cal = icemill::solve::calibrate::calibrate();
+    let threads = rayon::current_num_threads();
+    if !quiet {
+        say!(
+            "machine: {}; calibration {:.1} ns per hex-step; {threads} threads",
+            cal.cpu,
+            cal.ns_per_hex_step
+        );
     }
-    let coarsest = (0..est.len())
-        .max_by(|&a, &b| est[a].1.ice.h[0].total_cmp(&est[b].1.ice.h[0]))
-        .unwrap_or(0);
-    let (s, set) = &est[coarsest];
-    let mut model = icemill::solve::run::build_model(s, set)?;
-    for _ in 0..10 {
-        model.step()?;
-    }
-    let t = Instant::now();
-    let steps = 100;
-    for _ in 0..steps {
-        model.step()?;
-    }
-    let per_update = t.elapsed().as_secs_f64()
-        / (steps as f64
-            * (model.hex_count() + model.cohesive.as_ref().map_or(0, |c| c.state.len())) as f64);
-    for (i, (s, set)) in est.iter().enumerate() {
+    for i in 0..st.cases.len() {
+        let s = Scene::load(&st.scene, &st.overrides(&st.cases[i]))?;
+        let set = mesh::build(&s)?;
         let e = &set.estimate;
-        let p = e.element_updates * per_update;
+        let p = icemill::solve::calibrate::predict_wall(
+            &cal,
+            s.numerics.element,
+            s.effects.fracture,
+            threads,
+            e.steps,
+            set.ice.hex_count(),
+        );
         st.predicted_s[i] = Some(p);
         if !quiet {
             say!(
-                "{}: {} hexes, {} steps to {} s: predicted {:.1} s ({:.0} ns per element update, measured on {})",
+                "{}: {} hexes, {} steps to {} s: predicted {:.1} s",
                 st.cases[i].name,
                 set.ice.hex_count(),
                 e.steps,
                 s.time.end,
-                p,
-                per_update * 1e9,
-                st.cases[coarsest].name
+                p
             );
         }
     }
@@ -742,8 +737,15 @@ fn print_summary(s: &Scene, m: &mesh::MeshSet) {
 }
 
 fn print_sizes(args: &SceneArgs) -> Result<()> {
+    let cal = icemill::solve::calibrate::calibrate();
+    let threads = rayon::current_num_threads();
     say!(
-        "{:<5} {:>8} {:>18} {:>9} {:>9} {:>10} {:>11} {:>10} {:>13} {:>8}",
+        "machine: {}; calibration {:.1} ns per hex-step; predicted wall times for {threads} threads",
+        cal.cpu,
+        cal.ns_per_hex_step
+    );
+    say!(
+        "{:<5} {:>8} {:>18} {:>9} {:>9} {:>10} {:>11} {:>10} {:>13} {:>8} {:>11}",
         "size",
         "s [mm]",
         "hexes (nx ny nz)",
@@ -753,7 +755,8 @@ fn print_sizes(args: &SceneArgs) -> Result<()> {
         "dt bulk",
         "steps",
         "elem-updates",
-        "MB"
+        "MB",
+        "wall [h]"
     );
     for label in ["S1", "S2", "S3", "S4"] {
         let mut set = args.set.clone();
@@ -764,8 +767,16 @@ fn print_sizes(args: &SceneArgs) -> Result<()> {
         let ice = mesh::ice::mesh_block(block, s.mesh.size, s.effects.fracture);
         let e = mesh::estimate_for(&s, &ice);
         let [nx, ny, nz] = ice.dims;
+        let wall = icemill::solve::calibrate::predict_wall(
+            &cal,
+            s.numerics.element,
+            s.effects.fracture,
+            threads,
+            e.steps,
+            ice.hex_count(),
+        );
         say!(
-            "{:<5} {:>8.3} {:>18} {:>9} {:>9} {:>10.3e} {:>11.3e} {:>10} {:>13.3e} {:>8.0}",
+            "{:<5} {:>8.3} {:>18} {:>9} {:>9} {:>10.3e} {:>11.3e} {:>10} {:>13.3e} {:>8.0} {:>11.2}",
             label,
             s.mesh.size * 1e3,
             format!("{} ({nx} {ny} {nz})", ice.hex_count()),
@@ -775,7 +786,8 @@ fn print_sizes(args: &SceneArgs) -> Result<()> {
             e.dt_bulk_s,
             e.steps,
             e.element_updates,
-            e.memory_mb
+            e.memory_mb,
+            wall / 3600.0
         );
     }
     Ok(())
@@ -850,6 +862,13 @@ fn bench_solve_kernels(b: &BenchSolve) -> Result<()> {
     } else {
         String::new()
     };
+    let cal = icemill::solve::calibrate::calibrate();
+    say!(
+        "machine: {} ({} CPUs); calibration {:.1} ns per hex-step (the reference step on one thread; figures below divided by it are this machine's cost ratios)",
+        cal.cpu,
+        cal.cpus,
+        cal.ns_per_hex_step
+    );
     say!(
         "bench solve {size}, {} kernels: {steps} steps after 20 warm-up{best}; ns per hex per step (bulk, cohesive per cohesive element, nodes per node)",
         icemill::solve::simd::name()
@@ -928,10 +947,12 @@ fn bench_solve_kernels(b: &BenchSolve) -> Result<()> {
             } else {
                 format!("{:>6}", "-")
             };
+            let step_ns = wall * 1e9 / (steps as f64 * m.hex_count() as f64);
             say!(
-                "  {element:<7} {:<22} threads {n}: step {:>7.1} ns/hex  (bulk {:>6.1} ns/hex, cohesive {cohesive} ns/elem, nodes {:>5.1} ns/node, other {:>5.1} ns/hex)  {:.2} ms/step",
+                "  {element:<7} {:<22} threads {n}: step {:>7.1} ns/hex = {:.2} x calibration  (bulk {:>6.1} ns/hex, cohesive {cohesive} ns/elem, nodes {:>5.1} ns/node, other {:>5.1} ns/hex)  {:.2} ms/step",
                 effects,
-                wall * 1e9 / (steps as f64 * m.hex_count() as f64),
+                step_ns,
+                step_ns / cal.ns_per_hex_step,
                 per(c.bulk, m.hex_count()),
                 per(c.nodes, m.node_count()),
                 per(c.erosion + c.contact + c.ice_contact, m.hex_count()),

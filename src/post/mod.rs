@@ -428,9 +428,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         .write(&plots_dir.join(&stem))?;
         plots.push(stem);
     }
-    if let Some(stem) = energy_chart(dir, &plots_dir)? {
-        plots.push(stem);
-    }
+    plots.extend(energy_chart(dir, &plots_dir)?);
     if let Some(m) = &measured_series {
         for (name, mt, my) in m {
             let k = column(name)?;
@@ -469,40 +467,75 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     Ok(summary)
 }
 
-/// The energy ledger over time, `plots_dir/energy.{png,svg}`; None if energy.csv has no
-/// time column.
-fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Option<String>, PostError> {
+/// The energy ledger over time, `plots_dir/energy.{png,svg}` (every term, their sum and
+/// what was supplied), and its balance error, `balance.{png,svg}`; none if energy.csv has
+/// no time column.
+fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, PostError> {
     let energy = Table::read(&dir.join("energy.csv"))?;
-    if let Some(et) = energy.col("time_s") {
-        let shown_terms = [
-            "kinetic_J",
-            "elastic_bulk_J",
-            "elastic_cohesive_J",
-            "plastic_J",
-            "fracture_J",
-            "hourglass_J",
-            "friction_J",
-            "external_work_J",
-        ];
-        let curves = shown_terms
-            .iter()
-            .enumerate()
-            .filter_map(|(i, n)| {
-                energy
-                    .col(n)
-                    .map(|y| curve(n.trim_end_matches("_J"), et, y, PALETTE[i], 2))
-            })
-            .collect();
-        Chart {
-            title: "energy ledger".into(),
-            x_label: "time [s]".into(),
-            y_label: "energy [J]".into(),
-            curves,
+    let Some(et) = energy.col("time_s") else {
+        return Ok(Vec::new());
+    };
+    let mut stems = vec!["energy".to_string()];
+    let terms = [
+        "kinetic_J",
+        "elastic_bulk_J",
+        "elastic_cohesive_J",
+        "plastic_J",
+        "fracture_J",
+        "hourglass_J",
+        "bulk_viscosity_J",
+        "friction_J",
+        "contact_J",
+        "eroded_J",
+    ];
+    // Everything the system holds or has dissipated, against what was supplied: the two
+    // sides of the balance.
+    let mut accounted = vec![0.0; et.len()];
+    for n in terms {
+        if let Some(y) = energy.col(n) {
+            for (a, v) in accounted.iter_mut().zip(y) {
+                *a += v;
+            }
         }
-        .write(&plots_dir.join("energy"))?;
-        return Ok(Some("energy".into()));
     }
-    Ok(None)
+    let supplied: Option<Vec<f64>> = match (energy.col("external_work_J"), energy.col("initial_J")) {
+        (Some(w), Some(i)) => Some(w.iter().zip(i).map(|(a, b)| a + b).collect()),
+        (Some(w), None) => Some(w.to_vec()),
+        _ => None,
+    };
+    let mut curves: Vec<Curve> = terms
+        .iter()
+        .enumerate()
+        .filter_map(|(i, n)| {
+            energy.col(n).map(|y| {
+                let width = if i < PALETTE.len() { 2 } else { 1 };
+                curve(n.trim_end_matches("_J"), et, y, PALETTE[i % PALETTE.len()], width)
+            })
+        })
+        .collect();
+    curves.push(curve("accounted (sum)", et, &accounted, plotters::style::RGBColor(0, 0, 0), 3));
+    if let Some(s) = &supplied {
+        curves.push(curve("supplied (work + initial)", et, s, plotters::style::RGBColor(200, 0, 0), 1));
+    }
+    Chart {
+        title: "energy ledger".into(),
+        x_label: "time [s]".into(),
+        y_label: "energy [J]".into(),
+        curves,
+    }
+    .write(&plots_dir.join("energy"))?;
+    if let Some(b) = energy.col("balance_error") {
+        let pct: Vec<f64> = b.iter().map(|v| 100.0 * v).collect();
+        Chart {
+            title: "energy balance error (accounted - supplied) / max".into(),
+            x_label: "time [s]".into(),
+            y_label: "balance error [%]".into(),
+            curves: vec![curve("balance error", et, &pct, PALETTE[3], 2)],
+        }
+        .write(&plots_dir.join("balance"))?;
+        stems.push("balance".into());
+    }
+    Ok(stems)
 }
 
 /// A run without propeller contact has no loads: its report is the run and the ledger.
@@ -513,7 +546,7 @@ fn post_without_loads(
 ) -> Result<PostSummary, PostError> {
     let plots_dir = dir.join("post").join("plots");
     io::create_dir(&plots_dir)?;
-    let plots = energy_chart(dir, &plots_dir)?.into_iter().collect();
+    let plots = energy_chart(dir, &plots_dir)?;
     let summary = PostSummary {
         scene: scene.name.clone(),
         window_s: opts.window.unwrap_or(scene.post.window),

@@ -5,8 +5,9 @@
 //!   size, element counts, steps, wall time, peak memory, grind time and the key blade's
 //!   resultant force and moment (mean, standard deviation) with their differences from the
 //!   finest mesh, and the plots show the statistics against the size and the error against
-//!   the wall time. Before running, it predicts each case's wall time (estimated element
-//!   updates x a grind time measured on the coarsest mesh), and after, how far off it was.
+//!   the wall time. Before running, it predicts each case's wall time (estimated steps x
+//!   hexes x this machine's calibrated cost of a hex-step, `solve::calibrate`), and after,
+//!   how far off it was.
 //! - `icemill study sweep SCENE --set motion.rotation_rps=3,4,5,6,7 [--set ...]`: the grid
 //!   of every combination of the listed values (a `--set` with one value, or a YAML list in
 //!   brackets, applies to every case), run side by side as the cores allow; the table and

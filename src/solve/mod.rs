@@ -5,6 +5,7 @@
 //! [`cohesive`] (traction–separation), [`energy`] (the ledger), and [`model`] (the state and
 //! the central-difference step, with erosion and the stable time step).
 
+pub mod calibrate;
 pub mod checkpoint;
 pub mod cohesive;
 pub mod contact;

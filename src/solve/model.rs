@@ -232,8 +232,8 @@ pub struct CohesiveModel {
 }
 
 impl CohesiveModel {
-    /// The energy element `q` holds at positions `x` (zero once separated): what the
-    /// step's kernel books, for one element.
+    /// The energy a live element `q` holds at positions `x` (zero for a deleted one): what
+    /// the step's kernel books, for one element.
     pub fn stored_energy(&self, x: &[Vec3], q: usize) -> Real {
         let s = &self.state[q];
         if !s.alive {
@@ -249,12 +249,7 @@ impl CohesiveModel {
         }
         let mut damage = s.damage.map(|d| [d]);
         let law = &self.laws[self.axis[q] as usize];
-        let out = cohesive::update(&xa, &xb, &[self.area[q]], law, &mut damage, true);
-        if out.separated[0] {
-            0.0
-        } else {
-            out.stored_energy[0]
-        }
+        cohesive::update(&xa, &xb, &[self.area[q]], law, &mut damage, true).stored_energy[0]
     }
 }
 
@@ -285,6 +280,8 @@ pub struct Counters {
     pub eroded_inverted: u64,
     pub eroded_dt: u64,
     pub deleted_cohesive: u64,
+    /// Ice nodes in contact with the propeller at the last evaluation.
+    pub contact_active: u64,
 }
 
 /// A raw pointer to the nodal forces for the cohesive scatter.
@@ -1111,7 +1108,7 @@ impl Model {
                 prop, state, &self.x, &self.mass, self.time, dt, self.step,
             );
         }
-        crate::solve::contact::propeller_contact(
+        let active = crate::solve::contact::propeller_contact(
             prop,
             state,
             &self.x,
@@ -1128,6 +1125,7 @@ impl Model {
             fric += h.friction;
             work += h.work;
         }
+        self.counters.contact_active = active as u64;
         self.contact_energy = stored;
         self.friction_energy += fric;
         self.propeller_work += work;
@@ -1278,6 +1276,21 @@ impl Model {
         det_sum(s, &mut self.chunk_sums)
     }
 
+    /// What shows a run's health now, beside its ledger (the columns after the ledger's in
+    /// `energy.csv`): the step about to be taken, the steps so far, the live hexes and
+    /// cohesive elements, and the contacts of the last evaluation.
+    pub fn health(&self) -> Health {
+        Health {
+            dt: self.dt,
+            steps: self.step,
+            live_hexes: self.hex.len() as u64 - self.counters.eroded_hexes,
+            live_cohesive: self.cohesive.as_ref().map_or(0, |c| c.count as u64)
+                - self.counters.deleted_cohesive,
+            contact_nodes: self.counters.contact_active,
+            ice_contact_pairs: self.counters.ice_contact_active,
+        }
+    }
+
     /// The energy ledger at the current time. Costs one pass over nodes and elements.
     ///
     /// Between steps only $\mathbf v_{n+1/2}$ is at hand, so the kinetic energy here is
@@ -1293,8 +1306,11 @@ impl Model {
                 .par_iter_mut()
                 .enumerate()
                 .for_each(|(q, o)| *o = coh_ref.stored_energy(x, q));
+            // A deleted element keeps the energy it held when it went (booked as eroded).
             for (s, &e) in coh.state.iter_mut().zip(stored.iter()) {
-                s.stored = e;
+                if s.alive {
+                    s.stored = e;
+                }
             }
         }
         self.ledger_with_kinetic_at(kinetic, false)
@@ -1320,14 +1336,19 @@ impl Model {
         let plastic = sum(s, &mut self.chunk_sums, &|h| h.plastic);
         let hourglass = sum(s, &mut self.chunk_sums, &|h| h.hourglass);
         let bulk_viscosity = sum(s, &mut self.chunk_sums, &|h| h.viscous);
-        let (mut elastic_cohesive, mut fracture) = (0.0, 0.0);
+        let (mut elastic_cohesive, mut fracture, mut released) = (0.0, 0.0, 0.0);
         if let Some(coh) = &self.cohesive {
             let m = coh.state.len();
             let s = &mut self.scratch[..m];
             s.par_iter_mut()
                 .zip(coh.state.par_iter())
-                .for_each(|(o, c)| *o = c.stored);
+                .for_each(|(o, c)| *o = if c.alive { c.stored } else { 0.0 });
             elastic_cohesive = det_sum(s, &mut self.chunk_sums);
+            // What separated elements held when they were deleted.
+            s.par_iter_mut()
+                .zip(coh.state.par_iter())
+                .for_each(|(o, c)| *o = if c.alive { 0.0 } else { c.stored });
+            released = det_sum(s, &mut self.chunk_sums);
             s.par_iter_mut()
                 .zip(coh.state.par_iter())
                 .for_each(|(o, c)| *o = c.dissipated);
@@ -1363,11 +1384,39 @@ impl Model {
             bulk_viscosity,
             friction: self.friction_energy,
             contact: self.contact_energy + self.ice_contact.as_ref().map_or(0.0, |c| c.stored),
-            eroded: self.eroded_energy,
+            eroded: self.eroded_energy + released,
             external_work: self.external_work + gravity_work + self.propeller_work,
             initial: self.initial_energy,
             added_mass: self.added_mass,
         }
+    }
+}
+
+/// A run's state at an output time beyond its energies (see [`Model::health`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Health {
+    pub dt: Real,
+    pub steps: u64,
+    pub live_hexes: u64,
+    pub live_cohesive: u64,
+    pub contact_nodes: u64,
+    pub ice_contact_pairs: u64,
+}
+
+impl Health {
+    pub const CSV_HEADER: &'static str =
+        "dt_s,steps,live_hexes,live_cohesive,contact_nodes,ice_contact_pairs";
+
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{:.6e},{},{},{},{},{}",
+            self.dt,
+            self.steps,
+            self.live_hexes,
+            self.live_cohesive,
+            self.contact_nodes,
+            self.ice_contact_pairs
+        )
     }
 }
 
@@ -1667,12 +1716,13 @@ impl simd::Kernel for CohesiveBatch<'_> {
             let live = [s[0].alive, s[1].alive, s[2].alive, s[3].alive];
             for p in 0..4 {
                 let fa = [out.force[0][p], out.force[1][p], out.force[2][p]];
+                let fb = [out.force_b[0][p], out.force_b[1][p], out.force_b[2][p]];
                 // SAFETY: see ForcePtr (the elements of one range touch disjoint nodes);
                 // every node index is < f.len() (checked when the model is built);
                 // `avx2` is only set under AVX2.
                 unsafe {
                     simd::avx2::scatter_add(self.f.0, qa[p], &fa, live, false);
-                    simd::avx2::scatter_add(self.f.0, qb[p], &fa, live, true);
+                    simd::avx2::scatter_add(self.f.0, qb[p], &fb, live, true);
                 }
             }
             // Below every onset, off the ledger's steps and with none separated, the
@@ -1690,11 +1740,16 @@ impl simd::Kernel for CohesiveBatch<'_> {
             if !vector {
                 for p in 0..4 {
                     let fa = [out.force[0][p][l], out.force[1][p][l], out.force[2][p][l]];
+                    let fb = [
+                        out.force_b[0][p][l],
+                        out.force_b[1][p][l],
+                        out.force_b[2][p][l],
+                    ];
                     // SAFETY: see ForcePtr; the elements of one range touch disjoint
                     // nodes, and q is in bounds (as for the gather above).
                     unsafe {
                         self.f.add(self.side_a.get_unchecked(q)[p], fa);
-                        self.f.add(self.side_b.get_unchecked(q)[p], fa.map(|v| -v));
+                        self.f.add(self.side_b.get_unchecked(q)[p], fb.map(|v| -v));
                     }
                 }
             }
@@ -1710,13 +1765,41 @@ impl simd::Kernel for CohesiveBatch<'_> {
                 s.stored = out.stored_energy[l];
             }
             if out.separated[l] {
+                // What its pairs hold as it goes: kept in `stored` of the dead element,
+                // which the ledger books as eroded.
+                s.stored = if self.energy {
+                    out.stored_energy[l]
+                } else {
+                    lane_stored_energy(&xa, &xb, area[l], self.law, &damage, l)
+                };
                 s.alive = false;
-                s.stored = 0.0;
                 separated += 1;
             }
         }
         separated
     }
+}
+
+/// The energy that lane `l` of a cohesive batch holds at its positions and damage (for an
+/// element that separates off the ledger's steps: rare, so one lane alone).
+#[cold]
+fn lane_stored_energy<const N: usize>(
+    xa: &[[Lanes<N>; 4]; 3],
+    xb: &[[Lanes<N>; 4]; 3],
+    area: Real,
+    law: &CohesiveLaw,
+    damage: &[Lanes<N>; 4],
+    l: usize,
+) -> Real {
+    let (mut a, mut b) = ([[[0.0; 1]; 4]; 3], [[[0.0; 1]; 4]; 3]);
+    for k in 0..3 {
+        for p in 0..4 {
+            a[k][p][0] = xa[k][p][l];
+            b[k][p][0] = xb[k][p][l];
+        }
+    }
+    let mut d = [[damage[0][l]], [damage[1][l]], [damage[2][l]], [damage[3][l]]];
+    cohesive::update(&a, &b, &[area], law, &mut d, true).stored_energy[0]
 }
 
 /// What the bulk kernel needs besides the hexes.

@@ -22,9 +22,10 @@ use crate::io::{self, OutputError};
 use crate::mesh::{self, MeshError, MeshSet};
 use crate::post::frames::Frames;
 use crate::scene::{Scene, SceneError};
+use crate::solve::calibrate::{self, Calibration};
 use crate::solve::checkpoint::{self, CheckpointError, Schedule};
 use crate::solve::energy::Ledger;
-use crate::solve::model::{Model, SolveError, SolverOptions};
+use crate::solve::model::{Counters, Health, Model, SolveError, SolverOptions};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -100,6 +101,15 @@ pub struct RunSummary {
     pub peak_rss_mb: f64,
     /// The element kernels' instruction set: "avx2" or "baseline" (see `solve::simd`).
     pub kernels: String,
+    /// This machine: its CPU and the reference step's cost, timed as the run began (see
+    /// [`crate::solve::calibrate`]); the whole step's cost as a multiple of it.
+    pub machine: Calibration,
+    pub grind_over_calibration: f64,
+    /// Wall time per simulated ms: over the run, over its part before 5 ms (the blade's
+    /// entry) and after (milling), where the run covers them.
+    pub wall_s_per_simulated_ms: f64,
+    pub wall_s_per_ms_before_5ms: Option<f64>,
+    pub wall_s_per_ms_after_5ms: Option<f64>,
     pub final_ledger: Ledger,
     pub warnings: Vec<String>,
     pub resumed_from_step: Option<u64>,
@@ -224,6 +234,7 @@ pub fn run(
     let mut model = build_model(scene, &set)?;
     let print = fingerprint(&scene_yaml, &model);
     let energy_path = dir.join("energy.csv");
+    let timing_path = dir.join("timing.csv");
     let loads_path = dir.join("loads.csv");
     let ckpt_path = dir.join("checkpoint.bin");
     let log_path = dir.join("run.log");
@@ -236,7 +247,7 @@ pub fn run(
     if resume {
         schedule = checkpoint::read(&ckpt_path, &mut model, print)?;
         resumed_from = Some(model.step);
-        for p in [&energy_path, &loads_path] {
+        for p in [&energy_path, &loads_path, &timing_path] {
             if p.exists() {
                 // Rows printed with 10 digits: rows before the checkpoint started a step
                 // earlier, so half a step separates them from the checkpoint's time.
@@ -254,7 +265,10 @@ pub fn run(
         })?;
         let json = serde_json::to_vec_pretty(&set.summary(scene)).expect("summary serialises");
         io::write_atomic(&dir.join("mesh.json"), |w| w.write_all(&json))?;
-        io::write_atomic(&energy_path, |w| writeln!(w, "{}", Ledger::CSV_HEADER))?;
+        io::write_atomic(&energy_path, |w| {
+            writeln!(w, "{},{}", Ledger::CSV_HEADER, Health::CSV_HEADER)
+        })?;
+        io::write_atomic(&timing_path, |w| writeln!(w, "{TIMING_HEADER}"))?;
         if model.propeller.is_some() {
             let header = loads_header(scene.propeller.blades);
             io::write_atomic(&loads_path, |w| writeln!(w, "{header}"))?;
@@ -270,6 +284,7 @@ pub fn run(
         })
     };
     let mut energy = open_append(&energy_path)?;
+    let mut timing = open_append(&timing_path)?;
     let mut loads = if model.propeller.is_some() {
         Some(open_append(&loads_path)?)
     } else {
@@ -333,8 +348,12 @@ pub fn run(
         schedule.next_field = 1;
     }
     let end = t.end;
+    let machine = calibrate::calibrate();
     let bar = progress(opts.quiet, end);
     let wall = Instant::now();
+    let start_time = model.time;
+    let mut at_5ms: Option<(f64, f64)> = None;
+    let mut clock = Clock::new(&model.counters);
     let mut warned = std::collections::BTreeSet::new();
     let mut warnings = Vec::new();
     let mut last = None;
@@ -359,8 +378,13 @@ pub fn run(
             }
             Ok(Some(l)) => {
                 schedule.next_output = (l.time / t.output_interval).floor() as u64 + 1;
-                writeln!(energy, "{}", l.csv_row()).map_err(io_err(&energy_path))?;
+                let health = model.health();
+                writeln!(energy, "{},{}", l.csv_row(), health.csv_row())
+                    .map_err(io_err(&energy_path))?;
                 energy.flush().map_err(io_err(&energy_path))?;
+                let row = clock.row(l.time, &model.counters);
+                writeln!(timing, "{row}").map_err(io_err(&timing_path))?;
+                timing.flush().map_err(io_err(&timing_path))?;
                 if let (Some(f), Some(row)) = (loads.as_mut(), loads_row(&mut model, scene, l.time))
                 {
                     writeln!(f, "{row}").map_err(io_err(&loads_path))?;
@@ -383,6 +407,9 @@ pub fn run(
         if model.time >= schedule.next_checkpoint as f64 * t.checkpoint_interval {
             schedule.next_checkpoint = (model.time / t.checkpoint_interval).floor() as u64 + 1;
             checkpoint::write(&ckpt_path, &model, &schedule, print)?;
+        }
+        if at_5ms.is_none() && model.time >= SPLIT_TIME && start_time < SPLIT_TIME {
+            at_5ms = Some((model.time, wall.elapsed().as_secs_f64()));
         }
         if model.step % 256 == 0 {
             bar.set_position((model.time * 1e6) as u64);
@@ -440,6 +467,13 @@ pub fn run(
         },
         peak_rss_mb: peak_rss_mb(),
         kernels: crate::solve::simd::name().to_string(),
+        grind_over_calibration: wall_s * 1e9 / (steps * ne) / machine.ns_per_hex_step,
+        machine,
+        wall_s_per_simulated_ms: wall_s / ((model.time - start_time) * 1e3).max(1e-12),
+        wall_s_per_ms_before_5ms: at_5ms.map(|(t5, w5)| w5 / ((t5 - start_time) * 1e3)),
+        wall_s_per_ms_after_5ms: at_5ms
+            .filter(|&(t5, _)| model.time > t5 + 1e-4)
+            .map(|(t5, w5)| (wall_s - w5) / ((model.time - t5) * 1e3)),
         frame_writer_ms: if frames.written > 0 {
             frames
                 .writer_time
@@ -472,6 +506,58 @@ pub fn run(
     let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");
     io::write_atomic(&dir.join("run.json"), |w| w.write_all(&json))?;
     Ok(summary)
+}
+
+/// Where run.json splits the cost per simulated ms: the blade's entry before, milling after.
+const SPLIT_TIME: f64 = 5e-3;
+
+/// Header of `timing.csv`: per output row, the wall time since the previous row, its
+/// steps, and the time of each stage of the step over them. Wall times are not results:
+/// they differ from run to run, so they are kept out of `energy.csv` (which a resumed run
+/// reproduces bitwise).
+pub const TIMING_HEADER: &str = "time_s,wall_s,steps,bulk_s,erosion_s,cohesive_s,contact_s,ice_contact_s,nodes_s,other_s";
+
+/// The wall clock of the output rows (see [`TIMING_HEADER`]).
+struct Clock {
+    at: Instant,
+    last: Counters,
+}
+
+impl Clock {
+    fn new(c: &Counters) -> Self {
+        Clock {
+            at: Instant::now(),
+            last: *c,
+        }
+    }
+
+    fn row(&mut self, t: f64, c: &Counters) -> String {
+        let wall = self.at.elapsed().as_secs_f64();
+        let d = |a: std::time::Duration, b: std::time::Duration| a.saturating_sub(b).as_secs_f64();
+        let l = &self.last;
+        let stages = [
+            d(c.bulk, l.bulk),
+            d(c.erosion, l.erosion),
+            d(c.cohesive, l.cohesive),
+            d(c.contact, l.contact),
+            d(c.ice_contact, l.ice_contact),
+            d(c.nodes, l.nodes),
+        ];
+        let other = (wall - stages.iter().sum::<f64>()).max(0.0);
+        let row = format!(
+            "{t:.9e},{wall:.6e},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{other:.6e}",
+            c.steps - l.steps,
+            stages[0],
+            stages[1],
+            stages[2],
+            stages[3],
+            stages[4],
+            stages[5]
+        );
+        self.at = Instant::now();
+        self.last = *c;
+        row
+    }
 }
 
 /// Peak resident set size of this process in MB (`VmHWM` of /proc/self/status).
