@@ -50,6 +50,7 @@ materials:
     mode2_energy_jpm2: 30
     stiffness_factor: 20   # K_n = alpha E / h
     mixed_mode_exponent: 1
+    failed_points_to_delete: 4   # LS-DYNA INTFAIL: fully damaged points (of 4) that delete the element
   propeller:
     density_kgpm3: 7850
     youngs_modulus_gpa: 200
