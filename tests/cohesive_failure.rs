@@ -69,7 +69,10 @@ fn turn(m: &mut Model, top: &[u32], angle: f64) -> (f64, [f64; 4]) {
         }
         damage = s.damage;
     }
-    assert!(top.iter().all(|&n| m.v[n as usize].iter().all(|c| c.is_finite())));
+    assert!(
+        top.iter()
+            .all(|&n| m.v[n as usize].iter().all(|c| c.is_finite()))
+    );
     (worst, damage)
 }
 

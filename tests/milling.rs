@@ -47,9 +47,16 @@ fn the_baseline_milling_for_15_ms_keeps_its_ledger_within_2_percent() {
     );
     // Milling, not entering: most of the work after 5 ms, crushing, fracture and erosion.
     let w5 = work_at_5ms.unwrap();
-    assert!(l.external_work > 3.0 * w5, "work {:.3e} J, {w5:.3e} J at 5 ms", l.external_work);
+    assert!(
+        l.external_work > 3.0 * w5,
+        "work {:.3e} J, {w5:.3e} J at 5 ms",
+        l.external_work
+    );
     assert!(l.plastic > 0.0 && l.fracture > 0.0, "{l:?}");
-    assert!(m.counters.eroded_hexes > 0, "the blade erodes the ice it crushes");
+    assert!(
+        m.counters.eroded_hexes > 0,
+        "the blade erodes the ice it crushes"
+    );
     assert!(
         worst < 0.02,
         "balance error {:.2}% at {:.2} ms",

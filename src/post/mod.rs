@@ -498,7 +498,8 @@ fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, PostError> 
             }
         }
     }
-    let supplied: Option<Vec<f64>> = match (energy.col("external_work_J"), energy.col("initial_J")) {
+    let supplied: Option<Vec<f64>> = match (energy.col("external_work_J"), energy.col("initial_J"))
+    {
         (Some(w), Some(i)) => Some(w.iter().zip(i).map(|(a, b)| a + b).collect()),
         (Some(w), None) => Some(w.to_vec()),
         _ => None,
@@ -509,13 +510,31 @@ fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, PostError> 
         .filter_map(|(i, n)| {
             energy.col(n).map(|y| {
                 let width = if i < PALETTE.len() { 2 } else { 1 };
-                curve(n.trim_end_matches("_J"), et, y, PALETTE[i % PALETTE.len()], width)
+                curve(
+                    n.trim_end_matches("_J"),
+                    et,
+                    y,
+                    PALETTE[i % PALETTE.len()],
+                    width,
+                )
             })
         })
         .collect();
-    curves.push(curve("accounted (sum)", et, &accounted, plotters::style::RGBColor(0, 0, 0), 3));
+    curves.push(curve(
+        "accounted (sum)",
+        et,
+        &accounted,
+        plotters::style::RGBColor(0, 0, 0),
+        3,
+    ));
     if let Some(s) = &supplied {
-        curves.push(curve("supplied (work + initial)", et, s, plotters::style::RGBColor(200, 0, 0), 1));
+        curves.push(curve(
+            "supplied (work + initial)",
+            et,
+            s,
+            plotters::style::RGBColor(200, 0, 0),
+            1,
+        ));
     }
     Chart {
         title: "energy ledger".into(),

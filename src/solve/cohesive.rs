@@ -436,7 +436,12 @@ mod tests {
         let mut d = damage0;
         let out = update(&xa, &xb, &[h * h], &l, &mut d, true);
         assert_eq!(d, damage0, "the damage stays");
-        let scale = out.force.iter().flatten().map(|f| f[0].abs()).fold(0.0, Real::max);
+        let scale = out
+            .force
+            .iter()
+            .flatten()
+            .map(|f| f[0].abs())
+            .fold(0.0, Real::max);
         assert!(scale > 1.0, "the pressed pairs push: {scale} N");
         let eps = 1e-10;
         for side in 0..2 {

@@ -1798,7 +1798,12 @@ fn lane_stored_energy<const N: usize>(
             b[k][p][0] = xb[k][p][l];
         }
     }
-    let mut d = [[damage[0][l]], [damage[1][l]], [damage[2][l]], [damage[3][l]]];
+    let mut d = [
+        [damage[0][l]],
+        [damage[1][l]],
+        [damage[2][l]],
+        [damage[3][l]],
+    ];
     cohesive::update(&a, &b, &[area], law, &mut d, true).stored_energy[0]
 }
 

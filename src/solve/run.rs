@@ -515,7 +515,8 @@ const SPLIT_TIME: f64 = 5e-3;
 /// steps, and the time of each stage of the step over them. Wall times are not results:
 /// they differ from run to run, so they are kept out of `energy.csv` (which a resumed run
 /// reproduces bitwise).
-pub const TIMING_HEADER: &str = "time_s,wall_s,steps,bulk_s,erosion_s,cohesive_s,contact_s,ice_contact_s,nodes_s,other_s";
+pub const TIMING_HEADER: &str =
+    "time_s,wall_s,steps,bulk_s,erosion_s,cohesive_s,contact_s,ice_contact_s,nodes_s,other_s";
 
 /// The wall clock of the output rows (see [`TIMING_HEADER`]).
 struct Clock {
