@@ -4,10 +4,9 @@
 use std::path::Path;
 use std::time::Instant;
 
-use crate::mesh::{self, MeshError};
-use crate::run::RunError;
-use crate::scene::{Scene, SceneError};
-use crate::solve::SolveError;
+use crate::error::Error;
+use crate::mesh;
+use crate::scene::Scene;
 
 /// What `icemill bench solve` times.
 pub struct BenchSolve<'a> {
@@ -19,24 +18,9 @@ pub struct BenchSolve<'a> {
     pub cases: Vec<(&'static str, bool)>,
 }
 
-/// Why a benchmark could not run.
-#[derive(Debug, thiserror::Error)]
-pub enum BenchError {
-    #[error(transparent)]
-    Scene(#[from] SceneError),
-    #[error(transparent)]
-    Mesh(#[from] MeshError),
-    #[error(transparent)]
-    Run(#[from] RunError),
-    #[error(transparent)]
-    Solve(#[from] SolveError),
-    #[error("cannot start the thread pool: {0}")]
-    Threads(#[from] rayon::ThreadPoolBuildError),
-}
-
 /// `icemill bench mesh`: the mesher's time per hex at `size`, the median of `repeat` runs,
 /// and the propeller generator's.
-pub fn mesh(size: &str, repeat: usize, out: &mut dyn FnMut(String)) -> Result<(), BenchError> {
+pub fn mesh(size: &str, repeat: usize, out: &mut dyn FnMut(String)) -> Result<(), Error> {
     let text = include_str!("../assets/scenes/baseline.yaml");
     let s = Scene::from_str(
         text,
@@ -77,11 +61,7 @@ pub fn mesh(size: &str, repeat: usize, out: &mut dyn FnMut(String)) -> Result<()
 /// `icemill bench solve`: the step's cost per hex and per stage, for each case and thread
 /// count, with this machine's calibration; with `baseline`, also with the kernels that do
 /// not use AVX2.
-pub fn solve(
-    b: &BenchSolve,
-    baseline: bool,
-    out: &mut dyn FnMut(String),
-) -> Result<(), BenchError> {
+pub fn solve(b: &BenchSolve, baseline: bool, out: &mut dyn FnMut(String)) -> Result<(), Error> {
     let kernels: &[bool] = if baseline && crate::solve::simd::available() {
         &[false, true]
     } else {
@@ -99,7 +79,7 @@ pub fn solve(
     Ok(())
 }
 
-fn solve_kernels(b: &BenchSolve, out: &mut dyn FnMut(String)) -> Result<(), BenchError> {
+fn solve_kernels(b: &BenchSolve, out: &mut dyn FnMut(String)) -> Result<(), Error> {
     let text = include_str!("../assets/scenes/baseline.yaml");
     let (size, steps) = (b.size, b.steps);
     let best = if b.repeat > 1 {
@@ -144,7 +124,7 @@ fn solve_kernels(b: &BenchSolve, out: &mut dyn FnMut(String)) -> Result<(), Benc
         ));
         for &n in b.threads {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build()?;
-            let (wall, c, m) = pool.install(|| -> Result<_, BenchError> {
+            let (wall, c, m) = pool.install(|| -> Result<_, Error> {
                 let mut m = crate::run::build_model(&s, &set)?;
                 // Load the block: a downward velocity on its upper half so every kernel works.
                 let zmid = 0.5 * (set.ice.block.min[2] + set.ice.block.max[2]);

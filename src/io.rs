@@ -13,6 +13,13 @@ use vtkio::model::{
 
 use crate::math::Vec3;
 
+/// Where a command's lines go: its results (the command line's stdout) and its progress
+/// (stderr; a caller that wants quiet passes a sink that drops them).
+pub struct Lines<'a> {
+    pub result: &'a mut dyn FnMut(&str),
+    pub progress: &'a mut dyn FnMut(&str),
+}
+
 /// Why an output could not be written. How to fix: check that the directory is writable
 /// and the disk has room; nothing partial is left at the destination.
 #[derive(Debug, thiserror::Error)]

@@ -15,11 +15,18 @@
 //! A run is described by one YAML scene ([`scene`]), parsed raw and then validated into a
 //! [`scene::Scene`] that the rest of the program trusts. Units inside the program are SI.
 
+// Every unsafe operation sits in its own `unsafe` block with the reason it is sound.
+#![deny(unsafe_op_in_unsafe_fn)]
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 pub mod bench;
+pub mod error;
 pub mod io;
 pub mod math;
 pub mod mesh;
 pub mod post;
+pub mod report;
 pub mod run;
 pub mod scene;
 pub mod solve;
+pub mod study;

@@ -324,7 +324,7 @@ fn bar_pulled_apart_breaks_at_t0_and_books_area_times_g_ic() {
         }
         l = m.step_with_ledger().unwrap();
         // Reaction at the base: minus the internal force on the fixed nodes.
-        let r: f64 = base.iter().map(|&k| -m.f[k as usize][2]).sum();
+        let r: f64 = base.iter().map(|&k| -m.forces()[k as usize][2]).sum();
         peak = peak.max(-r / area);
         if m.cohesive.as_ref().unwrap().state.iter().any(|s| !s.alive) {
             break;
@@ -348,4 +348,45 @@ fn bar_pulled_apart_breaks_at_t0_and_books_area_times_g_ic() {
         (g - 30.0).abs() < 0.05 * 30.0,
         "fracture energy {g:.2} J/m2 vs G_IC 30"
     );
+}
+
+/// The kernels read nodes and cohesive elements without bounds checks, relying on lengths
+/// fixed when the model was built. Safe code can still shorten the public arrays; the step
+/// must then refuse (a panic that names the cause) before any unchecked access, for each
+/// array an unchecked path relies on.
+#[test]
+fn a_model_whose_arrays_changed_length_refuses_to_step() {
+    let mesh = block([2, 2, 2], 0.01, true);
+    let breaks: [(&str, fn(&mut Model)); 4] = [
+        ("x", |m| {
+            m.x.pop();
+        }),
+        ("v", |m| {
+            m.v.truncate(3);
+        }),
+        ("x grown", |m| m.x.push([0.0; 3])),
+        ("cohesive state", |m| {
+            m.cohesive.as_mut().unwrap().state.pop();
+        }),
+    ];
+    for element in ELEMENTS {
+        for (what, damage) in breaks {
+            let mut m = impact(&mesh, &["fracture"], 1.0, element);
+            m.step().unwrap();
+            damage(&mut m);
+            let got = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| m.step()));
+            let message = match got {
+                Err(p) => p
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default(),
+                Ok(r) => panic!("{element:?}, {what}: stepped anyway ({r:?})"),
+            };
+            assert!(
+                message.contains("changed length since it was built"),
+                "{element:?}, {what}: {message}"
+            );
+        }
+    }
 }

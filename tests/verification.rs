@@ -276,7 +276,7 @@ fn drive_cohesive(
         // Force on the upper hex along dir, per area = traction resisting the drive.
         let f: f64 = upper
             .iter()
-            .map(|&n| icemill::math::dot(m.f[n as usize], dir))
+            .map(|&n| icemill::math::dot(m.forces()[n as usize], dir))
             .sum();
         curve.push((s, -f / area));
         let turn = match reverse_at {

@@ -29,8 +29,6 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
@@ -200,93 +198,6 @@ impl Study {
 /// Whether the case directory holds a finished run (its post summary is written last).
 pub fn finished(case_dir: &Path) -> bool {
     case_dir.join("post/post.json").is_file()
-}
-
-/// Run the cases that have not finished, `jobs` at a time, each with `threads` threads;
-/// returns the names of the cases that failed (their run.log says why).
-pub fn run_cases(
-    dir: &Path,
-    study: &Study,
-    jobs: usize,
-    threads: Option<usize>,
-    quiet: bool,
-) -> Result<Vec<String>, PostError> {
-    let exe = std::env::current_exe().map_err(|source| PostError::Read {
-        path: "the icemill executable".into(),
-        source,
-    })?;
-    let todo: Vec<&Case> = study
-        .cases
-        .iter()
-        .filter(|c| !finished(&dir.join("cases").join(&c.name)))
-        .collect();
-    if !quiet && todo.len() < study.cases.len() {
-        eprintln!(
-            "{} of {} cases already finished; running the other {}",
-            study.cases.len() - todo.len(),
-            study.cases.len(),
-            todo.len()
-        );
-    }
-    let mut failed = Vec::new();
-    let mut running: Vec<(Child, &Case, Instant)> = Vec::new();
-    let mut next = 0;
-    let total = todo.len();
-    let mut done = 0;
-    while next < todo.len() || !running.is_empty() {
-        while running.len() < jobs.max(1) && next < todo.len() {
-            let c = todo[next];
-            next += 1;
-            let case_dir = dir.join("cases").join(&c.name);
-            // A case killed part-way starts again from the beginning.
-            if case_dir.exists() {
-                let _ = std::fs::remove_dir_all(&case_dir);
-            }
-            io::create_dir(&case_dir)?;
-            let child = Command::new(&exe)
-                .args(study.run_args(c, &case_dir, threads))
-                .stdout(Stdio::null())
-                .stderr(Stdio::from(
-                    std::fs::File::create(case_dir.join("stderr.txt")).map_err(|source| {
-                        PostError::Read {
-                            path: case_dir.join("stderr.txt").display().to_string(),
-                            source,
-                        }
-                    })?,
-                ))
-                .spawn()
-                .map_err(|source| PostError::Read {
-                    path: exe.display().to_string(),
-                    source,
-                })?;
-            running.push((child, c, Instant::now()));
-        }
-        std::thread::sleep(std::time::Duration::from_millis(100));
-        let mut i = 0;
-        while i < running.len() {
-            let status = running[i].0.try_wait().ok().flatten();
-            match status {
-                Some(st) => {
-                    let (_, c, start) = running.remove(i);
-                    done += 1;
-                    let ok = st.success() && finished(&dir.join("cases").join(&c.name));
-                    if !ok {
-                        failed.push(c.name.clone());
-                    }
-                    if !quiet {
-                        eprintln!(
-                            "case {done}/{total} {}: {} in {:.1} s",
-                            c.name,
-                            if ok { "done" } else { "FAILED" },
-                            start.elapsed().as_secs_f64()
-                        );
-                    }
-                }
-                None => i += 1,
-            }
-        }
-    }
-    Ok(failed)
 }
 
 /// One finished case, read back.
@@ -844,75 +755,5 @@ fn curve<'a>(label: &str, x: &'a [f64], y: &'a [f64], k: usize) -> Curve<'a> {
         y,
         color: PALETTE[k % PALETTE.len()],
         width: 2,
-    }
-}
-
-/// Write `cases.txt` (one case's `icemill` arguments per line, shell-quoted) and
-/// `slurm.sh`, a job array with one case per task, into `dir`.
-pub fn emit_slurm(dir: &Path, study: &Study, threads: usize) -> Result<(), PostError> {
-    study.write(dir)?;
-    // Absolute, so that the tasks find the cases from wherever they start.
-    let dir = &std::fs::canonicalize(dir).map_err(|source| PostError::Read {
-        path: dir.display().to_string(),
-        source,
-    })?;
-    let mut lines = String::new();
-    for c in &study.cases {
-        let case_dir = dir.join("cases").join(&c.name);
-        let args: Vec<String> = study
-            .run_args(c, &case_dir, Some(threads))
-            .iter()
-            .map(|a| shell_quote(a))
-            .collect();
-        let _ = writeln!(lines, "{}", args.join(" "));
-    }
-    io::write_atomic(&dir.join("cases.txt"), |w| w.write_all(lines.as_bytes()))?;
-    let exe = std::env::current_exe()
-        .map(|p| p.display().to_string())
-        .unwrap_or_else(|_| "icemill".into());
-    let n = study.cases.len();
-    let script = format!(
-        r#"#!/usr/bin/env bash
-# icemill study: {n} cases, one per array task. Submit with: sbatch slurm.sh
-# Every task runs `icemill run` for one line of cases.txt; a finished case is skipped.
-# Afterwards: icemill study collect {dir}
-#SBATCH --job-name=icemill-study
-#SBATCH --array=0-{last}
-#SBATCH --cpus-per-task={threads}
-#SBATCH --output={dir}/cases/slurm-%A_%a.out
-set -euo pipefail
-ICEMILL="${{ICEMILL:-{exe}}}"
-STUDY={dir}
-line=$(sed -n "$((SLURM_ARRAY_TASK_ID + 1))p" "$STUDY/cases.txt")
-if [ -z "$line" ]; then
-  echo "no case $SLURM_ARRAY_TASK_ID in $STUDY/cases.txt" >&2
-  exit 1
-fi
-eval "set -- $line"
-# $1 = run, $2 = scene, $3 = -o, $4 = the case directory
-if [ -f "$4/post/post.json" ]; then
-  echo "case $4 already finished"
-  exit 0
-fi
-rm -rf "$4"
-mkdir -p "$4"
-exec "$ICEMILL" "$@"
-"#,
-        last = n.saturating_sub(1),
-        dir = shell_quote(&dir.display().to_string()),
-    );
-    io::write_atomic(&dir.join("slurm.sh"), |w| w.write_all(script.as_bytes()))?;
-    Ok(())
-}
-
-/// Quote for POSIX sh: bare when safe, else in single quotes.
-pub fn shell_quote(s: &str) -> String {
-    if !s.is_empty()
-        && s.chars()
-            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
-    {
-        s.to_string()
-    } else {
-        format!("'{}'", s.replace('\'', "'\\''"))
     }
 }

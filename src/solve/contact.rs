@@ -57,7 +57,7 @@ pub const SEARCH_MARGIN: Real = 3e-3;
 /// Why a propeller surface cannot be used for contact.
 #[derive(Debug, thiserror::Error)]
 #[error("the propeller surface cannot be used for contact: {0}")]
-pub struct ContactSetupError(String);
+pub struct ContactSetupError(#[from] parry3d_f64::shape::TriMeshBuilderError);
 
 /// The rigid, kinematically driven propeller.
 #[derive(Clone)]
@@ -107,8 +107,7 @@ impl Propeller {
             .iter()
             .map(|v| Vector::new(v[0], v[1], v[2]))
             .collect();
-        let mesh = TriMesh::with_flags(verts, surface.triangles.clone(), TriMeshFlags::ORIENTED)
-            .map_err(|e| ContactSetupError(format!("{e:?}")))?;
+        let mesh = TriMesh::with_flags(verts, surface.triangles.clone(), TriMeshFlags::ORIENTED)?;
         let sign = -hand.sense();
         let parts = surface.part_count().max(1) as usize;
         let mut part_boxes = vec![[[Real::MAX; 3], [Real::MIN; 3]]; parts];

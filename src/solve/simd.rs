@@ -116,6 +116,9 @@ pub mod avx2 {
 
     /// Twelve values per lane (`rows[l]`, e.g. a hex's four hourglass force vectors) as
     /// twelve lane vectors: `out[c][l] = rows[l][c]`.
+    ///
+    /// # Safety
+    /// The CPU has AVX2.
     #[inline]
     #[target_feature(enable = "avx2")]
     pub fn gather12(rows: [&[f64; 12]; 4]) -> [[f64; 4]; 12] {
@@ -133,16 +136,21 @@ pub mod avx2 {
     }
 
     /// The inverse of [`gather12`] for the lanes with `live[l]`: `rows[l][c] = v[c][l]`.
+    ///
+    /// # Safety
+    /// The CPU has AVX2, and for every lane with `live[l]`, `rows[l]` is valid for writes
+    /// of 12 `f64` and no other reference to that row is in use during the call.
     #[inline]
     #[target_feature(enable = "avx2")]
-    pub fn scatter12(v: &[[f64; 4]; 12], rows: [*mut [f64; 12]; 4], live: [bool; 4]) {
+    pub unsafe fn scatter12(v: &[[f64; 4]; 12], rows: [*mut [f64; 12]; 4], live: [bool; 4]) {
         for b in 0..3 {
             // SAFETY: each v[c] has 4 values.
             let c = [0, 1, 2, 3].map(|c| unsafe { _mm256_loadu_pd(v[4 * b + c].as_ptr()) });
             let t = transpose(c);
             for l in 0..4 {
                 if live[l] {
-                    // SAFETY: the caller passes valid rows for its live lanes; 4 b + 4 <= 12.
+                    // SAFETY: the caller's contract: a live lane's row is valid for 12 writes;
+                    // 4 b + 4 <= 12.
                     unsafe { _mm256_storeu_pd((rows[l] as *mut f64).add(4 * b), t[l]) };
                 }
             }

@@ -16,7 +16,10 @@ impl Model {
             guess_prev: self.dt_prev2,
         };
         // The kernels index nodes without bounds checks (see `conn`).
-        assert!(self.x.len() == self.node_total && self.v.len() == self.node_total);
+        assert!(
+            self.x.len() == self.node_total && self.v.len() == self.node_total,
+            "the model's node arrays changed length since it was built"
+        );
         let mat = self.material;
         let hg = (self.options.hourglass, self.options.hourglass_qh);
         let bv = self.options.bulk_viscosity;

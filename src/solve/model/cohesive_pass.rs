@@ -64,12 +64,16 @@ pub(super) struct ForcePtr(*mut Vec3);
 // order on one thread, and units and boundaries touch disjoint layers of hexes (the mesh
 // is disjoint with fracture: a node is in one hex), so no two threads write one node.
 unsafe impl Send for ForcePtr {}
+// SAFETY: as for Send: the pointer is shared, the nodes written through it are not.
 unsafe impl Sync for ForcePtr {}
 impl ForcePtr {
     /// # Safety
-    /// No other thread may access node `i` during the call.
+    /// `i` is below the length of the forces the pointer was taken from, and no other
+    /// thread may access node `i` during the call.
     #[inline]
     unsafe fn add(&self, i: u32, f: Vec3) {
+        // SAFETY: this function's contract: node i is in bounds and no other thread
+        // touches it.
         unsafe {
             let p = &mut *self.0.add(i as usize);
             p[0] += f[0];
@@ -90,7 +94,12 @@ impl Model {
         };
         // The pass indexes nodes and elements without bounds checks.
         let n = coh.count;
-        assert!(self.x.len() == self.node_total && coh.state.len() == n);
+        assert!(
+            self.x.len() == self.node_total
+                && self.f.len() == self.node_total
+                && coh.state.len() == n,
+            "the model's node or cohesive arrays changed length since it was built"
+        );
         assert!(coh.side_a.len() == n && coh.side_b.len() == n && coh.area.len() == n);
         let run = CohesiveRun {
             x: &self.x,
@@ -143,6 +152,7 @@ pub(super) struct StatePtr(*mut CohState);
 // SAFETY: each element is in exactly one range of `CohesiveModel::layers`, and each range
 // is run by one unit or one boundary of the cohesive pass, never by two at once.
 unsafe impl Send for StatePtr {}
+// SAFETY: as for Send: the ranges read and written through the pointer are disjoint.
 unsafe impl Sync for StatePtr {}
 
 /// One cohesive pass: what every range of elements needs.

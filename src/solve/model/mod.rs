@@ -263,7 +263,9 @@ pub struct Model {
     pub x0: Vec<Vec3>,
     pub x: Vec<Vec3>,
     pub v: Vec<Vec3>,
-    pub f: Vec<Vec3>,
+    /// Nodal forces of the step; the cohesive pass writes them through a raw pointer, so
+    /// their length is private (read them with [`Model::forces`]).
+    pub(crate) f: Vec<Vec3>,
     pub mass: Vec<Real>,
     pub bc: Vec<NodeBc>,
     /// (node, velocity, component mask).
@@ -601,6 +603,12 @@ impl Model {
     /// The hexes' nodes (VTK order).
     pub fn conn(&self) -> &[[u32; 8]] {
         &self.conn
+    }
+
+    /// The nodal forces of the last step (N): internal, cohesive and contact, before the
+    /// node pass divides them by the masses.
+    pub fn forces(&self) -> &[Vec3] {
+        &self.f
     }
 
     pub fn node_count(&self) -> usize {

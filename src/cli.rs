@@ -1,0 +1,274 @@
+//! The command line's types: what `icemill` accepts, with clap's derive. Every option's
+//! help text is here; `main.rs` dispatches.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "icemill",
+    version,
+    about = "Simulate a ship propeller milling an ice block and predict the ice loads on its blades",
+    long_about = "Simulate a ship propeller milling an ice block and predict the ice loads on its blades.\n\nA run is described by one YAML scene (see assets/scenes/baseline.yaml and the README's scene reference). Any field can be overridden with --set PATH=VALUE, validated like the file."
+)]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    pub(crate) command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+pub(crate) struct SceneArgs {
+    /// The scene file (YAML).
+    pub(crate) scene: PathBuf,
+    /// Override a scene field, e.g. `--set mesh.size=S4` or `--set post.window_s=[0.1,0.2]`
+    /// (repeatable; VALUE is YAML).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub(crate) set: Vec<String>,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum Command {
+    /// Validate a scene without running anything; print what it resolves to.
+    Check {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+    /// Build the propeller surface and the ice mesh; write STL, VTK and mesh.json.
+    Mesh {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Output directory (default: out/<scene name>/mesh).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Print the cost estimate for S1..S4 side by side instead of writing a mesh.
+        #[arg(long)]
+        sizes: bool,
+        /// Print nothing but errors.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Run the explicit dynamics of a scene into a run directory (energy.csv, run.log,
+    /// checkpoints, run.json).
+    Solve {
+        /// The scene file (YAML); not needed with --resume.
+        #[arg(required_unless_present = "resume")]
+        scene: Option<PathBuf>,
+        /// Override a scene field (repeatable), as for `mesh`.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+        /// Run directory (default: out/<scene name>/run).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Continue the run in DIR from its last checkpoint (bitwise as if never stopped).
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "output", "set"])]
+        resume: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar and no log lines on the terminal.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Test hook: exit abruptly at this step, as if killed.
+        #[arg(long, hide = true)]
+        abort_at_step: Option<u64>,
+    },
+    /// Post-process a run directory: statistics, filtered loads, peaks, plots, report.md.
+    Post {
+        /// The run directory (as written by `solve` or `run`).
+        dir: PathBuf,
+        #[command(flatten)]
+        post: PostArgs,
+    },
+    /// Mesh, solve and post-process a scene into one run directory.
+    Run {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Run directory (default: out/<scene name>/run).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar and no log lines on the terminal.
+        #[arg(short, long)]
+        quiet: bool,
+        #[command(flatten)]
+        post: PostArgs,
+    },
+    /// Many runs of a scene: a mesh study (accuracy against cost) or a parametric sweep.
+    Study {
+        #[command(subcommand)]
+        what: StudyCommand,
+    },
+    /// Measure speed and memory (figures for the notes, not tests).
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+pub(crate) enum StudyCommand {
+    /// The scene at each mesh size, one after the other with every core: loads and cost
+    /// against the size, differences from the finest.
+    Mesh {
+        /// The scene file (YAML).
+        scene: PathBuf,
+        /// Mesh sizes (S1..S4, d/N or mm), coarsest first is fastest to see.
+        #[arg(long, value_delimiter = ',', default_value = "S4,S3,S2,S1")]
+        sizes: Vec<String>,
+        #[command(flatten)]
+        common: StudyArgs,
+    },
+    /// Every combination of the values given, e.g. `--set motion.rotation_rps=3,4,5,6,7`.
+    Sweep {
+        /// The scene file (YAML).
+        scene: PathBuf,
+        /// Cases at a time (default: the number of cores; each case then gets one thread).
+        #[arg(long)]
+        jobs: Option<usize>,
+        #[command(flatten)]
+        common: StudyArgs,
+    },
+    /// Copies of the scene with the ice block moved by 0, 1, 2, ... nm: how much of each
+    /// load statistic is chance (the spread of the copies), the yardstick for other studies.
+    Scatter {
+        /// The scene file (YAML).
+        scene: PathBuf,
+        /// How many copies (2 to 100).
+        #[arg(long, default_value_t = 6)]
+        copies: usize,
+        /// The shift between consecutive copies, nm (0.001 to 1000).
+        #[arg(long, default_value_t = 1.0)]
+        shift_nm: f64,
+        /// Cases at a time (default: the number of cores; each case then gets one thread).
+        #[arg(long)]
+        jobs: Option<usize>,
+        #[command(flatten)]
+        common: StudyArgs,
+    },
+    /// Aggregate the finished cases of a study directory (wherever they ran).
+    Collect {
+        /// The study directory.
+        dir: PathBuf,
+    },
+}
+
+#[derive(clap::Args, Clone)]
+pub(crate) struct StudyArgs {
+    /// A field for every case (`PATH=VALUE`), or swept over a comma list
+    /// (`PATH=V1,V2,...`; several make a grid). Repeatable.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub(crate) set: Vec<String>,
+    /// Study directory (default: out/<scene name>/study-<kind>).
+    #[arg(short, long, value_name = "DIR")]
+    pub(crate) output: Option<PathBuf>,
+    /// Key-blade DOF to aggregate (as in loads.csv: Fx_N .. Mz_Nm, F_N, M_Nm).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) dof: Option<Vec<String>>,
+    /// The blade whose loads are aggregated.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) key_blade: u32,
+    /// Low-pass cutoff (Hz) and order passed to each case's post.
+    #[arg(long, default_value_t = 200.0)]
+    pub(crate) cutoff: f64,
+    #[arg(long, default_value_t = 4)]
+    pub(crate) order: usize,
+    /// Write the cases and a job script for this scheduler instead of running them.
+    #[arg(long, value_parser = ["slurm"])]
+    pub(crate) emit: Option<String>,
+    /// Threads per case in the emitted job script.
+    #[arg(long, default_value_t = 2)]
+    pub(crate) cpus_per_task: usize,
+    /// No progress lines.
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
+}
+
+#[derive(clap::Args, Clone)]
+pub(crate) struct PostArgs {
+    /// Analysis window in s, as `START,END` (default: the scene's post.window_s).
+    #[arg(long, value_delimiter = ',', value_name = "START,END")]
+    pub(crate) window: Option<Vec<f64>>,
+    /// Cutoff of the zero-phase Butterworth low-pass (Hz).
+    #[arg(long, default_value_t = 200.0)]
+    pub(crate) cutoff: f64,
+    /// Order of the low-pass (1 to 8).
+    #[arg(long, default_value_t = 4)]
+    pub(crate) order: usize,
+    /// The blade whose loads are reported first (the one with the load cell).
+    #[arg(long, default_value_t = 0)]
+    pub(crate) key_blade: u32,
+    /// A measured series to compare with: CSV, first column `time_s` (or `time_ms`), then
+    /// loads named as in loads.csv or as the key blade's DOF (`F_kN`, `My_Nm`, ...).
+    #[arg(long, value_name = "FILE.csv")]
+    pub(crate) measured: Option<PathBuf>,
+}
+
+impl PostArgs {
+    pub(crate) fn options(&self) -> Result<icemill::post::PostOptions, icemill::post::PostError> {
+        let window = match self.window.as_deref() {
+            None => None,
+            Some(&[a, b]) => Some([a, b]),
+            Some(w) => {
+                return Err(icemill::post::PostError::Option(format!(
+                    "--window: give two times in s, START,END (got {} values)",
+                    w.len()
+                )));
+            }
+        };
+        Ok(icemill::post::PostOptions {
+            window,
+            cutoff_hz: self.cutoff,
+            order: self.order,
+            key_blade: self.key_blade,
+            measured: self.measured.clone(),
+        })
+    }
+}
+
+#[derive(Subcommand)]
+pub(crate) enum BenchCommand {
+    /// Time meshing the baseline block (with cohesive insertion) and report peak memory.
+    Mesh {
+        /// Mesh size: S1..S4, d/N or mm.
+        #[arg(long, default_value = "S1")]
+        size: String,
+        /// Repetitions; the median is reported.
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
+    /// Grind time of the solver on the baseline block: ns per hex per step, by stage,
+    /// with and without fracture.
+    Solve {
+        /// Mesh size: S1..S4, d/N or mm.
+        #[arg(long, default_value = "S2")]
+        size: String,
+        /// Steps to time (after 20 warm-up steps).
+        #[arg(long, default_value_t = 200)]
+        steps: u64,
+        /// Thread counts to compare.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
+        /// Also time the baseline (non-AVX2) kernels, for the ratio.
+        #[arg(long)]
+        baseline: bool,
+        /// Elements to time.
+        #[arg(long, value_delimiter = ',', default_value = "full,reduced")]
+        element: Vec<BenchElement>,
+        /// With fracture (cohesive elements), without, or both.
+        #[arg(long, value_delimiter = ',', default_value = "true,false")]
+        fracture: Vec<bool>,
+        /// Timed windows of `steps` each; the fastest is reported per stage (this
+        /// machine's timings vary by a third from run to run).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        repeat: u64,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub(crate) enum BenchElement {
+    Full,
+    Reduced,
+}

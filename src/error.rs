@@ -1,0 +1,128 @@
+//! The library's errors and whose move each calls for. Every error type of the library says it itself, with a
+//! match over its variants, so a new variant cannot be added without deciding it; the
+//! command line turns the answer into its exit code ([`Blame::exit_code`]).
+
+use crate::io::OutputError;
+use crate::mesh::MeshError;
+use crate::post::PostError;
+use crate::run::RunError;
+use crate::scene::SceneError;
+use crate::solve::SolveError;
+use crate::solve::checkpoint::CheckpointError;
+
+/// Who has to act on an error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Blame {
+    /// The input is wrong (a scene, an option, a data file, a run directory): the message
+    /// names the file, the field, the value and what is allowed. Exit code 2.
+    Input,
+    /// The run itself failed (a numerical event, a full disk, a lost file): exit code 1.
+    Run,
+    /// The test hook `--abort-at-step` stopped the run as a kill would: exit code 3.
+    Aborted,
+}
+
+impl Blame {
+    pub fn exit_code(self) -> u8 {
+        match self {
+            Blame::Input => 2,
+            Blame::Run => 1,
+            Blame::Aborted => 3,
+        }
+    }
+}
+
+/// Any error of a command: the errors of each stage, and the thread pool's.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    #[error(transparent)]
+    Run(#[from] RunError),
+    #[error(transparent)]
+    Post(#[from] PostError),
+    /// A benchmark's run stopped on a numerical event.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error("cannot start the thread pool: {0}")]
+    Threads(#[from] rayon::ThreadPoolBuildError),
+    /// Some cases of a study failed; the others are aggregated.
+    #[error("cases failed: {} (see their run.log and stderr.txt)", .0.join(", "))]
+    CasesFailed(Vec<String>),
+}
+
+impl Error {
+    pub fn blame(&self) -> Blame {
+        match self {
+            Error::Scene(_) | Error::Mesh(_) => Blame::Input,
+            Error::Run(e) => e.blame(),
+            Error::Post(e) => e.blame(),
+            Error::Output(_) | Error::Solve(_) | Error::Threads(_) | Error::CasesFailed(_) => {
+                Blame::Run
+            }
+        }
+    }
+}
+
+impl RunError {
+    pub fn blame(&self) -> Blame {
+        match self {
+            RunError::Scene(_) | RunError::Mesh(_) | RunError::Contact(_) => Blame::Input,
+            RunError::Resume { .. } => Blame::Input,
+            RunError::Checkpoint(e) => e.blame(),
+            RunError::Output(_) | RunError::Solve { .. } => Blame::Run,
+            RunError::Aborted { .. } => Blame::Aborted,
+        }
+    }
+}
+
+impl CheckpointError {
+    pub fn blame(&self) -> Blame {
+        match self {
+            // The run directory given to `--resume` is the input.
+            CheckpointError::Corrupt { .. } | CheckpointError::Mismatch { .. } => Blame::Input,
+            CheckpointError::Read { .. } => Blame::Run,
+        }
+    }
+}
+
+impl PostError {
+    pub fn blame(&self) -> Blame {
+        match self {
+            PostError::Scene(_)
+            | PostError::Table { .. }
+            | PostError::Option(_)
+            | PostError::Filter { .. } => Blame::Input,
+            PostError::Output(_) | PostError::Read { .. } => Blame::Run,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scene_error_wrapped_by_a_run_is_still_the_users() {
+        // `#[error(transparent)]` hides the wrapped error from a source chain, so a
+        // downcast of the chain would miss it: the blame goes through the variants.
+        let scene = SceneError::Override {
+            arg: "mesh.size=0".into(),
+            message: "must be positive".into(),
+        };
+        let e = Error::from(RunError::from(scene));
+        assert_eq!(e.blame(), Blame::Input);
+        assert_eq!(e.blame().exit_code(), 2);
+        let aborted = Error::from(RunError::Aborted { step: 7 });
+        assert_eq!(aborted.blame().exit_code(), 3);
+        let disk = Error::from(OutputError::Io {
+            path: "out/x".into(),
+            source: std::io::Error::other("disk full"),
+        });
+        assert_eq!(disk.blame().exit_code(), 1);
+    }
+}

@@ -1,0 +1,168 @@
+//! The lines each command prints: a run's end, a post summary, a mesh summary and the
+//! cost table of the four mesh sizes. The command line prints them; a script can call the
+//! same functions.
+
+use std::path::Path;
+
+use crate::error::Error;
+use crate::mesh::{self, MeshSet};
+use crate::post::PostSummary;
+use crate::run::{MeshJson, RunSummary};
+use crate::scene::Scene;
+use crate::solve::{calibrate, estimate};
+
+/// `solve` and `run`: the line that ends a run.
+pub fn solve_line(summary: &RunSummary, dir: &Path) -> String {
+    format!(
+        "{}: {} steps to t = {:.6} s in {:.2} s, {:.0} ns per hex-step, energy balance {:.3}%; results in {}",
+        summary.scene,
+        summary.steps,
+        summary.end_time_s,
+        summary.wall_s,
+        summary.grind_ns_per_hex,
+        100.0 * summary.final_ledger.balance_error(),
+        dir.display()
+    )
+}
+
+/// `post` and `run`: the key blade's statistics, the measured comparison, the report.
+pub fn post_lines(dir: &Path, s: &PostSummary) -> Vec<String> {
+    let mut out = Vec::new();
+    let key = format!("blade{}", s.key_blade);
+    for dof in ["F_N", "M_Nm"] {
+        if let Some(r) = s.stats.iter().find(|r| r.group == key && r.dof == dof) {
+            out.push(format!(
+                "{key} {dof} over [{}, {}] s: mean {:.4e}, std {:.4e}, max {:.4e}",
+                s.window_s[0], s.window_s[1], r.raw.mean, r.raw.std, r.raw.max
+            ));
+        }
+    }
+    for m in &s.peak_means {
+        out.push(format!(
+            "{}: mean peak measured {:.4e}, simulated {:.4e} ({:+.1}%)",
+            m.column,
+            m.measured,
+            m.simulated,
+            100.0 * m.relative_error
+        ));
+    }
+    out.push(format!(
+        "{} plots; report in {}",
+        s.plots.len(),
+        dir.join("report.md").display()
+    ));
+    out
+}
+
+/// `check` and `mesh`: the scene's effects, the propeller's measured geometry, the ice
+/// mesh and the cost estimate.
+pub fn mesh_lines(s: &Scene, m: &MeshSet) -> Vec<String> {
+    let mut out = Vec::new();
+    let json = MeshJson::new(m, s);
+    let sum = &json.mesh;
+    let i = &sum.ice;
+    let p = &sum.propeller;
+    out.push(format!(
+        "scene {}: effects [{}]",
+        s.name,
+        sum.effects.join(", ")
+    ));
+    out.push(format!(
+        "propeller: {} ({} blades, D = {:.1} mm), {} triangles; measured EAR {:.4}, P(0.7R) {:.2} mm, PAR {:.3}, max radius {:.2} mm",
+        p.source,
+        p.blades,
+        p.diameter_m * 1e3,
+        p.triangles,
+        p.checks.ear_measured,
+        p.checks.pitch_07_m * 1e3,
+        p.checks.projected_area_ratio,
+        p.checks.max_radius_m * 1e3
+    ));
+    out.push(format!(
+        "ice: {} x {} x {} hexes of {:.3} x {:.3} x {:.3} mm ({} requested), {} nodes, {} cohesive, mass {:.3} kg",
+        i.elements_per_axis[0],
+        i.elements_per_axis[1],
+        i.elements_per_axis[2],
+        i.element_size_m[0] * 1e3,
+        i.element_size_m[1] * 1e3,
+        i.element_size_m[2] * 1e3,
+        sum.mesh_size,
+        i.nodes,
+        i.cohesive_elements,
+        i.mass_kg
+    ));
+    let e = &json.estimate;
+    out.push(format!(
+        "estimate: dt {:.3e} s (bulk {:.3e}{}), {} steps to {} s, {:.3e} element updates, ~{:.0} MB",
+        e.dt_s,
+        e.dt_bulk_s,
+        e.dt_cohesive_s
+            .map(|d| format!(", cohesive {d:.3e}"))
+            .unwrap_or_default(),
+        e.steps,
+        s.time.end,
+        e.element_updates,
+        e.memory_mb
+    ));
+    out
+}
+
+/// `mesh --sizes`: the cost estimate of the scene at S1 to S4 side by side, with the wall
+/// time predicted from this machine's calibration.
+pub fn size_table(scene: &Path, set: &[String]) -> Result<Vec<String>, Error> {
+    let mut out = Vec::new();
+    let cal = calibrate::calibrate();
+    let threads = rayon::current_num_threads();
+    out.push(format!(
+        "machine: {}; calibration {:.1} ns per hex-step; predicted wall times for {threads} threads",
+        cal.cpu,
+        cal.ns_per_hex_step
+    ));
+    out.push(format!(
+        "{:<5} {:>8} {:>18} {:>9} {:>9} {:>10} {:>11} {:>10} {:>13} {:>8} {:>11}",
+        "size",
+        "s [mm]",
+        "hexes (nx ny nz)",
+        "nodes",
+        "cohesive",
+        "dt [s]",
+        "dt bulk",
+        "steps",
+        "elem-updates",
+        "MB",
+        "wall [h]"
+    ));
+    for label in ["S1", "S2", "S3", "S4"] {
+        let mut set = set.to_vec();
+        set.push(format!("mesh.size={label}"));
+        let s = Scene::load(scene, &set)?;
+        let prop = mesh::build_propeller(&s)?;
+        let block = mesh::place_block(&s, &prop);
+        let ice = mesh::ice::mesh_block(block, s.mesh.size, s.effects.fracture);
+        let e = estimate::for_scene(&s, &ice);
+        let [nx, ny, nz] = ice.dims;
+        let wall = calibrate::predict_wall(
+            &cal,
+            s.numerics.element,
+            s.effects.fracture,
+            threads,
+            e.steps,
+            ice.hex_count(),
+        );
+        out.push(format!(
+            "{:<5} {:>8.3} {:>18} {:>9} {:>9} {:>10.3e} {:>11.3e} {:>10} {:>13.3e} {:>8.0} {:>11.2}",
+            label,
+            s.mesh.size * 1e3,
+            format!("{} ({nx} {ny} {nz})", ice.hex_count()),
+            ice.node_count(),
+            ice.cohesive_count(),
+            e.dt_s,
+            e.dt_bulk_s,
+            e.steps,
+            e.element_updates,
+            e.memory_mb,
+            wall / 3600.0
+        ));
+    }
+    Ok(out)
+}

@@ -1,0 +1,368 @@
+//! `icemill study`: plan a study, predict a mesh study's cost, run its cases (each an
+//! `icemill run` process, so a crash or a thread pool stays within its case) or write them
+//! as a Slurm job array, and aggregate them. The plan, the rows and the tables are
+//! `post::study`'s; this module is the orchestration above mesh, solve and post.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Instant;
+
+use crate::error::Error;
+use crate::io::{self, Lines};
+use crate::mesh;
+use crate::post::PostError;
+use crate::post::study::{self, Case, Study, finished};
+use crate::scene::Scene;
+use crate::solve::{calibrate, estimate};
+
+/// What kind of study, with its own options.
+#[derive(Debug, Clone)]
+pub enum StudyKind {
+    /// The scene at each mesh size, one after the other with every core.
+    Mesh { sizes: Vec<String> },
+    /// Every combination of the comma lists among the overrides.
+    Sweep,
+    /// Copies of the scene with the block moved by `shift_nm` each.
+    Scatter { copies: usize, shift_nm: f64 },
+}
+
+impl StudyKind {
+    fn name(&self) -> &'static str {
+        match self {
+            StudyKind::Mesh { .. } => "mesh",
+            StudyKind::Sweep => "sweep",
+            StudyKind::Scatter { .. } => "scatter",
+        }
+    }
+}
+
+/// A study as the command line asks for it.
+#[derive(Debug, Clone)]
+pub struct StudyRequest {
+    pub kind: StudyKind,
+    pub scene: PathBuf,
+    /// Overrides: fixed (`PATH=VALUE`) or swept (`PATH=V1,V2,...`).
+    pub set: Vec<String>,
+    /// The study directory (default `out/<scene name>/study-<kind>`).
+    pub output: Option<PathBuf>,
+    /// Key-blade DOF to aggregate (default F and M for a mesh study, Fx and My otherwise).
+    pub dof: Option<Vec<String>>,
+    pub key_blade: u32,
+    pub cutoff_hz: f64,
+    pub order: usize,
+    /// Write the cases and a Slurm script with this many threads per task instead of
+    /// running them.
+    pub emit_slurm: Option<usize>,
+    /// Cases at a time (default one for a mesh study, the number of cores otherwise).
+    pub jobs: Option<usize>,
+    pub quiet: bool,
+    /// The `icemill` executable that runs each case.
+    pub exe: PathBuf,
+}
+
+/// Plan, predict, run and aggregate a study. Results go to `lines.result`, progress to
+/// `lines.progress` (none with `quiet`).
+pub fn study(req: StudyRequest, lines: &mut Lines) -> Result<(), Error> {
+    let mut set = req.set.clone();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = match &req.kind {
+        StudyKind::Mesh { sizes } => {
+            set.push(format!("mesh.size={}", sizes.join(",")));
+            1
+        }
+        StudyKind::Sweep => req.jobs.unwrap_or(cores),
+        &StudyKind::Scatter { copies, shift_nm } => {
+            check_scatter(copies, shift_nm, &set)?;
+            let own = Scene::load(&req.scene, &set)?;
+            let values =
+                study::scatter_clearances(own.ice.clearance * 1e3, copies, shift_nm).join(",");
+            set.push(format!("ice.clearance_mm={values}"));
+            req.jobs.unwrap_or(cores)
+        }
+    };
+    let kind = req.kind.name();
+    let base = Scene::load(&req.scene, &[])?;
+    let dir = req.output.clone().unwrap_or_else(|| {
+        Path::new("out")
+            .join(&base.name)
+            .join(format!("study-{kind}"))
+    });
+    let dofs = req.dof.clone().unwrap_or_else(|| match req.kind {
+        StudyKind::Mesh { .. } => vec!["F_N".into(), "M_Nm".into()],
+        _ => vec!["Fx_N".into(), "My_Nm".into()],
+    });
+    let post_args = vec![
+        "--cutoff".to_string(),
+        req.cutoff_hz.to_string(),
+        "--order".into(),
+        req.order.to_string(),
+    ];
+    let mut st = Study::new(kind, &req.scene, &set, dofs, req.key_blade, post_args)?;
+    if let Some(threads) = req.emit_slurm {
+        emit_slurm(&dir, &st, threads, &req.exe)?;
+        (lines.result)(&format!(
+            "{} cases in {}; submit with: sbatch {}; then: icemill study collect {}",
+            st.cases.len(),
+            dir.join("cases.txt").display(),
+            dir.join("slurm.sh").display(),
+            dir.display()
+        ));
+        return Ok(());
+    }
+    let mesh_study = matches!(req.kind, StudyKind::Mesh { .. });
+    if mesh_study {
+        predict_mesh_costs(&mut st, req.quiet, lines)?;
+    }
+    st.write(&dir)?;
+    let threads = if jobs > 1 { Some(1) } else { None };
+    let failed = run_cases(&dir, &st, jobs, threads, &req.exe, req.quiet, lines)?;
+    let (rows, missing) = study::aggregate(&dir, &st)?;
+    if mesh_study && !req.quiet {
+        for r in &rows {
+            if let Some(p) = r.predicted_s {
+                (lines.result)(&format!(
+                    "{}: predicted {:.1} s, took {:.1} s (the prediction {:+.0}% off)",
+                    r.case,
+                    p,
+                    r.wall_s,
+                    100.0 * (p / r.wall_s - 1.0)
+                ));
+            }
+        }
+    }
+    aggregated(&dir, rows.len(), missing.len(), lines);
+    if !failed.is_empty() {
+        return Err(Error::CasesFailed(failed));
+    }
+    Ok(())
+}
+
+/// `icemill study collect DIR`: aggregate whatever cases have finished.
+pub fn collect(dir: &Path, lines: &mut Lines) -> Result<(), Error> {
+    let st = Study::read(dir)?;
+    let (rows, missing) = study::aggregate(dir, &st)?;
+    aggregated(dir, rows.len(), missing.len(), lines);
+    Ok(())
+}
+
+fn aggregated(dir: &Path, rows: usize, missing: usize, lines: &mut Lines) {
+    (lines.result)(&format!(
+        "{rows} cases aggregated, {missing} missing; {}",
+        dir.join("study.md").display()
+    ));
+}
+
+fn check_scatter(copies: usize, shift_nm: f64, set: &[String]) -> Result<(), PostError> {
+    if !(2..=100).contains(&copies) {
+        return Err(PostError::Option(format!(
+            "--copies {copies}: must be 2 to 100 (the spread needs two at least)"
+        )));
+    }
+    if !(shift_nm.is_finite() && (1e-3..=1e3).contains(&shift_nm)) {
+        return Err(PostError::Option(format!(
+            "--shift-nm {shift_nm}: must be 0.001 to 1000 nm (a shift far below any \
+             physical meaning, that still moves every node)"
+        )));
+    }
+    if let Some(s) = set
+        .iter()
+        .find(|s| s.split_once('=').is_some_and(|(_, v)| study::is_swept(v)))
+    {
+        return Err(PostError::Option(format!(
+            "--set {s}: a scatter study sweeps nothing but the block's position; \
+             run a sweep for each value instead"
+        )));
+    }
+    Ok(())
+}
+
+/// Predict each mesh-study case's wall time on this machine: its estimated steps times its
+/// hexes times the cost of a hex-step, the machine's calibration times the measured ratio
+/// of a milling run to it (see `solve::calibrate`).
+fn predict_mesh_costs(st: &mut Study, quiet: bool, lines: &mut Lines) -> Result<(), Error> {
+    let cal = calibrate::calibrate();
+    let threads = rayon::current_num_threads();
+    if !quiet {
+        (lines.result)(&format!(
+            "machine: {}; calibration {:.1} ns per hex-step; {threads} threads",
+            cal.cpu, cal.ns_per_hex_step
+        ));
+    }
+    for i in 0..st.cases.len() {
+        let s = Scene::load(&st.scene, &st.overrides(&st.cases[i]))?;
+        let set = mesh::build(&s)?;
+        let e = estimate::for_scene(&s, &set.ice);
+        let p = calibrate::predict_wall(
+            &cal,
+            s.numerics.element,
+            s.effects.fracture,
+            threads,
+            e.steps,
+            set.ice.hex_count(),
+        );
+        st.predicted_s[i] = Some(p);
+        if !quiet {
+            (lines.result)(&format!(
+                "{}: {} hexes, {} steps to {} s: predicted {:.1} s",
+                st.cases[i].name,
+                set.ice.hex_count(),
+                e.steps,
+                s.time.end,
+                p
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Run the cases that have not finished, `jobs` at a time, each an `exe run` process with
+/// `threads` threads; returns the names of the cases that failed (their run.log says why).
+pub fn run_cases(
+    dir: &Path,
+    study: &Study,
+    jobs: usize,
+    threads: Option<usize>,
+    exe: &Path,
+    quiet: bool,
+    lines: &mut Lines,
+) -> Result<Vec<String>, PostError> {
+    let todo: Vec<&Case> = study
+        .cases
+        .iter()
+        .filter(|c| !finished(&dir.join("cases").join(&c.name)))
+        .collect();
+    if !quiet && todo.len() < study.cases.len() {
+        (lines.progress)(&format!(
+            "{} of {} cases already finished; running the other {}",
+            study.cases.len() - todo.len(),
+            study.cases.len(),
+            todo.len()
+        ));
+    }
+    let mut failed = Vec::new();
+    let mut running: Vec<(Child, &Case, Instant)> = Vec::new();
+    let mut next = 0;
+    let total = todo.len();
+    let mut done = 0;
+    while next < todo.len() || !running.is_empty() {
+        while running.len() < jobs.max(1) && next < todo.len() {
+            let c = todo[next];
+            next += 1;
+            let case_dir = dir.join("cases").join(&c.name);
+            // A case killed part-way starts again from the beginning.
+            if case_dir.exists() {
+                let _ = std::fs::remove_dir_all(&case_dir);
+            }
+            io::create_dir(&case_dir)?;
+            let stderr_path = case_dir.join("stderr.txt");
+            let stderr = std::fs::File::create(&stderr_path).map_err(|source| PostError::Read {
+                path: stderr_path.display().to_string(),
+                source,
+            })?;
+            let child = Command::new(exe)
+                .args(study.run_args(c, &case_dir, threads))
+                .stdout(Stdio::null())
+                .stderr(Stdio::from(stderr))
+                .spawn()
+                .map_err(|source| PostError::Read {
+                    path: exe.display().to_string(),
+                    source,
+                })?;
+            running.push((child, c, Instant::now()));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        let mut i = 0;
+        while i < running.len() {
+            let status = running[i].0.try_wait().ok().flatten();
+            match status {
+                Some(st) => {
+                    let (_, c, start) = running.remove(i);
+                    done += 1;
+                    let ok = st.success() && finished(&dir.join("cases").join(&c.name));
+                    if !ok {
+                        failed.push(c.name.clone());
+                    }
+                    if !quiet {
+                        (lines.progress)(&format!(
+                            "case {done}/{total} {}: {} in {:.1} s",
+                            c.name,
+                            if ok { "done" } else { "FAILED" },
+                            start.elapsed().as_secs_f64()
+                        ));
+                    }
+                }
+                None => i += 1,
+            }
+        }
+    }
+    Ok(failed)
+}
+
+/// Write `cases.txt` (one case's `icemill` arguments per line, shell-quoted) and
+/// `slurm.sh`, a job array with one case per task running `exe`, into `dir`.
+pub fn emit_slurm(dir: &Path, study: &Study, threads: usize, exe: &Path) -> Result<(), PostError> {
+    study.write(dir)?;
+    // Absolute, so that the tasks find the cases from wherever they start.
+    let dir = &std::fs::canonicalize(dir).map_err(|source| PostError::Read {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    let mut lines = String::new();
+    for c in &study.cases {
+        let case_dir = dir.join("cases").join(&c.name);
+        let args: Vec<String> = study
+            .run_args(c, &case_dir, Some(threads))
+            .iter()
+            .map(|a| shell_quote(a))
+            .collect();
+        let _ = writeln!(lines, "{}", args.join(" "));
+    }
+    io::write_atomic(&dir.join("cases.txt"), |w| w.write_all(lines.as_bytes()))?;
+    let exe = exe.display().to_string();
+    let n = study.cases.len();
+    let script = format!(
+        r#"#!/usr/bin/env bash
+# icemill study: {n} cases, one per array task. Submit with: sbatch slurm.sh
+# Every task runs `icemill run` for one line of cases.txt; a finished case is skipped.
+# Afterwards: icemill study collect {dir}
+#SBATCH --job-name=icemill-study
+#SBATCH --array=0-{last}
+#SBATCH --cpus-per-task={threads}
+#SBATCH --output={dir}/cases/slurm-%A_%a.out
+set -euo pipefail
+ICEMILL="${{ICEMILL:-{exe}}}"
+STUDY={dir}
+line=$(sed -n "$((SLURM_ARRAY_TASK_ID + 1))p" "$STUDY/cases.txt")
+if [ -z "$line" ]; then
+  echo "no case $SLURM_ARRAY_TASK_ID in $STUDY/cases.txt" >&2
+  exit 1
+fi
+eval "set -- $line"
+# $1 = run, $2 = scene, $3 = -o, $4 = the case directory
+if [ -f "$4/post/post.json" ]; then
+  echo "case $4 already finished"
+  exit 0
+fi
+rm -rf "$4"
+mkdir -p "$4"
+exec "$ICEMILL" "$@"
+"#,
+        last = n.saturating_sub(1),
+        dir = shell_quote(&dir.display().to_string()),
+    );
+    io::write_atomic(&dir.join("slurm.sh"), |w| w.write_all(script.as_bytes()))?;
+    Ok(())
+}
+
+/// Quote for POSIX sh: bare when safe, else in single quotes.
+pub fn shell_quote(s: &str) -> String {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
+    {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
