@@ -1,0 +1,193 @@
+//! `report.md`: the run in one page (scene, mesh and cost, statistics, peaks, energy
+//! balance, the plots embedded), written by `icemill post`.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::*;
+
+/// `report.md`: scene, mesh and cost, statistics, peaks, energy balance, plots.
+pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<String, PostError> {
+    let json = |name: &str| -> Option<serde_json::Value> {
+        serde_json::from_slice(&std::fs::read(dir.join(name)).ok()?).ok()
+    };
+    let run = json("run.json");
+    let mesh = json("mesh.json");
+    let mut r = String::new();
+    let _ = writeln!(r, "# icemill report: {}\n", scene.name);
+    let _ = writeln!(
+        r,
+        "Effects: {}. Propeller: {} blades, D = {:.0} mm, {} rps, advance {} m/s; cutting depth {:.1} mm.\n",
+        scene.effects.names().join(", "),
+        scene.propeller.blades,
+        scene.propeller.diameter * 1e3,
+        scene.motion.rotation_rps,
+        scene.motion.advance_mps,
+        scene.ice.cutting_depth * 1e3
+    );
+    if let Some(m) = &mesh {
+        let i = &m["ice"];
+        let _ = writeln!(
+            r,
+            "Mesh ({}): {} hexes ({} x {} x {}), {} nodes, {} cohesive elements.\n",
+            m["mesh_size"].as_str().unwrap_or("?"),
+            i["hexes"],
+            i["elements_per_axis"][0],
+            i["elements_per_axis"][1],
+            i["elements_per_axis"][2],
+            i["nodes"],
+            i["cohesive_elements"]
+        );
+    }
+    if let Some(j) = &run {
+        let f = |k: &str| j[k].as_f64().unwrap_or(f64::NAN);
+        let _ = writeln!(
+            r,
+            "Cost: {} steps to t = {:.4} s in {:.1} s wall ({:.0} ns per hex-step; propeller contact {:.0}%, ice-ice contact {:.0}% of it); {} field frames (each {:.1} ms of the time loop, {:.0} ms of the writer thread meanwhile).\n",
+            j["steps"],
+            f("end_time_s"),
+            f("wall_s"),
+            f("grind_ns_per_hex"),
+            100.0 * f("contact_share"),
+            100.0 * f("ice_contact_share"),
+            j["frames"],
+            f("frame_ms"),
+            f("frame_writer_ms")
+        );
+        let l = &j["final_ledger"];
+        let g = |k: &str| l[k].as_f64().unwrap_or(f64::NAN);
+        let _ = writeln!(
+            r,
+            "Energy at the end: external work {:.4e} J; kinetic {:.3e}, plastic {:.3e}, fracture {:.3e}, friction {:.3e}, hourglass {:.3e}, eroded {:.3e} J. Eroded hexes {}, deleted cohesive elements {}.\n",
+            g("external_work"),
+            g("kinetic"),
+            g("plastic"),
+            g("fracture"),
+            g("friction"),
+            g("hourglass"),
+            g("eroded"),
+            j["eroded_hexes"],
+            j["deleted_cohesive"]
+        );
+        if let Some(w) = j["warnings"].as_array().filter(|w| !w.is_empty()) {
+            let _ = writeln!(r, "Warnings of the run:\n");
+            for x in w {
+                let _ = writeln!(r, "- {}", x.as_str().unwrap_or(""));
+            }
+            let _ = writeln!(r);
+        }
+    }
+    if s.stats.is_empty() {
+        let _ = writeln!(r, "## Plots\n");
+        for p in &s.plots {
+            let _ = writeln!(r, "![{p}](post/plots/{p}.png)\n");
+        }
+        return Ok(r);
+    }
+    let _ = writeln!(
+        r,
+        "## Loads over t = {} to {} s ({} samples; filtered: zero-phase Butterworth, {} Hz, order {})\n",
+        s.window_s[0], s.window_s[1], s.samples, s.cutoff_hz, s.order
+    );
+    let key = format!("blade{}", s.key_blade);
+    for group in [key.as_str(), "total"] {
+        let _ = writeln!(
+            r,
+            "### {}\n",
+            if group == "total" {
+                "All blades together".to_string()
+            } else {
+                format!("Key blade ({group})")
+            }
+        );
+        let _ = writeln!(
+            r,
+            "| DOF | mean | std | max | min | filtered mean | filtered std | filtered max |"
+        );
+        let _ = writeln!(r, "|---|---:|---:|---:|---:|---:|---:|---:|");
+        for row in s.stats.iter().filter(|x| x.group == group) {
+            let _ = writeln!(
+                r,
+                "| {} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} |",
+                row.dof,
+                row.raw.mean,
+                row.raw.std,
+                row.raw.max,
+                row.raw.min,
+                row.filtered.mean,
+                row.filtered.std,
+                row.filtered.max
+            );
+        }
+        let _ = writeln!(r);
+    }
+    let _ = writeln!(r, "### Every blade: resultants (mean / std, raw)\n");
+    let _ = writeln!(
+        r,
+        "| blade | F mean [N] | F std [N] | M mean [N m] | M std [N m] |"
+    );
+    let _ = writeln!(r, "|---|---:|---:|---:|---:|");
+    for b in 0..scene.propeller.blades {
+        let g = format!("blade{b}");
+        let find = |d: &str| s.stats.iter().find(|x| x.group == g && x.dof == d);
+        if let (Some(f), Some(m)) = (find("F_N"), find("M_Nm")) {
+            let _ = writeln!(
+                r,
+                "| {b} | {:.4e} | {:.4e} | {:.4e} | {:.4e} |",
+                f.raw.mean, f.raw.std, m.raw.mean, m.raw.std
+            );
+        }
+    }
+    let _ = writeln!(r, "\n## Peaks: one per blade pass (filtered resultants)\n");
+    let _ = writeln!(r, "| column | passes | peak times [s] | peak values |");
+    let _ = writeln!(r, "|---|---:|---|---|");
+    for p in &s.peaks {
+        let times: Vec<String> = p.peaks.iter().map(|x| format!("{:.4}", x.time)).collect();
+        let values: Vec<String> = p.peaks.iter().map(|x| format!("{:.3e}", x.value)).collect();
+        let _ = writeln!(
+            r,
+            "| {} | {} | {} | {} |",
+            p.column,
+            p.peaks.len(),
+            times.join(", "),
+            values.join(", ")
+        );
+    }
+    if !s.comparison.is_empty() {
+        let _ = writeln!(r, "\n## Against the measured series\n");
+        let _ = writeln!(
+            r,
+            "| column | measured t [s] | measured | simulated t [s] | simulated | rel. error |"
+        );
+        let _ = writeln!(r, "|---|---:|---:|---:|---:|---:|");
+        for c in &s.comparison {
+            let o = |v: Option<f64>, p: usize| v.map_or("–".into(), |v| format!("{v:.p$e}"));
+            let _ = writeln!(
+                r,
+                "| {} | {:.4} | {:.3e} | {} | {} | {} |",
+                c.column,
+                c.measured_time,
+                c.measured,
+                o(c.simulated_time, 3),
+                o(c.simulated, 3),
+                c.relative_error
+                    .map_or("–".into(), |e| format!("{:+.1}%", 100.0 * e))
+            );
+        }
+        for m in &s.peak_means {
+            let _ = writeln!(
+                r,
+                "\nMean of the peaks of {}: measured {:.4e}, simulated {:.4e} ({:+.1}%).",
+                m.column,
+                m.measured,
+                m.simulated,
+                100.0 * m.relative_error
+            );
+        }
+    }
+    let _ = writeln!(r, "\n## Plots\n");
+    for p in &s.plots {
+        let _ = writeln!(r, "![{p}](post/plots/{p}.png)\n");
+    }
+    Ok(r)
+}
