@@ -167,9 +167,10 @@ pub(crate) struct StudyArgs {
     /// Key-blade DOF to aggregate (as in loads.csv: Fx_N .. Mz_Nm, F_N, M_Nm).
     #[arg(long, value_delimiter = ',')]
     pub(crate) dof: Option<Vec<String>>,
-    /// The blade whose loads are aggregated.
-    #[arg(long, default_value_t = 0)]
-    pub(crate) key_blade: u32,
+    /// The blade whose loads are aggregated (default: in each case, the blade that carries
+    /// the most load over its window, the one passing through the ice).
+    #[arg(long)]
+    pub(crate) key_blade: Option<u32>,
     /// Low-pass cutoff (Hz) and order passed to each case's post.
     #[arg(long, default_value_t = 200.0)]
     pub(crate) cutoff: f64,
@@ -197,9 +198,10 @@ pub(crate) struct PostArgs {
     /// Order of the low-pass (1 to 8).
     #[arg(long, default_value_t = 4)]
     pub(crate) order: usize,
-    /// The blade whose loads are reported first (the one with the load cell).
-    #[arg(long, default_value_t = 0)]
-    pub(crate) key_blade: u32,
+    /// The blade whose loads are reported first, the one with the load cell (default: the
+    /// blade that carries the most load over the window, the one passing through the ice).
+    #[arg(long)]
+    pub(crate) key_blade: Option<u32>,
     /// A measured series to compare with: CSV, first column `time_s` (or `time_ms`), then
     /// loads named as in loads.csv or as the key blade's DOF (`F_kN`, `My_Nm`, ...).
     #[arg(long, value_name = "FILE.csv")]

@@ -48,7 +48,8 @@ pub struct StudyRequest {
     pub output: Option<PathBuf>,
     /// Key-blade DOF to aggregate (default F and M for a mesh study, Fx and My otherwise).
     pub dof: Option<Vec<String>>,
-    pub key_blade: u32,
+    /// The blade aggregated; `None`: each case's busiest over its window.
+    pub key_blade: Option<u32>,
     pub cutoff_hz: f64,
     pub order: usize,
     /// Write the cases and a Slurm script with this many threads per task instead of

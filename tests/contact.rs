@@ -472,3 +472,59 @@ fn both_hands_turn_leading_edge_first() {
         }
     }
 }
+
+/// Coulomb's cone holds in milling, node by node and step by step: the stick force lies in
+/// the contact's tangent plane, never exceeds mu times the normal force, and equals it
+/// (to rounding) whenever the step slipped and booked friction dissipation. (In milling
+/// every contact slips, the blade moving at metres per second against the ice; the stick
+/// branch is `sliding_block_decelerates_at_mu_g`'s.)
+#[test]
+fn friction_stays_in_the_coulomb_cone_while_milling() {
+    let sets: Vec<String> = [
+        "mesh.size=d/40",
+        "ice.length_y_mm=120",
+        "time.end_s=0.0028",
+        "post.window_s=[0, 0.0028]",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let scene = Scene::load(Path::new("assets/scenes/baseline.yaml"), &sets).unwrap();
+    let mu = scene.contact.propeller_ice_friction;
+    let set = icemill::mesh::build(&scene).unwrap();
+    let mut m = icemill::run::build_model(&scene, &set).unwrap();
+    while m.time < 0.8 * scene.time.end {
+        m.step().unwrap();
+    }
+    let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let (mut stick, mut slip) = (0, 0);
+    while m.time < scene.time.end {
+        m.step().unwrap();
+        let c = m.contact.as_ref().unwrap();
+        for (h, ft) in c.hits.iter().zip(&c.tangential).filter(|(h, _)| h.active) {
+            let fnv = [h.force[0] - ft[0], h.force[1] - ft[1], h.force[2] - ft[2]];
+            let (t, n) = (norm(*ft), norm(fnv));
+            assert!(n > 0.0, "an active contact pushes");
+            let along = (ft[0] * fnv[0] + ft[1] * fnv[1] + ft[2] * fnv[2]).abs();
+            assert!(along <= 1e-9 * t * n, "stick force off the tangent plane");
+            assert!(
+                t <= mu * n * (1.0 + 1e-12),
+                "|f_t| {t:e} > mu |f_n| {:e}",
+                mu * n
+            );
+            if h.friction > 0.0 {
+                slip += 1;
+                assert!(
+                    (t - mu * n).abs() <= 1e-9 * mu * n,
+                    "a slip off the cone's edge"
+                );
+            } else if t > 0.0 {
+                stick += 1;
+            }
+        }
+    }
+    assert!(
+        slip > 100,
+        "stick {stick}, slip {slip}: the blade must be milling"
+    );
+}

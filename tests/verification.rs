@@ -746,3 +746,126 @@ fn stiffness_hourglass_forces_survive_a_checkpoint() {
     assert_eq!(forces(&a), forces(&b));
     assert_eq!(a.hex[0].hourglass, b.hex[0].hourglass);
 }
+
+/// Every field of the model survives a checkpoint: milling with every effect (the blade in
+/// the ice, cohesive damage, ice-ice contact searched), written and read into a fresh model
+/// of the same scene, is the same model field by field (its Debug form, which prints every
+/// field, private ones too, with each float to the bit), timers and call counts aside; and
+/// the two go on stepping to the same bits.
+#[test]
+fn every_field_of_a_milling_model_survives_a_checkpoint() {
+    use icemill::scene::Scene;
+    let sets: Vec<String> = [
+        "mesh.size=d/40",
+        "ice.length_y_mm=120",
+        "time.end_s=0.0028",
+        "post.window_s=[0, 0.0028]",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene = Scene::load(&root.join("assets/scenes/baseline.yaml"), &sets).unwrap();
+    let set = icemill::mesh::build(&scene).unwrap();
+    let new = || icemill::run::build_model(&scene, &set).unwrap();
+    let mut a = new();
+    while a.time < scene.time.end {
+        a.step().unwrap();
+    }
+    let contact = a.contact.as_ref().unwrap();
+    assert!(
+        contact.hits.iter().any(|h| h.active),
+        "the blade in the ice"
+    );
+    let coh = a.cohesive.as_ref().unwrap();
+    assert!(coh.state.iter().any(|c| c.damage.iter().any(|&d| d > 0.0)));
+    assert!(a.ice_contact.as_ref().unwrap().rebuilds > 0);
+    // What is not state: the stage timers and kernel call counts (the checkpointed
+    // counters, erosion and deletions, are compared).
+    let state = |m: &icemill::solve::Model| {
+        let mut m = m.clone();
+        let c = m.counters;
+        m.counters = Default::default();
+        m.counters.eroded_hexes = c.eroded_hexes;
+        m.counters.eroded_failed = c.eroded_failed;
+        m.counters.eroded_inverted = c.eroded_inverted;
+        m.counters.eroded_dt = c.eroded_dt;
+        m.counters.deleted_cohesive = c.deleted_cohesive;
+        let mut text = format!("{m:?}");
+        // Work arrays that each step overwrites before it reads them.
+        for field in WORK_ARRAYS {
+            text = drop_field(&text, field);
+        }
+        text
+    };
+    let mut b = through_a_checkpoint(&a, new());
+    let (sa, sb) = (state(&a), state(&b));
+    if sa != sb {
+        let at = sa
+            .bytes()
+            .zip(sb.bytes())
+            .position(|(x, y)| x != y)
+            .unwrap_or(0);
+        let from = at.saturating_sub(200);
+        panic!(
+            "the model differs after the checkpoint at byte {at}:\n  written: ...{}\n  read:    ...{}",
+            &sa[from..(at + 100).min(sa.len())],
+            &sb[from..(at + 100).min(sb.len())]
+        );
+    }
+    for _ in 0..200 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    assert!(state(&a) == state(&b), "the runs part after the checkpoint");
+}
+
+/// The model's arrays that each step overwrites before reading them: the nodal forces, the
+/// shared-node corner forces, the reductions' scratch, both contacts' per-pair results of
+/// their last evaluation and the scratch of their list rebuilds. They are not state (and if
+/// one were read before it is written, the two runs of the test above would part).
+const WORK_ARRAYS: [&str; 14] = [
+    "f",
+    "corner_f",
+    "scratch",
+    "chunk_sums",
+    "hits",
+    "near",
+    "spare_nodes",
+    "spare_tangential",
+    "free_mask",
+    "node_free",
+    "cells",
+    "load",
+    "boxes",
+    "spare_pairs",
+];
+
+/// `text` (a Debug form) without every field `name: [...]` (brackets balanced).
+fn drop_field(text: &str, name: &str) -> String {
+    let key = format!(", {name}: [");
+    assert!(
+        text.contains(&key),
+        "no field {name} in the model's Debug form"
+    );
+    let mut text = text.to_string();
+    while let Some(start) = text.find(&key) {
+        let mut depth = 0;
+        let mut end = start + key.len() - 1;
+        for (i, c) in text[end..].char_indices() {
+            match c {
+                '[' => depth += 1,
+                ']' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        end += i + 1;
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+        text.replace_range(start..end, "");
+    }
+    text
+}

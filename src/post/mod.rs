@@ -44,8 +44,9 @@ pub struct PostOptions {
     /// Low-pass cutoff (Hz) and order of the zero-phase Butterworth filter.
     pub cutoff_hz: f64,
     pub order: usize,
-    /// Blade whose loads are reported first (the one with the load cell).
-    pub key_blade: u32,
+    /// Blade whose loads are reported first (the one with the load cell); `None`: the blade
+    /// that carries the most load over the window ([`busiest_blade`]).
+    pub key_blade: Option<u32>,
     /// A measured series to compare with.
     pub measured: Option<PathBuf>,
 }
@@ -56,7 +57,7 @@ impl Default for PostOptions {
             window: None,
             cutoff_hz: 200.0,
             order: 4,
-            key_blade: 0,
+            key_blade: None,
             measured: None,
         }
     }
@@ -197,6 +198,8 @@ pub struct PostSummary {
     pub cutoff_hz: f64,
     pub order: usize,
     pub key_blade: u32,
+    /// Whether the key blade was chosen as the busiest over the window (no `--key-blade`).
+    pub key_blade_chosen: bool,
     pub samples: usize,
     pub stats: Vec<StatRow>,
     pub peaks: Vec<PeakSet>,
@@ -219,10 +222,9 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         message,
     };
     let blades = scene.propeller.blades;
-    if opts.key_blade >= blades {
+    if let Some(k) = opts.key_blade.filter(|&k| k >= blades) {
         return Err(PostError::Option(format!(
-            "--key-blade {}: the propeller has blades 0 to {}",
-            opts.key_blade,
+            "--key-blade {k}: the propeller has blades 0 to {}",
             blades - 1
         )));
     }
@@ -328,6 +330,10 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         }
     }
     let tw = pick(&t);
+    let key = match opts.key_blade {
+        Some(k) => k,
+        None => busiest_blade(&stats, blades),
+    };
     let min_gap = 0.25 / scene.motion.rotation_rps;
     let mut peaks = Vec::new();
     for b in 0..blades {
@@ -342,7 +348,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     }
     let (mut comparison, mut peak_means, mut measured_series) = (Vec::new(), Vec::new(), None);
     if let Some(path) = &opts.measured {
-        let m = read_measured(path, &loads, opts.key_blade)?;
+        let m = read_measured(path, &loads, key)?;
         for (name, mt, my) in &m {
             let k = column(name)?;
             let mw: Vec<usize> = (0..mt.len())
@@ -385,7 +391,6 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     let plots_dir = out.join("plots");
     io::create_dir(&plots_dir)?;
     let mut plots = Vec::new();
-    let key = opts.key_blade;
     for dof in DOFS {
         let k = column(&format!("blade{key}_{dof}"))?;
         let (raw, fil) = (pick(&loads.cols[k]), pick(&filtered[k]));
@@ -455,6 +460,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         cutoff_hz: opts.cutoff_hz,
         order: opts.order,
         key_blade: key,
+        key_blade_chosen: opts.key_blade.is_none(),
         samples: in_window.len(),
         stats,
         peaks,
@@ -558,6 +564,20 @@ fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, PostError> 
     Ok(stems)
 }
 
+/// The blade that carries the most load over the window: the largest mean resultant force
+/// (raw), the lowest id among equals (so blade 0 when no blade touched the ice). With the
+/// window around one blade's pass, as a model test's load-cell blade is chosen, that is
+/// the blade in the ice; which label it has depends only on where the blades start.
+pub fn busiest_blade(stats: &[StatRow], blades: u32) -> u32 {
+    let mean_f = |b: u32| {
+        stats
+            .iter()
+            .find(|r| r.group == format!("blade{b}") && r.dof == "F_N")
+            .map_or(0.0, |r| r.raw.mean)
+    };
+    (0..blades).fold(0, |best, b| if mean_f(b) > mean_f(best) { b } else { best })
+}
+
 /// A run without propeller contact has no loads: its report is the run and the ledger.
 fn post_without_loads(
     dir: &Path,
@@ -572,7 +592,8 @@ fn post_without_loads(
         window_s: opts.window.unwrap_or(scene.post.window),
         cutoff_hz: opts.cutoff_hz,
         order: opts.order,
-        key_blade: opts.key_blade,
+        key_blade: opts.key_blade.unwrap_or(0),
+        key_blade_chosen: opts.key_blade.is_none(),
         samples: 0,
         stats: Vec::new(),
         peaks: Vec::new(),
@@ -765,3 +786,35 @@ fn write_tables(
 }
 
 pub mod study;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(means: &[f64]) -> Vec<StatRow> {
+        means
+            .iter()
+            .enumerate()
+            .flat_map(|(b, &m)| {
+                let s = signal::stats(&[m, m]).unwrap();
+                ["F_N", "M_Nm"].map(|dof| StatRow {
+                    group: format!("blade{b}"),
+                    dof: dof.into(),
+                    raw: s,
+                    filtered: s,
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_key_blade_is_the_one_in_the_ice() {
+        // The baseline over 0.15-0.2 s at d/40: blade 3 is in the ice, 2 leaving it.
+        assert_eq!(busiest_blade(&rows(&[0.0, 0.0, 0.41, 61.1]), 4), 3);
+        assert_eq!(busiest_blade(&rows(&[15.0, 1.0, 0.0, 0.0]), 4), 0);
+        // No load at all (a window between passes): blade 0, not an arbitrary one.
+        assert_eq!(busiest_blade(&rows(&[0.0; 4]), 4), 0);
+        // Equal loads go to the lowest id.
+        assert_eq!(busiest_blade(&rows(&[0.0, 5.0, 5.0, 1.0]), 4), 1);
+    }
+}

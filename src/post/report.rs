@@ -97,7 +97,14 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             if group == "total" {
                 "All blades together".to_string()
             } else {
-                format!("Key blade ({group})")
+                format!(
+                    "Key blade ({group}{})",
+                    if s.key_blade_chosen {
+                        ": the blade that carries the most load over the window"
+                    } else {
+                        ""
+                    }
+                )
             }
         );
         let _ = writeln!(

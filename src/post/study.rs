@@ -51,7 +51,9 @@ pub struct Study {
     pub cases: Vec<Case>,
     /// DOF (as in loads.csv after `bladeK_`) aggregated.
     pub dofs: Vec<String>,
-    pub key_blade: u32,
+    /// The blade aggregated; `None`: each case's busiest blade over its window (the one in
+    /// the ice, see `post::busiest_blade`).
+    pub key_blade: Option<u32>,
     /// `icemill post` options passed to every case (`--cutoff`, `--order`).
     pub post_args: Vec<String>,
     /// Predicted wall time per case (mesh study), s.
@@ -81,7 +83,7 @@ impl Study {
         scene: &Path,
         sets: &[String],
         dofs: Vec<String>,
-        key_blade: u32,
+        key_blade: Option<u32>,
         post_args: Vec<String>,
     ) -> Result<Study, PostError> {
         let mut fixed = Vec::new();
@@ -169,9 +171,11 @@ impl Study {
             "-o".into(),
             dir.display().to_string(),
             "--quiet".into(),
-            "--key-blade".into(),
-            self.key_blade.to_string(),
         ];
+        if let Some(k) = self.key_blade {
+            a.push("--key-blade".into());
+            a.push(k.to_string());
+        }
         if let Some(t) = threads {
             a.push("--threads".into());
             a.push(t.to_string());
@@ -188,6 +192,14 @@ impl Study {
         io::create_dir(dir)?;
         let json = serde_json::to_vec_pretty(self).expect("a study serialises");
         io::write_atomic(&dir.join("study.json"), |w| w.write_all(&json))
+    }
+
+    /// How the tables and plots name the blade aggregated.
+    pub fn key_label(&self) -> String {
+        match self.key_blade {
+            Some(k) => format!("blade {k}"),
+            None => "the key blade (each case's busiest over its window)".into(),
+        }
     }
 
     pub fn read(dir: &Path) -> Result<Study, PostError> {
@@ -213,6 +225,8 @@ pub struct Row {
     pub peak_rss_mb: f64,
     pub grind_ns: f64,
     pub predicted_s: Option<f64>,
+    /// The blade aggregated (the case's post's key blade).
+    pub key_blade: u32,
     /// (DOF, mean, std) of the key blade over the case's window.
     pub loads: Vec<(String, f64, f64)>,
     /// The same DOFs in more detail: raw mean, std and peak (largest magnitude), then the
@@ -285,7 +299,6 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, PostError
 pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), PostError> {
     let mut rows = Vec::new();
     let mut missing = Vec::new();
-    let key = format!("blade{}", study.key_blade);
     for (i, c) in study.cases.iter().enumerate() {
         let cd = dir.join("cases").join(&c.name);
         if !finished(&cd) {
@@ -296,6 +309,8 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
         let mesh = json(&cd.join("mesh.json"))?;
         let post = json(&cd.join("post/post.json"))?;
         let stats = post["stats"].as_array().cloned().unwrap_or_default();
+        let key_blade = post["key_blade"].as_u64().unwrap_or(0) as u32;
+        let key = format!("blade{key_blade}");
         let mut loads = Vec::new();
         let mut detail = Vec::new();
         for d in study
@@ -336,6 +351,7 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
         let size = &mesh["ice"]["element_size_m"];
         let h = (0..3).filter_map(|k| size[k].as_f64()).fold(0.0, f64::max);
         rows.push(Row {
+            key_blade,
             case: c.name.clone(),
             values: c.values.clone(),
             hexes: run["hexes"].as_u64().unwrap_or(0),
@@ -462,7 +478,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
     );
     let _ = writeln!(
         md,
-        "{} of {} cases finished{}. Loads: blade {} over each case's window. Table: `study.csv`.\n",
+        "{} of {} cases finished{}. Loads: {} over each case's window. Table: `study.csv`.\n",
         rows.len(),
         study.cases.len(),
         if missing.is_empty() {
@@ -470,7 +486,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
         } else {
             format!(" (missing: {})", missing.join(", "))
         },
-        study.key_blade
+        study.key_label()
     );
     let _ = writeln!(
         md,
@@ -540,7 +556,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             let stds: Vec<f64> = rows.iter().map(|r| r.loads[k].2).collect();
             let stem = format!("mesh_{d}");
             Chart {
-                title: format!("blade {} {d} against the element size", study.key_blade),
+                title: format!("{} {d} against the element size", study.key_label()),
                 x_label: "element size [mm]".into(),
                 y_label: d.clone(),
                 curves: vec![
@@ -620,7 +636,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
                     .collect();
                 let stem = format!("sweep_{d}_{what}");
                 Chart {
-                    title: format!("blade {} {d} {what}, % of the base case", study.key_blade),
+                    title: format!("{} {d} {what}, % of the base case", study.key_label()),
                     x_label: first.0.clone(),
                     y_label: format!("{what} [% of base]"),
                     curves: series
@@ -646,7 +662,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             let cd = dir.join("cases").join(&r.case);
             let scene = Scene::load(&cd.join("scene.yaml"), &[])?;
             let t = crate::post::Table::read(&cd.join("post/loads_filtered.csv"))?;
-            let name = format!("blade{}_F_N", study.key_blade);
+            let name = format!("blade{}_F_N", r.key_blade);
             if let (Some(tt), Some(f)) = (t.col("time_s"), t.col(&name)) {
                 let deg: Vec<f64> = tt
                     .iter()
@@ -657,8 +673,8 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
         }
         Chart {
             title: format!(
-                "blade {} resultant force (filtered) over the rotation angle",
-                study.key_blade
+                "{} resultant force (filtered) over the rotation angle",
+                study.key_label()
             ),
             x_label: "rotation angle [deg]".into(),
             y_label: "F [N]".into(),
@@ -702,7 +718,7 @@ fn scatter_section(dir: &Path, study: &Study, rows: &[Row]) -> Result<String, Po
         "## Spread over the {} copies\n\nThe copies differ only in where the block starts, by {} \
          (`ice.clearance_mm` {}): what differs between them is chance, and a difference \
          between two studies' cases smaller than the spread here is not a difference. Loads: \
-         blade {}; the peak is the largest magnitude in the window.\n\n\
+         {}; the peak is the largest magnitude in the window.\n\n\
          | quantity | statistic | mean | sd | sd/mean | min | max |\n|---|---|---:|---:|---:|---:|---:|\n",
         rows.len(),
         study
@@ -718,7 +734,7 @@ fn scatter_section(dir: &Path, study: &Study, rows: &[Row]) -> Result<String, Po
             .swept
             .first()
             .map_or(String::new(), |(_, v)| v.join(", ")),
-        study.key_blade
+        study.key_label()
     );
     for (q, what, v) in &lines {
         let (mean, sd, lo, hi) = spread(v);

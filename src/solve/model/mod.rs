@@ -142,7 +142,7 @@ pub struct SolverOptions {
     /// Hourglass form and coefficient Q_hg (default viscous, 0.1).
     pub hourglass: hourglass::HourglassForm,
     pub hourglass_qh: Real,
-    /// The bulk element (default the fully integrated hex: see the README's measurements of
+    /// The bulk element (default the fully integrated hex: see docs/validation.md's measurements of
     /// the one-point hex's hourglass drag).
     pub element: Element,
     /// Bulk-viscosity coefficients (quadratic Q1, linear Q2), default (1.5, 0.06).
