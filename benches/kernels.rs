@@ -43,10 +43,10 @@ fn model(mesh: &IceMesh, element: Element, fracture: bool) -> Model {
     let mut m = Model::new(mesh, &Materials::spec_defaults(), effects, opts);
     // A compression that loads every hex: the base fixed, the top pressed down at 1 m/s.
     let base: Vec<u32> = (0..m.node_count() as u32)
-        .filter(|&n| m.x0[n as usize][2] < 1e-9)
+        .filter(|&n| m.x0()[n as usize][2] < 1e-9)
         .collect();
     let top: Vec<u32> = (0..m.node_count() as u32)
-        .filter(|&n| m.x0[n as usize][2] > N as f64 * H - 1e-9)
+        .filter(|&n| m.x0()[n as usize][2] > N as f64 * H - 1e-9)
         .collect();
     m.fix_nodes(&base);
     m.set_velocity(&top, [0.0, 0.0, -1.0]);

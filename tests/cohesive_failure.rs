@@ -55,15 +55,16 @@ fn turn(m: &mut Model, top: &[u32], angle: f64) -> (f64, [f64; 4]) {
     let mut worst: f64 = 0.0;
     let mut damage = [0.0; 4];
     m.step_with_ledger().unwrap();
-    while turned(m.time) < angle {
-        let w = OMEGA * (m.time / RAMP).min(1.0);
-        for p in m.prescribed.iter_mut() {
-            let x = m.x[p.0 as usize];
+    while turned(m.time()) < angle {
+        let w = OMEGA * (m.time() / RAMP).min(1.0);
+        let x = m.x().to_vec();
+        for p in m.prescribed_mut().iter_mut() {
+            let x = x[p.0 as usize];
             p.1 = [-w * x[1], w * x[0], 0.0];
         }
         let l = m.step_with_ledger().unwrap();
         worst = worst.max((l.accounted() - l.supplied()).abs());
-        let s = m.cohesive.as_ref().unwrap().state[0];
+        let s = m.cohesive().unwrap().state[0];
         if !s.alive {
             break;
         }
@@ -71,7 +72,7 @@ fn turn(m: &mut Model, top: &[u32], angle: f64) -> (f64, [f64; 4]) {
     }
     assert!(
         top.iter()
-            .all(|&n| m.v[n as usize].iter().all(|c| c.is_finite()))
+            .all(|&n| m.v()[n as usize].iter().all(|c| c.is_finite()))
     );
     (worst, damage)
 }
@@ -85,7 +86,7 @@ fn a_cohesive_element_is_deleted_at_its_first_failed_point_and_its_energy_is_boo
         let (mut m, top) = hinge(1, element);
         // The side pairs fail at 0.6 mm / h = 0.12 rad; stop before.
         let (worst, damage) = turn(&mut m, &top, 0.11);
-        let s = m.cohesive.as_ref().unwrap().state[0];
+        let s = m.cohesive().unwrap().state[0];
         assert!(!s.alive, "{element:?}: deleted once its corner pair failed");
         let failed_before = damage.iter().filter(|&&d| d >= 1.0).count();
         assert_eq!(
@@ -94,7 +95,7 @@ fn a_cohesive_element_is_deleted_at_its_first_failed_point_and_its_energy_is_boo
         );
         // It went at the far corner's failure, near 0.6 mm / (sqrt 2 h) = 0.085 rad,
         // with the pair on the axis undamaged.
-        let angle = turned(m.time);
+        let angle = turned(m.time());
         assert!(
             (angle - 0.0849).abs() < 0.01,
             "{element:?}: deleted at {angle:.4} rad"
@@ -121,7 +122,7 @@ fn a_cohesive_element_is_deleted_at_its_first_failed_point_and_its_energy_is_boo
 fn with_four_failed_points_to_delete_the_hinge_stays() {
     let (mut m, top) = hinge(4, Element::Full);
     let (_, damage) = turn(&mut m, &top, 0.11);
-    let s = m.cohesive.as_ref().unwrap().state[0];
+    let s = m.cohesive().unwrap().state[0];
     assert!(s.alive, "the pair on the axis never fails");
     assert_eq!(
         damage.iter().filter(|&&d| d >= 1.0).count(),

@@ -59,28 +59,33 @@ fn sliding_block_decelerates_at_mu_g() {
     let all: Vec<u32> = (0..m.node_count() as u32).collect();
     let v0 = 1.0;
     m.set_velocity(&all, [v0, 0.0, 0.0]);
-    let total_mass: f64 = m.mass.iter().sum();
+    let total_mass: f64 = m.mass().iter().sum();
     let mean_vx = |m: &icemill::solve::Model| -> f64 {
-        m.v.iter().zip(&m.mass).map(|(v, &w)| v[0] * w).sum::<f64>() / total_mass
+        m.v()
+            .iter()
+            .zip(m.mass())
+            .map(|(v, &w)| v[0] * w)
+            .sum::<f64>()
+            / total_mass
     };
     // Let the block settle onto the plane, then measure over 0.1 s.
-    while m.time < 0.01 {
+    while m.time() < 0.01 {
         m.step().unwrap();
     }
-    let (t0, u0) = (m.time, mean_vx(&m));
+    let (t0, u0) = (m.time(), mean_vx(&m));
     let mut fx_sum = 0.0;
     let mut n = 0;
-    while m.time < 0.11 {
+    while m.time() < 0.11 {
         m.step().unwrap();
         let loads = icemill::solve::contact::blade_loads(
-            m.propeller.as_ref().unwrap(),
-            &m.contact.as_ref().unwrap().hits,
-            m.time,
+            m.propeller().unwrap(),
+            &m.contact().unwrap().hits,
+            m.time(),
         );
         fx_sum += loads[0][0];
         n += 1;
     }
-    let decel = (u0 - mean_vx(&m)) / (m.time - t0);
+    let decel = (u0 - mean_vx(&m)) / (m.time() - t0);
     let g = 9.81;
     assert!(
         ((decel - mu * g) / (mu * g)).abs() < 0.05,
@@ -107,8 +112,9 @@ fn assert_stable(
     max_speed: f64,
 ) -> icemill::solve::Ledger {
     assert!(
-        m.x.iter()
-            .chain(&m.v)
+        m.x()
+            .iter()
+            .chain(m.v())
             .all(|p| p.iter().all(|c| c.is_finite()))
     );
     assert!(
@@ -141,30 +147,30 @@ fn fast_pass(sets: &[&str]) -> (icemill::solve::Model, f64, f64, f64, usize, boo
     let set = icemill::mesh::build(&scene).unwrap();
     let mut m = icemill::run::build_model(&scene, &set).unwrap();
     let initial: std::collections::HashSet<u32> =
-        m.contact.as_ref().unwrap().nodes.iter().copied().collect();
+        m.contact().unwrap().nodes.iter().copied().collect();
     let tip = 7.0 * std::f64::consts::PI * 0.3 + 0.8;
     let (mut max_depth, mut max_speed, mut new_in_contact, mut touched): (f64, f64, usize, bool) =
         (0.0, 0.0, 0, false);
     // The propeller's power from the mean loads, -omega Mx + advance Fx over every part,
     // times each mean's time: it must account for the work booked per contact hit.
     let (omega, advance) = {
-        let p = m.propeller.as_ref().unwrap();
+        let p = m.propeller().unwrap();
         (p.omega, p.advance)
     };
     let mut work_from_loads = 0.0;
     let mut take = |m: &mut icemill::solve::Model| {
-        if let Some((mean, span)) = m.contact.as_mut().unwrap().take_mean_loads() {
+        if let Some((mean, span)) = m.contact_mut().unwrap().take_mean_loads() {
             for l in &mean {
                 work_from_loads += (-omega * l[3] + advance * l[0]) * span;
             }
         }
     };
-    while m.time < scene.time.end {
+    while m.time() < scene.time.end {
         m.step().unwrap();
-        if m.step % 97 == 0 {
+        if m.steps() % 97 == 0 {
             take(&mut m);
         }
-        let c = m.contact.as_ref().unwrap();
+        let c = m.contact().unwrap();
         for (hit, n) in c.hits.iter().zip(&c.nodes) {
             if hit.active {
                 touched = true;
@@ -174,8 +180,8 @@ fn fast_pass(sets: &[&str]) -> (icemill::solve::Model, f64, f64, f64, usize, boo
                 }
             }
         }
-        if m.step % 50 == 0 {
-            for (v, &w) in m.v.iter().zip(&m.mass) {
+        if m.steps() % 50 == 0 {
+            for (v, &w) in m.v().iter().zip(m.mass()) {
                 if w > 0.0 {
                     max_speed = max_speed.max((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
                 }
@@ -183,7 +189,7 @@ fn fast_pass(sets: &[&str]) -> (icemill::solve::Model, f64, f64, f64, usize, boo
         }
     }
     take(&mut m);
-    let booked = m.propeller_work;
+    let booked = m.propeller_work();
     assert!(booked > 0.0);
     assert!(
         (work_from_loads - booked).abs() <= 1e-9 * booked,
@@ -214,12 +220,11 @@ fn fast_blade_pass_cuts_a_path_without_letting_nodes_into_the_blade() {
     ]);
     assert!(touched, "the blade never reached the slab");
     assert!(
-        m.counters.eroded_hexes + m.counters.deleted_cohesive > 0,
+        m.counters().eroded_hexes + m.counters().deleted_cohesive > 0,
         "no path was cut"
     );
     assert!(new_in_contact > 0, "interior nodes never came into contact");
-    let travel =
-        icemill::solve::contact::max_travel_per_step(m.propeller.as_ref().unwrap(), m.dt, 0.0);
+    let travel = icemill::solve::contact::max_travel_per_step(m.propeller().unwrap(), m.dt(), 0.0);
     assert!(
         travel < 0.01e-3,
         "travel per step {travel:e} m against a 1 mm edge"
@@ -272,29 +277,26 @@ fn flat_indenter(element: icemill::solve::model::Element) {
     let area = len * len;
     let sigma_y = materials().ice.yield_stress;
     let (mut peak, mut peak_t, mut yielded): (f64, f64, bool) = (0.0, 0.0, false);
-    while m.time < 2e-3 {
+    while m.time() < 2e-3 {
         m.step().unwrap();
-        let state = m.contact.as_ref().unwrap();
+        let state = m.contact().unwrap();
         let on_ice: f64 = state
             .hits
             .iter()
             .filter(|h| h.active)
             .map(|h| h.force[0])
             .sum();
-        let loads = icemill::solve::contact::blade_loads(
-            m.propeller.as_ref().unwrap(),
-            &state.hits,
-            m.time,
-        );
+        let loads =
+            icemill::solve::contact::blade_loads(m.propeller().unwrap(), &state.hits, m.time());
         // Newton's third law through the loads.
         assert!((loads[0][0] + on_ice).abs() <= 1e-9 * on_ice.abs().max(1.0));
         let f = -on_ice; // the ice pushes the indenter along +x
         if f > peak {
             peak = f;
-            peak_t = m.time;
+            peak_t = m.time();
         }
-        yielded |= m.hex.iter().any(|e| e.eps_p > 0.0);
-        if yielded && m.time > peak_t + 2e-4 {
+        yielded |= m.hex().iter().any(|e| e.eps_p > 0.0);
+        if yielded && m.time() > peak_t + 2e-4 {
             break;
         }
     }
@@ -398,7 +400,7 @@ fn milling_is_bitwise_identical_with_one_and_two_threads() {
             .unwrap()
             .install(|| {
                 let mut m = icemill::run::build_model(&scene, &set).unwrap();
-                while m.time < scene.time.end {
+                while m.time() < scene.time.end {
                     m.step().unwrap();
                 }
                 m
@@ -406,21 +408,17 @@ fn milling_is_bitwise_identical_with_one_and_two_threads() {
     };
     let (a, b) = (go(1), go(2));
     let hits = a
-        .contact
-        .as_ref()
+        .contact()
         .unwrap()
         .hits
         .iter()
         .filter(|h| h.active)
         .count();
     assert!(hits > 0, "the blade must be in the ice by the end");
-    assert!(a.x == b.x && a.v == b.v, "nodal state differs");
-    assert!(a.hex == b.hex, "element state differs");
-    assert_eq!(
-        a.contact.as_ref().unwrap().hits,
-        b.contact.as_ref().unwrap().hits
-    );
-    assert_eq!(a.propeller_work, b.propeller_work);
+    assert!(a.x() == b.x() && a.v() == b.v(), "nodal state differs");
+    assert!(a.hex() == b.hex(), "element state differs");
+    assert_eq!(a.contact().unwrap().hits, b.contact().unwrap().hits);
+    assert_eq!(a.propeller_work(), b.propeller_work());
 }
 
 /// Both hands turn the way their blades are made: the contact's propeller moves each
@@ -493,14 +491,14 @@ fn friction_stays_in_the_coulomb_cone_while_milling() {
     let mu = scene.contact.propeller_ice_friction;
     let set = icemill::mesh::build(&scene).unwrap();
     let mut m = icemill::run::build_model(&scene, &set).unwrap();
-    while m.time < 0.8 * scene.time.end {
+    while m.time() < 0.8 * scene.time.end {
         m.step().unwrap();
     }
     let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     let (mut stick, mut slip) = (0, 0);
-    while m.time < scene.time.end {
+    while m.time() < scene.time.end {
         m.step().unwrap();
-        let c = m.contact.as_ref().unwrap();
+        let c = m.contact().unwrap();
         for (h, ft) in c.hits.iter().zip(&c.tangential).filter(|(h, _)| h.active) {
             let fnv = [h.force[0] - ft[0], h.force[1] - ft[1], h.force[2] - ft[2]];
             let (t, n) = (norm(*ft), norm(fnv));

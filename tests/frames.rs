@@ -16,14 +16,14 @@ fn an_ice_frame_reads_back_as_the_solver_state() {
     // mix-up shows), plastic strains across the states, one hex eroded, and moved nodes.
     for e in 0..m.hex_count() {
         let s = e as f64 + 1.0;
-        m.hex[e].stress = [1e3 * s, 2e3 * s, 3e3 * s, 4e3 * s, 5e3 * s, 6e3 * s];
-        m.hex[e].eps_p = [0.0, 0.1, 0.4][e % 3];
-        m.hex[e].hourglass = 1e-3 * s;
+        m.hex_mut()[e].stress = [1e3 * s, 2e3 * s, 3e3 * s, 4e3 * s, 5e3 * s, 6e3 * s];
+        m.hex_mut()[e].eps_p = [0.0, 0.1, 0.4][e % 3];
+        m.hex_mut()[e].hourglass = 1e-3 * s;
     }
     m.erode_hex(5);
     for n in 0..m.node_count() {
-        m.x[n][0] += 1e-4 * n as f64;
-        m.v[n] = [0.5, -0.25 * n as f64, 2.0];
+        m.x_mut()[n][0] += 1e-4 * n as f64;
+        m.v_mut()[n] = [0.5, -0.25 * n as f64, 2.0];
     }
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("ice.vtu");
@@ -53,12 +53,12 @@ fn an_ice_frame_reads_back_as_the_solver_state() {
     let v = point_f64(&g, "velocity");
     for n in 0..m.node_count() {
         for k in 0..3 {
-            assert_eq!(u[3 * n + k], m.x[n][k] - m.x0[n][k]);
-            assert_eq!(v[3 * n + k], m.v[n][k]);
+            assert_eq!(u[3 * n + k], m.x()[n][k] - m.x0()[n][k]);
+            assert_eq!(v[3 * n + k], m.v()[n][k]);
         }
     }
     // The cohesive layer: the live elements only (those on hex 5's faces went with it).
-    let coh = m.cohesive.as_ref().unwrap();
+    let coh = m.cohesive().unwrap();
     let alive = coh.state.iter().filter(|s| s.alive).count();
     assert!(alive < coh.state.len());
     let cpath = dir.path().join("cohesive.vtu");

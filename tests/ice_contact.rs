@@ -15,7 +15,7 @@ fn momentum(m: &Model, left: impl Fn(usize) -> bool) -> ([f64; 3], [f64; 3]) {
     for n in 0..m.node_count() {
         let p = if left(n) { &mut a } else { &mut b };
         for k in 0..3 {
-            p[k] += m.mass[n] * m.v[n][k];
+            p[k] += m.mass()[n] * m.v()[n][k];
         }
     }
     (a, b)
@@ -68,12 +68,12 @@ fn impact(m: &mut Model, left: &dyn Fn(usize) -> bool, v0: f64, end: f64) -> Imp
     let (mut drift, mut worst, mut depth, mut touched): (f64, f64, f64, bool) =
         (0.0, 0.0, 0.0, false);
     let e0 = m.ledger().kinetic;
-    while m.time < end {
+    while m.time() < end {
         let l = m.step_with_ledger().unwrap();
         worst = worst.max(l.balance_error().abs());
         let (a, b) = momentum(m, left);
         drift = drift.max(((a[0] + b[0]) - p0[0]).abs() / p0[0]);
-        if let Some(ic) = &m.ice_contact {
+        if let Some(ic) = &m.ice_contact() {
             for h in ic.hits.iter().filter(|h| h.active) {
                 touched = true;
                 depth = depth.max(h.depth);
@@ -113,7 +113,7 @@ fn equal_bars_exchange_momentum_across_a_separated_crack() {
         };
         let mut m = model(&mesh, names);
         // Separate the bars: delete every cohesive element on the plane x = 4h.
-        let coh = m.cohesive.as_mut().unwrap();
+        let coh = m.cohesive_mut().unwrap();
         let mut cut = 0;
         for q in 0..coh.state.len() {
             let ha = coh.hexes[q][0] as usize;
@@ -137,7 +137,7 @@ fn equal_bars_exchange_momentum_across_a_separated_crack() {
     r.assert_exchanged(1e-3 * h);
     // Elastic: the energy that is not kinetic is in elastic waves, not lost.
     assert!(r.kinetic > 0.7, "kinetic energy left {:.3}", r.kinetic);
-    let c = &m.counters;
+    let c = &m.counters();
     assert!(c.ice_contact_calls == c.steps && c.ice_contact_rebuilds >= 1);
     // Without the effect the striker passes into the target and keeps its momentum.
     let (_, free) = run(false);
@@ -174,7 +174,7 @@ fn bars_apart(h: f64) -> Model {
 fn faces_freed_by_erosion_take_part_without_fracture() {
     let h = 0.005;
     let mut m = bars_apart(h);
-    let x0 = m.x0.clone();
+    let x0 = m.x0().to_vec();
     let left = move |n: usize| x0[n][0] < 5.0 * h;
     let gap_time = 2.0 * h / 2.0;
     let r = impact(&mut m, &left, 2.0, gap_time + 6.0 * 4.0 * h / bar_speed());
@@ -199,12 +199,13 @@ fn intact_interfaces_make_no_contact() {
     m.set_velocity(&moving, [0.01, 0.0, -0.005]);
     for _ in 0..300 {
         m.step().unwrap();
-        let ic = m.ice_contact.as_ref().unwrap();
+        let ic = m.ice_contact().unwrap();
         assert!(ic.pairs.is_empty(), "bonded hexes are candidates");
         assert_eq!(
-            ic.active, 0,
+            ic.active,
+            0,
             "contact between bonded hexes at step {}",
-            m.step
+            m.steps()
         );
     }
 }
@@ -239,13 +240,13 @@ fn ice_ice_contact_exists_only_when_named() {
         for _ in 0..20 {
             m.step().unwrap();
         }
-        assert_eq!(m.ice_contact.is_some(), on);
-        assert_eq!(m.face_neighbours.is_some(), false);
-        assert_eq!(m.counters.ice_contact_calls, if on { 20 } else { 0 });
-        assert_eq!(m.counters.ice_contact_rebuilds > 0, on);
+        assert_eq!(m.ice_contact().is_some(), on);
+        assert_eq!(m.face_neighbours().is_some(), false);
+        assert_eq!(m.counters().ice_contact_calls, if on { 20 } else { 0 });
+        assert_eq!(m.counters().ice_contact_rebuilds > 0, on);
         if on {
             // The block is whole: every two hexes are bonded, no pair is a candidate.
-            assert!(m.ice_contact.as_ref().unwrap().pairs.is_empty());
+            assert!(m.ice_contact().unwrap().pairs.is_empty());
         }
     }
 }
@@ -260,8 +261,8 @@ fn a_contact_that_appears_deep_begins_at_no_force() {
     let h = 0.005;
     let mut m = bars_apart(h);
     for n in 0..m.node_count() {
-        if m.x0[n][0] < 5.0 * h {
-            m.x[n][0] += 2.1 * h;
+        if m.x0()[n][0] < 5.0 * h {
+            m.x_mut()[n][0] += 2.1 * h;
         }
     }
     for _ in 0..200 {
@@ -269,7 +270,7 @@ fn a_contact_that_appears_deep_begins_at_no_force() {
         assert!(l.contact < 1e-15, "penalty energy {:e} J", l.contact);
         assert!(l.kinetic < 1e-15, "kinetic energy {:e} J", l.kinetic);
     }
-    let ic = m.ice_contact.as_ref().unwrap();
+    let ic = m.ice_contact().unwrap();
     let deep: Vec<f64> = ic
         .hits
         .iter()

@@ -27,7 +27,7 @@ fn the_baseline_milling_for_15_ms_keeps_its_ledger_within_2_percent() {
     let (mut worst, mut worst_at) = (0.0f64, 0.0);
     let mut work_at_5ms = None;
     let mut l = m.step_with_ledger().unwrap();
-    while m.time < scene.time.end {
+    while m.time() < scene.time.end {
         for _ in 0..99 {
             m.step().unwrap();
         }
@@ -42,8 +42,9 @@ fn the_baseline_milling_for_15_ms_keeps_its_ledger_within_2_percent() {
         }
     }
     assert!(
-        m.x.iter()
-            .chain(&m.v)
+        m.x()
+            .iter()
+            .chain(m.v())
             .all(|p| p.iter().all(|c| c.is_finite()))
     );
     // Milling, not entering: most of the work after 5 ms, crushing, fracture and erosion.
@@ -55,7 +56,7 @@ fn the_baseline_milling_for_15_ms_keeps_its_ledger_within_2_percent() {
     );
     assert!(l.plastic > 0.0 && l.fracture > 0.0, "{l:?}");
     assert!(
-        m.counters.eroded_hexes > 0,
+        m.counters().eroded_hexes > 0,
         "the blade erodes the ice it crushes"
     );
     assert!(

@@ -9,10 +9,13 @@ use icemill::solve::model::Element;
 use icemill::solve::{Model, SolveError};
 
 fn finite(m: &Model) -> bool {
-    m.x.iter()
-        .chain(&m.v)
+    m.x()
+        .iter()
+        .chain(m.v())
         .all(|p| p.iter().all(|c| c.is_finite()))
-        && m.hex.iter().all(|h| h.stress.iter().all(|c| c.is_finite()))
+        && m.hex()
+            .iter()
+            .all(|h| h.stress.iter().all(|c| c.is_finite()))
 }
 
 /// A block with a fixed base hit by the rest of itself moving at `speed` (m/s) downward.
@@ -60,10 +63,10 @@ fn block_hit_at_20_mps_crushes_fractures_and_erodes_with_a_closed_ledger() {
         let l = run(&mut m, 4000);
         assert!(l.plastic > 0.0 && l.fracture > 0.0, "{element:?}: {l:?}");
         assert!(
-            m.counters.eroded_hexes > 0,
+            m.counters().eroded_hexes > 0,
             "{element:?}: heavy impact must erode"
         );
-        assert!(m.counters.deleted_cohesive > 0, "{element:?}");
+        assert!(m.counters().deleted_cohesive > 0, "{element:?}");
         // Bulk viscosity and plasticity take most of the impact energy; nothing is created.
         assert!(l.kinetic < l.initial, "{element:?}");
     }
@@ -109,7 +112,7 @@ fn non_finite_state_names_the_element_step_and_time() {
         for _ in 0..5 {
             m.step().unwrap();
         }
-        m.x[13] = [f64::NAN, 0.0, 0.0];
+        m.x_mut()[13] = [f64::NAN, 0.0, 0.0];
         match m.step() {
             Err(
                 e @ SolveError::NonFinite {
@@ -132,7 +135,7 @@ fn inverted_hex_without_erosion_stops_with_its_id() {
     for el in ELEMENTS {
         let mut m = model_with(&mesh, &[], el);
         // Push one corner through the opposite face of hex 0.
-        m.x[0] = [0.02, 0.02, 0.02];
+        m.x_mut()[0] = [0.02, 0.02, 0.02];
         let e = m.step().unwrap_err();
         match &e {
             SolveError::Inverted { element, step, .. } => {
@@ -144,10 +147,10 @@ fn inverted_hex_without_erosion_stops_with_its_id() {
         assert!(e.to_string().contains("hex 0 inverted") && e.to_string().contains("erosion"));
         // With erosion the same element is deleted and the run goes on.
         let mut m = model_with(&mesh, &["erosion"], el);
-        m.x[0] = [0.02, 0.02, 0.02];
+        m.x_mut()[0] = [0.02, 0.02, 0.02];
         m.step().unwrap();
-        assert!(!m.hex[0].alive, "{el:?}");
-        assert_eq!(m.counters.eroded_hexes, 1, "{el:?}");
+        assert!(!m.hex()[0].alive, "{el:?}");
+        assert_eq!(m.counters().eroded_hexes, 1, "{el:?}");
     }
 }
 
@@ -176,7 +179,7 @@ fn the_fully_integrated_hex_takes_the_impact_the_same_on_any_thread_count() {
     let (a, la) = go(1);
     let (b, lb) = go(2);
     assert_eq!(la, lb, "ledgers differ");
-    assert!(a.x == b.x && a.v == b.v && a.hex == b.hex && a.gauss == b.gauss);
+    assert!(a.x() == b.x() && a.v() == b.v() && a.hex() == b.hex() && a.gauss() == b.gauss());
     assert_eq!(la.hourglass, 0.0);
     assert!(la.plastic > 0.0, "the case must crush");
 }
@@ -211,14 +214,11 @@ fn results_are_bitwise_identical_with_one_and_two_threads() {
     let (a, la) = go(1);
     let (b, lb) = go(2);
     assert_eq!(la, lb, "ledgers differ");
-    assert!(a.x == b.x && a.v == b.v, "nodal state differs");
-    assert!(a.hex == b.hex, "element state differs");
-    assert_eq!(
-        a.cohesive.as_ref().unwrap().state,
-        b.cohesive.as_ref().unwrap().state
-    );
+    assert!(a.x() == b.x() && a.v() == b.v(), "nodal state differs");
+    assert!(a.hex() == b.hex(), "element state differs");
+    assert_eq!(a.cohesive().unwrap().state, b.cohesive().unwrap().state);
     assert!(
-        a.counters.eroded_hexes > 0,
+        a.counters().eroded_hexes > 0,
         "the case must exercise erosion"
     );
 }
@@ -244,9 +244,12 @@ fn taking_the_ledger_changes_nothing_and_a_sampled_ledger_is_the_same() {
                 sampled.step().unwrap();
             }
         }
-        assert!(every.x == sampled.x && every.v == sampled.v, "{element:?}");
-        assert!(every.hex == sampled.hex, "{element:?}");
-        let (ca, cb) = (every.cohesive.unwrap(), sampled.cohesive.unwrap());
+        assert!(
+            every.x() == sampled.x() && every.v() == sampled.v(),
+            "{element:?}"
+        );
+        assert!(every.hex() == sampled.hex(), "{element:?}");
+        let (ca, cb) = (every.cohesive().unwrap(), sampled.cohesive().unwrap());
         for (a, b) in ca.state.iter().zip(&cb.state) {
             assert_eq!(
                 (a.damage, a.dissipated, a.alive),
@@ -254,8 +257,11 @@ fn taking_the_ledger_changes_nothing_and_a_sampled_ledger_is_the_same() {
                 "{element:?}"
             );
         }
-        assert!(every.counters.eroded_hexes > 0 && every.counters.deleted_cohesive > 0);
-        assert_eq!(every.counters.eroded_hexes, sampled.counters.eroded_hexes);
+        assert!(every.counters().eroded_hexes > 0 && every.counters().deleted_cohesive > 0);
+        assert_eq!(
+            every.counters().eroded_hexes,
+            sampled.counters().eroded_hexes
+        );
     }
 }
 
@@ -269,9 +275,9 @@ fn effects_not_named_allocate_and_run_nothing() {
     for _ in 0..50 {
         m.step().unwrap();
     }
-    assert!(m.cohesive.is_none());
-    assert_eq!(m.counters.cohesive_calls, 0);
-    assert_eq!(m.counters.bulk_calls, 50);
+    assert!(m.cohesive().is_none());
+    assert_eq!(m.counters().cohesive_calls, 0);
+    assert_eq!(m.counters().bulk_calls, 50);
     // Naming fracture on a plain mesh is a wiring error the model refuses to hide: the
     // mesher is the one that inserts cohesive elements.
     // Without crushing: an elastic bulk law, no plastic work however hard the impact.
@@ -279,18 +285,18 @@ fn effects_not_named_allocate_and_run_nothing() {
     for _ in 0..200 {
         e.step().unwrap();
     }
-    assert!(e.material.crush.is_none());
-    assert_eq!(e.counters.plastic_calls, 0);
+    assert!(e.material().crush.is_none());
+    assert_eq!(e.counters().plastic_calls, 0);
     assert_eq!(e.ledger().plastic, 0.0);
-    assert!(e.hex.iter().all(|h| h.eps_p == 0.0));
+    assert!(e.hex().iter().all(|h| h.eps_p == 0.0));
     // With both: the kernels run every step.
     let frac = block([4, 4, 4], 0.005, true);
     let mut f = impact(&frac, &["crushing", "fracture"], 20.0, Element::Reduced);
     for _ in 0..50 {
         f.step().unwrap();
     }
-    assert_eq!(f.counters.cohesive_calls, 50);
-    assert_eq!(f.counters.plastic_calls, 50);
+    assert_eq!(f.counters().cohesive_calls, 50);
+    assert_eq!(f.counters().plastic_calls, 50);
     assert!(f.ledger().plastic > 0.0);
 }
 
@@ -311,27 +317,27 @@ fn bar_pulled_apart_breaks_at_t0_and_books_area_times_g_ic() {
         .filter(|k| !base.contains(k) && !top.contains(k))
         .collect();
     m.prescribe_velocity(&rest, [0.0; 3], [true, true, false]);
-    let first_top = m.prescribed.len();
+    let first_top = m.prescribed().len();
     m.prescribe_velocity(&top, [0.0; 3], [true; 3]);
     let area = h * h;
     let (v_max, ramp) = (0.05, 2e-4);
     let mut peak: f64 = 0.0;
     let mut l = m.step_with_ledger().unwrap();
-    while m.time < 5e-3 {
-        let v = v_max * (m.time / ramp).min(1.0);
-        for p in m.prescribed[first_top..].iter_mut() {
+    while m.time() < 5e-3 {
+        let v = v_max * (m.time() / ramp).min(1.0);
+        for p in m.prescribed_mut()[first_top..].iter_mut() {
             p.1 = [0.0, 0.0, v];
         }
         l = m.step_with_ledger().unwrap();
         // Reaction at the base: minus the internal force on the fixed nodes.
         let r: f64 = base.iter().map(|&k| -m.forces()[k as usize][2]).sum();
         peak = peak.max(-r / area);
-        if m.cohesive.as_ref().unwrap().state.iter().any(|s| !s.alive) {
+        if m.cohesive().unwrap().state.iter().any(|s| !s.alive) {
             break;
         }
     }
     let broken = m
-        .cohesive
+        .cohesive()
         .as_ref()
         .unwrap()
         .state
@@ -351,22 +357,21 @@ fn bar_pulled_apart_breaks_at_t0_and_books_area_times_g_ic() {
 }
 
 /// The kernels read nodes and cohesive elements without bounds checks, relying on lengths
-/// fixed when the model was built. Safe code can still shorten the public arrays; the step
-/// must then refuse (a panic that names the cause) before any unchecked access, for each
-/// array an unchecked path relies on.
+/// fixed when the model was built. From outside the crate the node and element arrays are
+/// slices (`x_mut()`, `hex_mut()`: their length cannot change), but the cohesive states
+/// are a public `Vec` of [`Model::cohesive_mut`]: the step must refuse a model whose
+/// states changed length (a panic that names the cause) before any unchecked access.
 #[test]
 fn a_model_whose_arrays_changed_length_refuses_to_step() {
     let mesh = block([2, 2, 2], 0.01, true);
-    let breaks: [(&str, fn(&mut Model)); 4] = [
-        ("x", |m| {
-            m.x.pop();
+    let breaks: [(&str, fn(&mut Model)); 2] = [
+        ("cohesive state shortened", |m| {
+            m.cohesive_mut().unwrap().state.pop();
         }),
-        ("v", |m| {
-            m.v.truncate(3);
-        }),
-        ("x grown", |m| m.x.push([0.0; 3])),
-        ("cohesive state", |m| {
-            m.cohesive.as_mut().unwrap().state.pop();
+        ("cohesive state grown", |m| {
+            let c = m.cohesive_mut().unwrap();
+            let last = *c.state.last().unwrap();
+            c.state.push(last);
         }),
     ];
     for element in ELEMENTS {

@@ -49,14 +49,14 @@ fn patch_test(element: icemill::solve::model::Element) {
     };
     let boundary: Vec<u32> = (0..m.node_count() as u32)
         .filter(|&n| {
-            m.x0[n as usize]
+            m.x0()[n as usize]
                 .iter()
                 .any(|&c| c.abs() < 1e-12 || (c - lim).abs() < 1e-12)
         })
         .collect();
     // Boundary: prescribed v = G x0 (constant); interior: the same as initial velocity.
     for n in 0..m.node_count() as u32 {
-        let v = field(m.x0[n as usize]);
+        let v = field(m.x0()[n as usize]);
         if boundary.contains(&n) {
             m.prescribe_velocity(&[n], v, [true; 3]);
         } else {
@@ -66,22 +66,22 @@ fn patch_test(element: icemill::solve::model::Element) {
     for _ in 0..200 {
         m.step().unwrap();
     }
-    let t = m.time;
+    let t = m.time();
     let mut worst: Real = 0.0;
     for n in 0..m.node_count() {
-        let x0 = m.x0[n];
+        let x0 = m.x0()[n];
         let v = field(x0);
         for k in 0..3 {
-            worst = worst.max((m.x[n][k] - (x0[k] + t * v[k])).abs());
+            worst = worst.max((m.x()[n][k] - (x0[k] + t * v[k])).abs());
         }
     }
     assert!(
         worst < 1e-12 * h,
         "interior left the linear field by {worst:e} m"
     );
-    let s0 = m.hex[0].stress;
+    let s0 = m.hex()[0].stress;
     assert!(s0.iter().any(|v| v.abs() > 1e3));
-    for e in &m.hex {
+    for e in m.hex() {
         for k in 0..6 {
             assert!(
                 (e.stress[k] - s0[k]).abs() < 1e-9 * s0[0].abs().max(1.0),
@@ -90,8 +90,8 @@ fn patch_test(element: icemill::solve::model::Element) {
         }
     }
     let full = element == icemill::solve::model::Element::Full;
-    assert_eq!(m.gauss.len(), if full { m.hex_count() } else { 0 });
-    for g in m.gauss.iter().flatten() {
+    assert_eq!(m.gauss().len(), if full { m.hex_count() } else { 0 });
+    for g in m.gauss().iter().flatten() {
         for k in 0..6 {
             assert!(
                 (g.stress[k] - s0[k]).abs() < 1e-9 * s0[0].abs().max(1.0),
@@ -120,7 +120,7 @@ fn wave_speed_in_a_confined_bar() {
     }
     let x_at = |frac: f64| (frac * n as f64).round() * h;
     let c = front_speed(&mut m, x_at(0.25), x_at(0.75), 0.05);
-    let cd = m.material.wave_speed;
+    let cd = m.material().wave_speed;
     assert!(
         ((c - cd) / cd).abs() < 0.02,
         "measured {c:.1} m/s, c_d = {cd:.1} m/s"
@@ -159,17 +159,17 @@ fn cohesive_stiffness_costs_compliance_and_time_step_as_documented() {
         (0, 0, 0),
     );
     assert!(
-        (cube.dt - est.dt_s).abs() < 1e-3 * est.dt_s,
+        (cube.dt() - est.dt_s).abs() < 1e-3 * est.dt_s,
         "dt {} vs estimate {}",
-        cube.dt,
+        cube.dt(),
         est.dt_s
     );
-    assert!((plain.dt - est.dt_bulk_s).abs() < 1e-3 * est.dt_bulk_s);
+    assert!((plain.dt() - est.dt_bulk_s).abs() < 1e-3 * est.dt_bulk_s);
     assert!(
-        cube.dt < 0.3 * plain.dt,
+        cube.dt() < 0.3 * plain.dt(),
         "cohesive dt {} vs bulk {}",
-        cube.dt,
-        plain.dt
+        cube.dt(),
+        plain.dt()
     );
     // Wave speed through the layers.
     let x_at = |frac: f64| (frac * n as f64).round() * h;
@@ -177,11 +177,11 @@ fn cohesive_stiffness_costs_compliance_and_time_step_as_documented() {
     let e = mats.ice.youngs_modulus;
     let nu = mats.ice.poisson_ratio;
     let cm = e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
-    let expect = m.material.wave_speed / (1.0 + cm / (20.0 * e)).sqrt();
+    let expect = m.material().wave_speed / (1.0 + cm / (20.0 * e)).sqrt();
     assert!(
         ((c - expect) / expect).abs() < 0.02,
         "measured {c:.1} m/s, expected {expect:.1} m/s (c_d {:.1})",
-        m.material.wave_speed
+        m.material().wave_speed
     );
 }
 
@@ -196,23 +196,23 @@ fn single_hex_follows_the_crush_law_and_erodes_at_failure_strain() {
     let bottom = nodes_at(&m, 2, 0.0);
     m.prescribe_velocity(&top, [0.0, 0.0, -1.0], [true; 3]);
     m.prescribe_velocity(&bottom, [0.0; 3], [true; 3]);
-    let mat = m.material;
+    let mat = *m.material();
     let law = CrushLaw::from_material(&materials().ice);
     let k = (law.yield_stress - law.residual_stress) / law.crushed_strain;
     let g3 = 3.0 * mat.shear;
     let mut checked = 0;
     let mut max_err: Real = 0.0;
     let mut eroded_at = None;
-    while m.time < 0.009 {
+    while m.time() < 0.009 {
         m.step().unwrap();
-        if !m.hex[0].alive {
+        if !m.hex()[0].alive {
             // Strain at erosion, from the positions before this step.
-            eroded_at = Some(m.hex[0].eps_p);
+            eroded_at = Some(m.hex()[0].eps_p);
             break;
         }
-        let height = m.x[top[0] as usize][2] - m.x[bottom[0] as usize][2];
+        let height = m.x()[top[0] as usize][2] - m.x()[bottom[0] as usize][2];
         // Stress corresponds to the positions of the previous update: use them.
-        let height_prev = height + m.dt * 1.0;
+        let height_prev = height + m.dt() * 1.0;
         let eps = (h / height_prev).ln(); // compressive log strain
         let eq = 2.0 / 3.0 * eps;
         // Analytic: elastic q = 3G eq until sigma_Y; then q = (sY - k eq)/(1 - k/3G) while
@@ -230,8 +230,8 @@ fn single_hex_follows_the_crush_law_and_erodes_at_failure_strain() {
         };
         let p = mat.bulk * eps;
         let szz = -p - 2.0 / 3.0 * q;
-        let got = m.hex[0].stress[2];
-        let qq = von_mises_sq(&m.hex[0].stress).sqrt();
+        let got = m.hex()[0].stress[2];
+        let qq = von_mises_sq(&m.hex()[0].stress).sqrt();
         if eps > 1e-3 {
             let err = ((got - szz) / szz)
                 .abs()
@@ -270,9 +270,9 @@ fn drive_cohesive(
     let mut ledger = m.step_with_ledger().unwrap();
     // Open; with `reverse_at`, close back to zero opening once, then open to separation.
     let (mut closing, mut reopened) = (false, false);
-    while m.cohesive.as_ref().unwrap().state[0].alive {
+    while m.cohesive().unwrap().state[0].alive {
         ledger = m.step_with_ledger().unwrap();
-        let s = icemill::math::dot(icemill::math::sub(m.x[8], m.x[4]), dir);
+        let s = icemill::math::dot(icemill::math::sub(m.x()[8], m.x()[4]), dir);
         // Force on the upper hex along dir, per area = traction resisting the drive.
         let f: f64 = upper
             .iter()
@@ -285,7 +285,7 @@ fn drive_cohesive(
             _ => None,
         };
         if let Some(nv) = turn {
-            for p in m.prescribed.iter_mut().filter(|p| p.0 >= 8) {
+            for p in m.prescribed_mut().iter_mut().filter(|p| p.0 >= 8) {
                 p.1 = nv;
             }
             reopened |= closing;
@@ -400,8 +400,8 @@ fn free_elastic_vibration_conserves_energy() {
         }
         let mut m = icemill::solve::Model::new(&mesh, &materials(), effects(&[]), opts);
         for n in 0..m.node_count() {
-            let x = m.x0[n][0];
-            m.v[n] = [0.1 * (std::f64::consts::PI * x / (8.0 * h)).cos(), 0.0, 0.0];
+            let x = m.x0()[n][0];
+            m.v_mut()[n] = [0.1 * (std::f64::consts::PI * x / (8.0 * h)).cos(), 0.0, 0.0];
         }
         let mut l = m.step_with_ledger().unwrap();
         let e0 = l.supplied();
@@ -459,7 +459,7 @@ fn hourglass_forms_oscillate_or_decay_as_derived() {
         let mut m = icemill::solve::Model::new(&mesh, &materials(), effects(&[]), opts);
         let corners = m.conn()[0];
         for i in 0..8 {
-            m.v[corners[i] as usize] = [u0 * gamma0[i], 0.0, 0.0];
+            m.v_mut()[corners[i] as usize] = [u0 * gamma0[i], 0.0, 0.0];
         }
         let mat = materials().ice;
         let (e, nu) = (mat.youngs_modulus, mat.poisson_ratio);
@@ -470,7 +470,7 @@ fn hourglass_forms_oscillate_or_decay_as_derived() {
         let e0 = l.supplied();
         let mut worst: f64 = 0.0;
         let mut crossings = Vec::new();
-        let mut last = m.v[corners[0] as usize][0];
+        let mut last = m.v()[corners[0] as usize][0];
         let (mut hg_max, mut ke_late): (f64, f64) = (0.0, 0.0);
         // The stiffness form over several periods; the viscous one over one decay time.
         let a_h = 0.25 * qh * mat.density * mat.dilatational_wave_speed() * h * h;
@@ -479,20 +479,20 @@ fn hourglass_forms_oscillate_or_decay_as_derived() {
             HourglassForm::Stiffness => 2e-4,
             HourglassForm::Viscous => 1.0 / rate,
         };
-        while m.time < end {
+        while m.time() < end {
             l = m.step_with_ledger().unwrap();
             worst = worst.max(l.balance_error().abs());
-            let now = m.v[corners[0] as usize][0];
+            let now = m.v()[corners[0] as usize][0];
             if last > 0.0 && now <= 0.0 {
-                crossings.push(m.time - m.dt_prev * now / (now - last));
+                crossings.push(m.time() - m.dt_prev() * now / (now - last));
             }
             last = now;
             hg_max = hg_max.max(l.hourglass);
-            if m.time > 0.75 * end {
+            if m.time() > 0.75 * end {
                 ke_late = ke_late.max(l.kinetic);
             }
             // No strain: the stress stays zero.
-            assert!(m.hex[0].stress.iter().all(|s| s.abs() < 1e-6 * e * u0));
+            assert!(m.hex()[0].stress.iter().all(|s| s.abs() < 1e-6 * e * u0));
         }
         assert!(
             worst < 0.01,
@@ -560,7 +560,7 @@ fn the_fully_integrated_hex_swings_in_an_hourglass_mode_at_its_physical_frequenc
     let mut m = icemill::solve::Model::new(&mesh, &materials(), effects(&[]), opts);
     let corners = m.conn()[0];
     for i in 0..8 {
-        m.v[corners[i] as usize] = [u0 * gamma0[i], -u0 * gamma1[i], 0.0];
+        m.v_mut()[corners[i] as usize] = [u0 * gamma0[i], -u0 * gamma1[i], 0.0];
     }
     let mat = materials().ice;
     let shear = mat.youngs_modulus / (2.0 * (1.0 + mat.poisson_ratio));
@@ -568,14 +568,14 @@ fn the_fully_integrated_hex_swings_in_an_hourglass_mode_at_its_physical_frequenc
     let period = 2.0 * std::f64::consts::PI / omega;
     let e0 = m.step_with_ledger().unwrap().supplied();
     let (mut crossings, mut last, mut worst, mut elastic_max) = (Vec::new(), u0, 0.0f64, 0.0f64);
-    while m.time < 4.5 * period {
+    while m.time() < 4.5 * period {
         let l = m.step_with_ledger().unwrap();
         worst = worst.max(l.balance_error().abs());
         elastic_max = elastic_max.max(l.elastic_bulk);
         assert_eq!(l.hourglass, 0.0);
-        let now = m.v[corners[0] as usize][0];
+        let now = m.v()[corners[0] as usize][0];
         if last > 0.0 && now <= 0.0 {
-            crossings.push(m.time - m.dt_prev * now / (now - last));
+            crossings.push(m.time() - m.dt_prev() * now / (now - last));
         }
         last = now;
     }
@@ -628,13 +628,13 @@ fn the_hourglass_force_is_held_to_the_elements_strength() {
         let corners = m.conn()[0];
         for i in 0..8 {
             let v = [speed * gamma0[i], 0.0, 0.0];
-            m.v[corners[i] as usize] = v;
+            m.v_mut()[corners[i] as usize] = v;
             m.prescribe_velocity(&[corners[i]], v, [true; 3]);
         }
         let mut l = m.step_with_ledger().unwrap();
-        while m.time < end {
+        while m.time() < end {
             l = m.step_with_ledger().unwrap();
-            assert!(m.hex[0].eps_p == 0.0, "no mean strain, no plastic strain");
+            assert!(m.hex()[0].eps_p == 0.0, "no mean strain, no plastic strain");
         }
         // The stiffness form reaches the cap after its elastic ramp, 8 Q_max / (64 kappa V)
         // long (kappa = QH (lambda + 2 mu) h / 2): a small share of the window.
@@ -702,17 +702,17 @@ fn gauss_points_survive_a_checkpoint() {
         a.step().unwrap();
     }
     assert!(
-        a.gauss.iter().flatten().any(|g| g.eps_p > 0.0),
+        a.gauss().iter().flatten().any(|g| g.eps_p > 0.0),
         "the case must yield"
     );
     let mut b = through_a_checkpoint(&a, new());
-    assert_eq!(a.gauss, b.gauss);
+    assert_eq!(a.gauss(), b.gauss());
     for _ in 0..50 {
         a.step().unwrap();
         b.step().unwrap();
     }
-    assert_eq!(a.v, b.v);
-    assert_eq!(a.gauss, b.gauss);
+    assert_eq!(a.v(), b.v());
+    assert_eq!(a.gauss(), b.gauss());
 }
 
 /// The stiffness form carries its hourglass forces from step to step: a checkpoint must
@@ -729,12 +729,12 @@ fn stiffness_hourglass_forces_survive_a_checkpoint() {
     let gamma0 = [1.0, 1.0, -1.0, -1.0, -1.0, -1.0, 1.0, 1.0];
     let corners = a.conn()[0];
     for i in 0..8 {
-        a.v[corners[i] as usize] = [0.01 * gamma0[i], 0.0, 0.0];
+        a.v_mut()[corners[i] as usize] = [0.01 * gamma0[i], 0.0, 0.0];
     }
     for _ in 0..50 {
         a.step().unwrap();
     }
-    let forces = |m: &icemill::solve::Model| m.hex.iter().map(|h| h.hg_force).collect::<Vec<_>>();
+    let forces = |m: &icemill::solve::Model| m.hex().iter().map(|h| h.hg_force).collect::<Vec<_>>();
     assert!(forces(&a).iter().flatten().flatten().any(|q| q.abs() > 0.0));
     let mut b = through_a_checkpoint(&a, new());
     assert_eq!(forces(&a), forces(&b));
@@ -742,9 +742,9 @@ fn stiffness_hourglass_forces_survive_a_checkpoint() {
         a.step().unwrap();
         b.step().unwrap();
     }
-    assert_eq!(a.v, b.v);
+    assert_eq!(a.v(), b.v());
     assert_eq!(forces(&a), forces(&b));
-    assert_eq!(a.hex[0].hourglass, b.hex[0].hourglass);
+    assert_eq!(a.hex()[0].hourglass, b.hex()[0].hourglass);
 }
 
 /// Every field of the model survives a checkpoint: milling with every effect (the blade in
@@ -769,28 +769,28 @@ fn every_field_of_a_milling_model_survives_a_checkpoint() {
     let set = icemill::mesh::build(&scene).unwrap();
     let new = || icemill::run::build_model(&scene, &set).unwrap();
     let mut a = new();
-    while a.time < scene.time.end {
+    while a.time() < scene.time.end {
         a.step().unwrap();
     }
-    let contact = a.contact.as_ref().unwrap();
+    let contact = a.contact().unwrap();
     assert!(
         contact.hits.iter().any(|h| h.active),
         "the blade in the ice"
     );
-    let coh = a.cohesive.as_ref().unwrap();
+    let coh = a.cohesive().unwrap();
     assert!(coh.state.iter().any(|c| c.damage.iter().any(|&d| d > 0.0)));
-    assert!(a.ice_contact.as_ref().unwrap().rebuilds > 0);
+    assert!(a.ice_contact().unwrap().rebuilds > 0);
     // What is not state: the stage timers and kernel call counts (the checkpointed
     // counters, erosion and deletions, are compared).
     let state = |m: &icemill::solve::Model| {
         let mut m = m.clone();
-        let c = m.counters;
-        m.counters = Default::default();
-        m.counters.eroded_hexes = c.eroded_hexes;
-        m.counters.eroded_failed = c.eroded_failed;
-        m.counters.eroded_inverted = c.eroded_inverted;
-        m.counters.eroded_dt = c.eroded_dt;
-        m.counters.deleted_cohesive = c.deleted_cohesive;
+        let c = *m.counters();
+        *m.counters_mut() = Default::default();
+        m.counters_mut().eroded_hexes = c.eroded_hexes;
+        m.counters_mut().eroded_failed = c.eroded_failed;
+        m.counters_mut().eroded_inverted = c.eroded_inverted;
+        m.counters_mut().eroded_dt = c.eroded_dt;
+        m.counters_mut().deleted_cohesive = c.deleted_cohesive;
         let mut text = format!("{m:?}");
         // Work arrays that each step overwrites before it reads them.
         for field in WORK_ARRAYS {

@@ -16,18 +16,20 @@ pub fn materials() -> Materials {
 pub fn front_speed(m: &mut Model, xa: f64, xb: f64, v_half: f64) -> f64 {
     let probe = |m: &Model, x: f64| -> usize {
         (0..m.node_count())
-            .find(|&k| (m.x0[k][0] - x).abs() < 1e-12 && m.x0[k][1] == 0.0 && m.x0[k][2] == 0.0)
+            .find(|&k| {
+                (m.x0()[k][0] - x).abs() < 1e-12 && m.x0()[k][1] == 0.0 && m.x0()[k][2] == 0.0
+            })
             .expect("a node at the probe")
     };
     let (pa, pb) = (probe(m, xa), probe(m, xb));
     let (mut ta, mut tb) = (None, None);
-    while tb.is_none() && m.time < 1.0 {
+    while tb.is_none() && m.time() < 1.0 {
         m.step().unwrap();
-        if ta.is_none() && m.v[pa][0] >= v_half {
-            ta = Some(m.time);
+        if ta.is_none() && m.v()[pa][0] >= v_half {
+            ta = Some(m.time());
         }
-        if tb.is_none() && m.v[pb][0] >= v_half {
-            tb = Some(m.time);
+        if tb.is_none() && m.v()[pb][0] >= v_half {
+            tb = Some(m.time());
         }
     }
     (xb - xa) / (tb.expect("the front reached xb") - ta.expect("the front reached xa"))
@@ -74,7 +76,7 @@ pub const ELEMENTS: [Element; 2] = [Element::Full, Element::Reduced];
 /// Nodes whose coordinate `axis` equals `value` (to 1e-12).
 pub fn nodes_at(m: &Model, axis: usize, value: f64) -> Vec<u32> {
     (0..m.node_count() as u32)
-        .filter(|&n| (m.x0[n as usize][axis] - value).abs() < 1e-12)
+        .filter(|&n| (m.x0()[n as usize][axis] - value).abs() < 1e-12)
         .collect()
 }
 

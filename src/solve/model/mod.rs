@@ -74,6 +74,7 @@ use crate::solve::hex8::{self, Coords, Lanes, Voigt};
 use crate::solve::hourglass::{self, HourglassForm};
 use crate::solve::simd;
 
+mod access;
 mod bulk;
 mod bulk_full;
 mod bulk_reduced;
@@ -256,20 +257,20 @@ pub struct Counters {
 
 #[derive(Debug, Clone)]
 pub struct Model {
-    pub effects: Effects,
-    pub options: SolverOptions,
-    pub material: BulkMaterial,
+    pub(crate) effects: Effects,
+    pub(crate) options: SolverOptions,
+    pub(crate) material: BulkMaterial,
     // Nodes.
-    pub x0: Vec<Vec3>,
-    pub x: Vec<Vec3>,
-    pub v: Vec<Vec3>,
+    pub(crate) x0: Vec<Vec3>,
+    pub(crate) x: Vec<Vec3>,
+    pub(crate) v: Vec<Vec3>,
     /// Nodal forces of the step; the cohesive pass writes them through a raw pointer, so
     /// their length is private (read them with [`Model::forces`]).
     pub(crate) f: Vec<Vec3>,
-    pub mass: Vec<Real>,
-    pub bc: Vec<NodeBc>,
+    pub(crate) mass: Vec<Real>,
+    pub(crate) bc: Vec<NodeBc>,
     /// (node, velocity, component mask).
-    pub prescribed: Vec<(u32, Vec3, [bool; 3])>,
+    pub(crate) prescribed: Vec<(u32, Vec3, [bool; 3])>,
     // Hexes.
     /// Hex connectivity: checked when the model is built and read without bounds checks
     /// by the bulk kernels, so only [`Model::conn`] outside the crate.
@@ -277,50 +278,50 @@ pub struct Model {
     /// The node count when built (x and v keep it; checked per pass).
     pub(crate) node_total: usize,
     /// Every node belongs to exactly one hex (the fractured mesh).
-    pub disjoint: bool,
-    pub hex: Vec<HexState>,
-    pub hex_const: Vec<HexConst>,
+    pub(crate) disjoint: bool,
+    pub(crate) hex: Vec<HexState>,
+    pub(crate) hex_const: Vec<HexConst>,
     /// With the fully integrated element, each hex's Gauss points (empty otherwise).
-    pub gauss: Vec<[GaussPoint; 8]>,
+    pub(crate) gauss: Vec<[GaussPoint; 8]>,
     /// Shared mesh: per-corner forces and the node -> corner table (CSR).
     corner_f: Vec<[Vec3; 8]>,
     node_corner_start: Vec<u32>,
     node_corners: Vec<u32>,
-    pub cohesive: Option<CohesiveModel>,
+    pub(crate) cohesive: Option<CohesiveModel>,
     /// The rigid propeller and the contact state (with `propeller_contact`).
-    pub propeller: Option<crate::solve::contact::Propeller>,
-    pub contact: Option<crate::solve::contact::ContactState>,
+    pub(crate) propeller: Option<crate::solve::contact::Propeller>,
+    pub(crate) contact: Option<crate::solve::contact::ContactState>,
     /// Ice-ice contact (with `ice_ice_contact`), and without fracture the face neighbours
     /// it needs to tell free faces.
-    pub ice_contact: Option<crate::solve::ice_contact::IceContact>,
-    pub face_neighbours: Option<Vec<[u32; 6]>>,
+    pub(crate) ice_contact: Option<crate::solve::ice_contact::IceContact>,
+    pub(crate) face_neighbours: Option<Vec<[u32; 6]>>,
     /// Coulomb coefficient propeller-ice when `friction` is named.
-    pub friction_mu: Option<Real>,
+    pub(crate) friction_mu: Option<Real>,
     /// Cumulative friction dissipation and propeller work; penalty energy stored now.
-    pub friction_energy: Real,
-    pub propeller_work: Real,
-    pub contact_energy: Real,
+    pub(crate) friction_energy: Real,
+    pub(crate) propeller_work: Real,
+    pub(crate) contact_energy: Real,
     // Time.
-    pub time: Real,
-    pub step: u64,
+    pub(crate) time: Real,
+    pub(crate) step: u64,
     /// Delta t_{n-1/2}: the step that led to the current positions.
-    pub dt_prev: Real,
+    pub(crate) dt_prev: Real,
     /// Delta t_{n-3/2}.
-    pub dt_prev2: Real,
+    pub(crate) dt_prev2: Real,
     /// Delta t_{n+1/2}: the step about to be taken (estimated at construction, then set
     /// by each update).
-    pub dt: Real,
+    pub(crate) dt: Real,
     /// Hex that set the last time step.
-    pub dt_element: usize,
+    pub(crate) dt_element: usize,
     // Energy bookkeeping outside the elements.
-    pub initial_energy: Real,
-    pub external_work: Real,
-    pub eroded_energy: Real,
-    pub gravity_work_eroded: Real,
-    pub added_mass: Real,
+    pub(crate) initial_energy: Real,
+    pub(crate) external_work: Real,
+    pub(crate) eroded_energy: Real,
+    pub(crate) gravity_work_eroded: Real,
+    pub(crate) added_mass: Real,
     /// Largest mass added to one hex by mass scaling (kg).
-    pub max_added_mass: Real,
-    pub counters: Counters,
+    pub(crate) max_added_mass: Real,
+    pub(crate) counters: Counters,
     scratch: Vec<Real>,
     chunk_sums: Vec<Real>,
 }
