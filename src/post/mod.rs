@@ -16,6 +16,7 @@
 //!
 //! and `DIR/report.md`, which embeds the plots.
 
+mod energy;
 pub mod frames;
 pub mod plot;
 mod report;
@@ -27,6 +28,7 @@ use serde::Serialize;
 
 use crate::io::{self, OutputError};
 use crate::scene::{Scene, SceneError};
+use energy::energy_chart;
 use plot::{Chart, Curve, PALETTE};
 use report::report_md;
 use signal::{FilterError, Peak, Stats};
@@ -472,96 +474,6 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     let report = report_md(dir, &scene, &summary)?;
     io::write_atomic(&dir.join("report.md"), |w| w.write_all(report.as_bytes()))?;
     Ok(summary)
-}
-
-/// The energy ledger over time, `plots_dir/energy.{png,svg}` (every term, their sum and
-/// what was supplied), and its balance error, `balance.{png,svg}`; none if energy.csv has
-/// no time column.
-fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, PostError> {
-    let energy = Table::read(&dir.join("energy.csv"))?;
-    let Some(et) = energy.col("time_s") else {
-        return Ok(Vec::new());
-    };
-    let mut stems = vec!["energy".to_string()];
-    let terms = [
-        "kinetic_J",
-        "elastic_bulk_J",
-        "elastic_cohesive_J",
-        "plastic_J",
-        "fracture_J",
-        "hourglass_J",
-        "bulk_viscosity_J",
-        "friction_J",
-        "contact_J",
-        "eroded_J",
-    ];
-    // Everything the system holds or has dissipated, against what was supplied: the two
-    // sides of the balance.
-    let mut accounted = vec![0.0; et.len()];
-    for n in terms {
-        if let Some(y) = energy.col(n) {
-            for (a, v) in accounted.iter_mut().zip(y) {
-                *a += v;
-            }
-        }
-    }
-    let supplied: Option<Vec<f64>> = match (energy.col("external_work_J"), energy.col("initial_J"))
-    {
-        (Some(w), Some(i)) => Some(w.iter().zip(i).map(|(a, b)| a + b).collect()),
-        (Some(w), None) => Some(w.to_vec()),
-        _ => None,
-    };
-    let mut curves: Vec<Curve> = terms
-        .iter()
-        .enumerate()
-        .filter_map(|(i, n)| {
-            energy.col(n).map(|y| {
-                let width = if i < PALETTE.len() { 2 } else { 1 };
-                curve(
-                    n.trim_end_matches("_J"),
-                    et,
-                    y,
-                    PALETTE[i % PALETTE.len()],
-                    width,
-                )
-            })
-        })
-        .collect();
-    curves.push(curve(
-        "accounted (sum)",
-        et,
-        &accounted,
-        plotters::style::RGBColor(0, 0, 0),
-        3,
-    ));
-    if let Some(s) = &supplied {
-        curves.push(curve(
-            "supplied (work + initial)",
-            et,
-            s,
-            plotters::style::RGBColor(200, 0, 0),
-            1,
-        ));
-    }
-    Chart {
-        title: "energy ledger".into(),
-        x_label: "time [s]".into(),
-        y_label: "energy [J]".into(),
-        curves,
-    }
-    .write(&plots_dir.join("energy"))?;
-    if let Some(b) = energy.col("balance_error") {
-        let pct: Vec<f64> = b.iter().map(|v| 100.0 * v).collect();
-        Chart {
-            title: "energy balance error (accounted - supplied) / max".into(),
-            x_label: "time [s]".into(),
-            y_label: "balance error [%]".into(),
-            curves: vec![curve("balance error", et, &pct, PALETTE[3], 2)],
-        }
-        .write(&plots_dir.join("balance"))?;
-        stems.push("balance".into());
-    }
-    Ok(stems)
 }
 
 /// The blade that carries the most load over the window: the largest mean resultant force

@@ -1,0 +1,96 @@
+//! The energy ledger's plots: every term over time with their sum and what was supplied,
+//! and the balance error, from a run's `energy.csv`.
+
+use std::path::Path;
+
+use super::*;
+
+/// The energy ledger over time, `plots_dir/energy.{png,svg}` (every term, their sum and
+/// what was supplied), and its balance error, `balance.{png,svg}`; none if energy.csv has
+/// no time column.
+pub(super) fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, PostError> {
+    let energy = Table::read(&dir.join("energy.csv"))?;
+    let Some(et) = energy.col("time_s") else {
+        return Ok(Vec::new());
+    };
+    let mut stems = vec!["energy".to_string()];
+    let terms = [
+        "kinetic_J",
+        "elastic_bulk_J",
+        "elastic_cohesive_J",
+        "plastic_J",
+        "fracture_J",
+        "hourglass_J",
+        "bulk_viscosity_J",
+        "friction_J",
+        "contact_J",
+        "eroded_J",
+    ];
+    // Everything the system holds or has dissipated, against what was supplied: the two
+    // sides of the balance.
+    let mut accounted = vec![0.0; et.len()];
+    for n in terms {
+        if let Some(y) = energy.col(n) {
+            for (a, v) in accounted.iter_mut().zip(y) {
+                *a += v;
+            }
+        }
+    }
+    let supplied: Option<Vec<f64>> = match (energy.col("external_work_J"), energy.col("initial_J"))
+    {
+        (Some(w), Some(i)) => Some(w.iter().zip(i).map(|(a, b)| a + b).collect()),
+        (Some(w), None) => Some(w.to_vec()),
+        _ => None,
+    };
+    let mut curves: Vec<Curve> = terms
+        .iter()
+        .enumerate()
+        .filter_map(|(i, n)| {
+            energy.col(n).map(|y| {
+                let width = if i < PALETTE.len() { 2 } else { 1 };
+                curve(
+                    n.trim_end_matches("_J"),
+                    et,
+                    y,
+                    PALETTE[i % PALETTE.len()],
+                    width,
+                )
+            })
+        })
+        .collect();
+    curves.push(curve(
+        "accounted (sum)",
+        et,
+        &accounted,
+        plotters::style::RGBColor(0, 0, 0),
+        3,
+    ));
+    if let Some(s) = &supplied {
+        curves.push(curve(
+            "supplied (work + initial)",
+            et,
+            s,
+            plotters::style::RGBColor(200, 0, 0),
+            1,
+        ));
+    }
+    Chart {
+        title: "energy ledger".into(),
+        x_label: "time [s]".into(),
+        y_label: "energy [J]".into(),
+        curves,
+    }
+    .write(&plots_dir.join("energy"))?;
+    if let Some(b) = energy.col("balance_error") {
+        let pct: Vec<f64> = b.iter().map(|v| 100.0 * v).collect();
+        Chart {
+            title: "energy balance error (accounted - supplied) / max".into(),
+            x_label: "time [s]".into(),
+            y_label: "balance error [%]".into(),
+            curves: vec![curve("balance error", et, &pct, PALETTE[3], 2)],
+        }
+        .write(&plots_dir.join("balance"))?;
+        stems.push("balance".into());
+    }
+    Ok(stems)
+}
