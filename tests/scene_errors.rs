@@ -381,3 +381,38 @@ fn missing_stl_file_is_named() {
         &["`propeller.stl.path` = \"nowhere.stl\"", "no such file"],
     );
 }
+
+/// NaN and the infinities are values like any other: each required number given as one is
+/// refused by its range check, naming the field (it used to pass unchecked: the check ran
+/// only for finite values, to keep a missing field from being reported twice).
+#[test]
+fn non_finite_numbers_are_refused_by_their_range() {
+    for field in [
+        "ice.cutting_depth_mm",
+        "motion.rotation_rps",
+        "motion.advance_mps",
+        "time.end_s",
+    ] {
+        for value in [".nan", ".inf", "-.inf"] {
+            let set = format!("{field}={value}");
+            let msg = err(BASELINE, &[&set]);
+            assert_has(&msg, &[field, "must be in"]);
+        }
+    }
+    // A missing required number is still reported once, as missing.
+    let msg = err(&edit("  cutting_depth_mm: 35\n", ""), &[]);
+    assert_eq!(msg.matches("ice.cutting_depth_mm").count(), 1, "{msg}");
+    assert_has(&msg, &["missing required field"]);
+}
+
+/// A scene's name names its directory `out/<name>/`: a path there would write outside
+/// `out/` (`name: ../../escaped`), so the name must be one plain file name.
+#[test]
+fn a_scene_name_is_a_file_name_not_a_path() {
+    for bad in ["../../escaped", "a/b", "..", "", "C:\\\\x"] {
+        let msg = err(BASELINE, &[&format!("name={bad:?}")]);
+        assert_has(&msg, &["`name`", "plain file name"]);
+    }
+    let ok = Scene::from_str(BASELINE, Path::new("b.yaml"), &["name=run-2 (S4)".into()]);
+    assert_eq!(ok.unwrap().name, "run-2 (S4)");
+}

@@ -98,8 +98,8 @@ pub struct Table {
 }
 
 impl Table {
-    /// Read a CSV of numbers; every error names the file, the line, the column and the
-    /// value.
+    /// Read a CSV of finite numbers whose time column (`time_s` or `time_ms`), if any,
+    /// increases; every error names the file, the line, the column and the value.
     pub fn read(path: &Path) -> Result<Table, PostError> {
         let shown = path.display().to_string();
         let file = std::fs::File::open(path).map_err(|source| PostError::Read {
@@ -133,6 +133,23 @@ impl Table {
                         names[k]
                     ))
                 })?;
+                if !v.is_finite() {
+                    return Err(table_err(format!(
+                        "line {line}, column `{}`: `{field}` is not a finite number",
+                        names[k]
+                    )));
+                }
+                if names[k] == "time_s" || names[k] == "time_ms" {
+                    if let Some(&prev) = cols[k].last() {
+                        if v <= prev {
+                            return Err(table_err(format!(
+                                "line {line}, column `{}`: {field} does not come after the \
+                                 previous row's {prev}: times must increase",
+                                names[k]
+                            )));
+                        }
+                    }
+                }
                 cols[k].push(v);
             }
         }
@@ -717,6 +734,46 @@ mod tests {
                 })
             })
             .collect()
+    }
+
+    fn table(text: &str) -> Result<Table, PostError> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("loads.csv");
+        std::fs::write(&path, text).unwrap();
+        Table::read(&path)
+    }
+
+    #[test]
+    fn a_table_refuses_non_finite_cells_and_time_going_back() {
+        let ok = table("time_s,blade0_F_N\n0.0,1.5\n0.1,2.5\n").unwrap();
+        assert_eq!(ok.col("blade0_F_N").unwrap(), &[1.5, 2.5]);
+        for (text, says) in [
+            (
+                "time_s,F\n0.0,1\n0.1,NaN\n",
+                "line 3, column `F`: `NaN` is not a finite",
+            ),
+            (
+                "time_s,F\n0.0,inf\n",
+                "line 2, column `F`: `inf` is not a finite",
+            ),
+            (
+                "time_s,F\n0.0,1\n0.2,1\n0.1,1\n",
+                "line 4, column `time_s`: 0.1",
+            ),
+            ("time_ms,F\n1,1\n1,1\n", "times must increase"),
+        ] {
+            let e = table(text).unwrap_err().to_string();
+            assert!(e.contains(says) && e.contains("loads.csv"), "{e}");
+        }
+    }
+
+    #[test]
+    fn peaks_are_found_past_a_nan() {
+        let t: Vec<f64> = (0..10).map(|i| i as f64).collect();
+        let y = [0.0, 5.0, f64::NAN, 0.0, 0.0, 0.0, 0.0, 7.0, 0.0, 0.0];
+        let p = signal::passes(&t, &y, 0.1, 2.0);
+        assert_eq!(p.len(), 2);
+        assert_eq!((p[0].value, p[1].value), (5.0, 7.0));
     }
 
     #[test]

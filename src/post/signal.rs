@@ -102,7 +102,8 @@ pub fn passes(t: &[f64], y: &[f64], fraction: f64, min_gap: f64) -> Vec<Peak> {
     let mut out: Vec<Peak> = Vec::new();
     let mut i = 0;
     while i < y.len() {
-        if y[i] <= threshold {
+        // A NaN counts as below: it is neither above nor below, and would stop the scan.
+        if y[i].is_nan() || y[i] <= threshold {
             i += 1;
             continue;
         }

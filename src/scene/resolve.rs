@@ -46,9 +46,18 @@ impl Check<'_> {
         v
     }
 
-    fn required(&mut self, path: &str, v: Option<f64>, what: &str) -> f64 {
+    /// A required field: missing is an error of its own (NaN returned, so that nothing
+    /// derived from it is checked again); a given value, NaN and infinities included, is
+    /// checked by `check`.
+    fn required(
+        &mut self,
+        path: &str,
+        v: Option<f64>,
+        what: &str,
+        check: impl FnOnce(&mut Self, f64) -> f64,
+    ) -> f64 {
         match v {
-            Some(v) => v,
+            Some(v) => check(self, v),
             None => {
                 self.missing(path, what);
                 f64::NAN
@@ -229,27 +238,26 @@ pub fn resolve(
     let length_y = c.range("ice.length_y_mm", i.length_y_mm, 0.0, 1e5, true, "mm") * 1e-3;
     let thickness_x = c.range("ice.thickness_x_mm", i.thickness_x_mm, 0.0, 1e5, true, "mm") * 1e-3;
     let height_z = c.range("ice.height_z_mm", i.height_z_mm, 0.0, 1e5, true, "mm") * 1e-3;
-    let depth_mm = c.required(
+    let tip_to_hub_mm = 0.5 * p.diameter_mm * (1.0 - hub_ratio);
+    let cutting_depth = c.required(
         "ice.cutting_depth_mm",
         i.cutting_depth_mm,
         "radial overlap of the propeller disc with the block, in mm",
-    );
-    let mut cutting_depth = f64::NAN;
-    if depth_mm.is_finite() {
-        let tip_to_hub_mm = 0.5 * p.diameter_mm * (1.0 - hub_ratio);
-        let limit = i.height_z_mm.min(tip_to_hub_mm);
-        cutting_depth = c.range(
-            "ice.cutting_depth_mm",
-            depth_mm,
-            0.0,
-            limit,
-            true,
-            &format!(
-                "mm (at most the block height ice.height_z_mm = {} and the blade span R - r_h = {:.1})",
-                i.height_z_mm, tip_to_hub_mm
-            ),
-        ) * 1e-3;
-    }
+        |c, depth_mm| {
+            let limit = i.height_z_mm.min(tip_to_hub_mm);
+            c.range(
+                "ice.cutting_depth_mm",
+                depth_mm,
+                0.0,
+                limit,
+                true,
+                &format!(
+                    "mm (at most the block height ice.height_z_mm = {} and the blade span R - r_h = {:.1})",
+                    i.height_z_mm, tip_to_hub_mm
+                ),
+            )
+        },
+    ) * 1e-3;
     if !(i.clearance_mm.is_finite() && i.clearance_mm >= 0.0 && i.clearance_mm <= 1000.0) {
         c.fail(
             "ice.clearance_mm",
@@ -466,32 +474,32 @@ pub fn resolve(
         "motion.rotation_rps",
         raw.motion.rotation_rps,
         "revolutions per second",
+        |c, rps| {
+            c.range(
+                "motion.rotation_rps",
+                rps,
+                0.0,
+                100.0,
+                false,
+                "rps (the sense of rotation is `propeller.hand`)",
+            )
+        },
     );
-    if rps.is_finite() {
-        c.range(
-            "motion.rotation_rps",
-            rps,
-            0.0,
-            100.0,
-            false,
-            "rps (the sense of rotation is `propeller.hand`)",
-        );
-    }
     let v = c.required(
         "motion.advance_mps",
         raw.motion.advance_mps,
         "advance speed along -X in m/s",
+        |c, v| {
+            c.range(
+                "motion.advance_mps",
+                v,
+                0.0,
+                50.0,
+                false,
+                "m/s (the propeller advances along -X into the ice)",
+            )
+        },
     );
-    if v.is_finite() {
-        c.range(
-            "motion.advance_mps",
-            v,
-            0.0,
-            50.0,
-            false,
-            "m/s (the propeller advances along -X into the ice)",
-        );
-    }
 
     let initial_angle = raw.motion.initial_angle_deg.map(|a| {
         c.range(
@@ -536,12 +544,12 @@ pub fn resolve(
 
     // --- time
     let t = &raw.time;
-    let end = c.required("time.end_s", t.end_s, "simulated time in s, from t = 0");
-    let end = if end.is_finite() {
-        c.range("time.end_s", end, 0.0, 1e3, true, "s")
-    } else {
-        end
-    };
+    let end = c.required(
+        "time.end_s",
+        t.end_s,
+        "simulated time in s, from t = 0",
+        |c, end| c.range("time.end_s", end, 0.0, 1e3, true, "s"),
+    );
     let end_or_inf = if end.is_finite() && end > 0.0 {
         end
     } else {
@@ -659,6 +667,21 @@ pub fn resolve(
         }
     };
 
+    // The name becomes a directory under `out/`: one plain file name, no path.
+    if let Some(n) = &raw.name {
+        let plain = !n.is_empty()
+            && n != "."
+            && n != ".."
+            && !n.contains(['/', '\\'])
+            && !n.chars().any(char::is_control);
+        if !plain {
+            c.fail(
+                "name",
+                format!("{n:?}"),
+                "must be a plain file name (it names the directory out/<name>/): no `/`, no `\\`, not `.` or `..`, not empty",
+            );
+        }
+    }
     if !c.errors.is_empty() {
         return Err(c.errors);
     }
