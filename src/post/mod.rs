@@ -139,16 +139,15 @@ impl Table {
                         names[k]
                     )));
                 }
-                if names[k] == "time_s" || names[k] == "time_ms" {
-                    if let Some(&prev) = cols[k].last() {
-                        if v <= prev {
-                            return Err(table_err(format!(
-                                "line {line}, column `{}`: {field} does not come after the \
-                                 previous row's {prev}: times must increase",
-                                names[k]
-                            )));
-                        }
-                    }
+                let time = names[k] == "time_s" || names[k] == "time_ms";
+                if let Some(&prev) = cols[k].last().filter(|_| time)
+                    && v <= prev
+                {
+                    return Err(table_err(format!(
+                        "line {line}, column `{}`: {field} does not come after the \
+                         previous row's {prev}: times must increase",
+                        names[k]
+                    )));
                 }
                 cols[k].push(v);
             }
