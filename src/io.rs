@@ -175,8 +175,36 @@ impl Grid {
             .map_err(|e| vtk_err(e.into()))?;
         let mut bytes = Vec::new();
         file.write(&mut bytes).map_err(|e| vtk_err(e.into()))?;
-        write_atomic(path, |w| w.write_all(&bytes))
+        let text = String::from_utf8(bytes).map_err(|e| OutputError::Vtk {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let text = signed_cell_arrays(text).map_err(|message| OutputError::Vtk {
+            path: path.to_path_buf(),
+            message,
+        })?;
+        write_atomic(path, |w| w.write_all(text.as_bytes()))
     }
+}
+
+/// The cells' `connectivity` and `offsets` declared Int64, as VTK's own writers do, instead
+/// of vtkio's UInt64: readers that add a signed offset to them (meshio) would otherwise
+/// promote them to floats. The bytes are the same (every index is far below 2^63), so only
+/// the declared type changes; an unexpected layout is an error, not a silent skip.
+fn signed_cell_arrays(text: String) -> Result<String, String> {
+    let mut text = text;
+    for name in ["connectivity", "offsets"] {
+        let from = format!("<DataArray type=\"UInt64\" Name=\"{name}\"");
+        if text.matches(&from).count() != 1 {
+            return Err(format!("vtkio wrote no single UInt64 `{name}` array"));
+        }
+        text = text.replacen(
+            &from,
+            &format!("<DataArray type=\"Int64\" Name=\"{name}\""),
+            1,
+        );
+    }
+    Ok(text)
 }
 
 /// Write a ParaView `.pvd` collection: one `DataSet` per (time, file), files relative to

@@ -69,6 +69,8 @@ fn mesh_writes_every_file_and_they_read_back() {
         let script = format!(
             "import meshio, sys\n\
              m = meshio.read('{d}/ice.vtu'); assert m.cells_dict['hexahedron'].shape == ({h}, 8), m\n\
+             for g in (m, meshio.read('{d}/cohesive.vtu'), meshio.read('{d}/propeller.vtu')):\n\
+             \x20   k = g.cells[0].data; assert k.dtype.kind == 'i', k.dtype; g.points[k]\n\
              assert sorted(m.cell_data_dict['element_id']['hexahedron']) == list(range({h}))\n\
              c = meshio.read('{d}/cohesive.vtu'); assert c.cells_dict['quad'].shape == ({c}, 4)\n\
              p = meshio.read('{d}/propeller.vtu'); assert p.cells_dict['triangle'].shape == ({t}, 3)\n\
