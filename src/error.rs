@@ -50,6 +50,13 @@ pub enum Error {
     Output(#[from] OutputError),
     #[error("cannot start the thread pool: {0}")]
     Threads(#[from] rayon::ThreadPoolBuildError),
+    /// A study could not start a case's process.
+    #[error("{}: cannot start a study case: {source}", exe.display())]
+    Spawn {
+        exe: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     /// Some cases of a study failed; the others are aggregated.
     #[error("cases failed: {} (see their run.log and stderr.txt)", .0.join(", "))]
     CasesFailed(Vec<String>),
@@ -61,9 +68,11 @@ impl Error {
             Error::Scene(_) | Error::Mesh(_) => Blame::Input,
             Error::Run(e) => e.blame(),
             Error::Post(e) => e.blame(),
-            Error::Output(_) | Error::Solve(_) | Error::Threads(_) | Error::CasesFailed(_) => {
-                Blame::Run
-            }
+            Error::Output(_)
+            | Error::Solve(_)
+            | Error::Threads(_)
+            | Error::Spawn { .. }
+            | Error::CasesFailed(_) => Blame::Run,
         }
     }
 }
@@ -93,11 +102,13 @@ impl CheckpointError {
 impl PostError {
     pub fn blame(&self) -> Blame {
         match self {
+            // Read: a file the user named, directly (`--measured`) or by its run directory.
             PostError::Scene(_)
+            | PostError::Read { .. }
             | PostError::Table { .. }
             | PostError::Option(_)
             | PostError::Filter { .. } => Blame::Input,
-            PostError::Output(_) | PostError::Read { .. } => Blame::Run,
+            PostError::Output(_) => Blame::Run,
         }
     }
 }

@@ -251,6 +251,19 @@ pub fn run(
     };
     let mut resumed_from = None;
     if resume {
+        if !ckpt_path.exists() {
+            return Err(RunError::Resume {
+                dir: dir.display().to_string(),
+                message: format!(
+                    "no checkpoint yet: the run stopped before its first (at t = {} s, \
+                     `time.checkpoint_interval_s`); start it again with \
+                     `icemill solve {} -o {}`",
+                    scene.time.checkpoint_interval,
+                    dir.join("scene.yaml").display(),
+                    dir.display()
+                ),
+            });
+        }
         schedule = checkpoint::read(&ckpt_path, &mut model, print)?;
         resumed_from = Some(model.step);
         for p in [&energy_path, &loads_path, &timing_path] {

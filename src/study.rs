@@ -9,7 +9,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::Instant;
 
 use crate::error::Error;
-use crate::io::{self, Lines};
+use crate::io::{self, Lines, OutputError};
 use crate::mesh;
 use crate::post::PostError;
 use crate::post::study::{self, Case, Study, finished};
@@ -227,7 +227,7 @@ pub fn run_cases(
     exe: &Path,
     quiet: bool,
     lines: &mut Lines,
-) -> Result<Vec<String>, PostError> {
+) -> Result<Vec<String>, Error> {
     let todo: Vec<&Case> = study
         .cases
         .iter()
@@ -257,8 +257,8 @@ pub fn run_cases(
             }
             io::create_dir(&case_dir)?;
             let stderr_path = case_dir.join("stderr.txt");
-            let stderr = std::fs::File::create(&stderr_path).map_err(|source| PostError::Read {
-                path: stderr_path.display().to_string(),
+            let stderr = std::fs::File::create(&stderr_path).map_err(|source| OutputError::Io {
+                path: stderr_path.clone(),
                 source,
             })?;
             let child = Command::new(exe)
@@ -266,8 +266,8 @@ pub fn run_cases(
                 .stdout(Stdio::null())
                 .stderr(Stdio::from(stderr))
                 .spawn()
-                .map_err(|source| PostError::Read {
-                    path: exe.display().to_string(),
+                .map_err(|source| Error::Spawn {
+                    exe: exe.to_path_buf(),
                     source,
                 })?;
             running.push((child, c, Instant::now()));
@@ -302,11 +302,11 @@ pub fn run_cases(
 
 /// Write `cases.txt` (one case's `icemill` arguments per line, shell-quoted) and
 /// `slurm.sh`, a job array with one case per task running `exe`, into `dir`.
-pub fn emit_slurm(dir: &Path, study: &Study, threads: usize, exe: &Path) -> Result<(), PostError> {
+pub fn emit_slurm(dir: &Path, study: &Study, threads: usize, exe: &Path) -> Result<(), Error> {
     study.write(dir)?;
     // Absolute, so that the tasks find the cases from wherever they start.
-    let dir = &std::fs::canonicalize(dir).map_err(|source| PostError::Read {
-        path: dir.display().to_string(),
+    let dir = &std::fs::canonicalize(dir).map_err(|source| OutputError::Io {
+        path: dir.to_path_buf(),
         source,
     })?;
     let mut lines = String::new();

@@ -177,6 +177,11 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
         err.contains("measured.csv") && err.contains("F_furlongs") && err.contains("_kN"),
         "{err}"
     );
+    let missing = dir.join("no_such_measured.csv");
+    let o = icemill(&["post", d, "--measured", missing.to_str().unwrap()]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("no_such_measured.csv"), "{err}");
     let o = icemill(&["post", d, "--window", "1,2"]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");

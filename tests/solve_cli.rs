@@ -160,3 +160,36 @@ fn resume_without_a_checkpoint_and_bad_scenes_exit_2() {
     assert!(text(&o.stderr).contains("`time.end_s` = -1"));
     assert!(!tmp.path().join("x").exists());
 }
+
+/// A run killed before its first checkpoint cannot be resumed: the refusal says so (not
+/// "cannot read the checkpoint: No such file"), tells how to start again, and is the
+/// user's to fix (exit 2); the command it gives works.
+#[test]
+fn a_resume_before_the_first_checkpoint_says_how_to_start_again() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("early");
+    let o = solve(&dir, &["--abort-at-step", "20"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    assert!(!dir.join("checkpoint.bin").exists());
+    let d = dir.to_str().unwrap();
+    let o = icemill(&["solve", "--resume", d, "--quiet"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("no checkpoint yet") && err.contains("start it again"),
+        "{err}"
+    );
+    let scene = dir.join("scene.yaml");
+    let o = icemill(&[
+        "solve",
+        scene.to_str().unwrap(),
+        "-o",
+        d,
+        "--quiet",
+        "--set",
+        "time.end_s=2e-4",
+        "--set",
+        "post.window_s=[0, 2e-4]",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
