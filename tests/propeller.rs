@@ -255,3 +255,21 @@ fn open_stl_is_refused_with_its_open_edges() {
         "{e}"
     );
 }
+
+#[test]
+fn an_stl_with_a_non_finite_vertex_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scene(&[]);
+    for bad in [f64::NAN, f64::INFINITY] {
+        let mut p = mesh::build_propeller(&s).unwrap().surface;
+        p.vertices[7][1] = bad;
+        let path = dir.path().join("nan.stl");
+        let mut f = std::fs::File::create(&path).unwrap();
+        stl::write_stl(&mut f, &p, 1e-3).unwrap();
+        drop(f);
+        let e = stl::read_propeller_stl(&path, 1e-3, 4, 0.045)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nan.stl") && e.contains("finite number"), "{e}");
+    }
+}

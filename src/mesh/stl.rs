@@ -19,6 +19,14 @@ pub enum StlError {
     },
     #[error("{file}: the STL has no triangles")]
     Empty { file: String },
+    #[error("{file}: vertex {index} is ({x}, {y}, {z}): every coordinate must be a finite number")]
+    NonFinite {
+        file: String,
+        index: usize,
+        x: f32,
+        y: f32,
+        z: f32,
+    },
     #[error(
         "{file}: the surface is not closed: {open} open edges (first between ({a}) and ({b}) mm), {nonmanifold} edges shared by more than two triangles, {misoriented} edges whose triangles are wound the same way; contact and blade loads need a closed, consistently oriented surface"
     )]
@@ -52,6 +60,17 @@ pub fn read_propeller_stl(
     })?;
     if mesh.faces.is_empty() {
         return Err(StlError::Empty { file });
+    }
+    if let Some((index, v)) = (mesh.vertices.iter().enumerate())
+        .find(|(_, v)| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()))
+    {
+        return Err(StlError::NonFinite {
+            file,
+            index,
+            x: v[0],
+            y: v[1],
+            z: v[2],
+        });
     }
     let mut s = TriSurface {
         vertices: mesh

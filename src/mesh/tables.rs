@@ -110,6 +110,30 @@ impl BladeTables {
             field: field.to_string(),
             message,
         };
+        // Every entry is a finite number (a NaN would pass every comparison below).
+        let mut lists: Vec<(&str, &Vec<Real>)> = vec![
+            ("r_over_R", &raw.r_over_r),
+            ("chord_coef", &raw.chord_coef),
+            ("a_over_c", &raw.a_over_c),
+            ("b_over_c", &raw.b_over_c),
+            ("Ar", &raw.ar),
+            ("Br", &raw.br),
+            ("pitch_factor_z4", &raw.pitch_factor_z4),
+            ("P", &raw.p),
+            ("r_over_R_sections", &raw.r_over_r_sections),
+        ];
+        lists.extend(raw.skew_deg.as_ref().map(|v| ("skew_deg", v)));
+        lists.extend(raw.rake_mm.as_ref().map(|v| ("rake_mm", v)));
+        lists.extend(raw.v1.iter().map(|r| ("V1", r)));
+        lists.extend(raw.v2.iter().map(|r| ("V2", r)));
+        for (name, v) in lists {
+            if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(shape(
+                    name,
+                    format!("entry {i} is {x}: every entry must be a finite number"),
+                ));
+            }
+        }
         let n = raw.r_over_r.len();
         if n < 3 || raw.r_over_r.windows(2).any(|w| w[1] <= w[0]) {
             return Err(shape(
@@ -247,5 +271,30 @@ mod tests {
             err.contains("t.yaml") && err.contains("`Br`") && err.contains("8 values"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_non_finite_entry_is_refused_with_its_field() {
+        for (from, to, field) in [
+            ("chord_coef: [1.662,", "chord_coef: [.nan,", "`chord_coef`"),
+            ("chord_coef: [1.662,", "chord_coef: [.inf,", "`chord_coef`"),
+        ] {
+            let bad = BSERIES_Z4.replacen(from, to, 1);
+            assert_ne!(bad, BSERIES_Z4);
+            let err = BladeTables::parse(&bad, "t.yaml", None)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("t.yaml") && err.contains(field) && err.contains("finite"),
+                "{err}"
+            );
+        }
+        // In a section row too.
+        let bad = BSERIES_Z4.replacen("V1:\n  - [0,", "V1:\n  - [.nan,", 1);
+        assert_ne!(bad, BSERIES_Z4);
+        let err = BladeTables::parse(&bad, "t.yaml", None)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`V1`") && err.contains("finite"), "{err}");
     }
 }
