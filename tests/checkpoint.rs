@@ -92,18 +92,7 @@ fn stiffness_hourglass_forces_survive_a_checkpoint() {
 /// the two go on stepping to the same bits.
 #[test]
 fn every_field_of_a_milling_model_survives_a_checkpoint() {
-    use icemill::scene::Scene;
-    let sets: Vec<String> = [
-        "mesh.size=d/40",
-        "ice.length_y_mm=120",
-        "time.end_s=0.0028",
-        "post.window_s=[0, 0.0028]",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let scene = Scene::load(&root.join("assets/scenes/baseline.yaml"), &sets).unwrap();
+    let scene = early_milling();
     let set = icemill::mesh::build(&scene).unwrap();
     let new = || icemill::run::build_model(&scene, &set).unwrap();
     let mut a = new();

@@ -382,16 +382,7 @@ fn blade_frames_turn_with_their_blades() {
 /// has entered the ice is bitwise the same with 1 and 2 threads.
 #[test]
 fn milling_is_bitwise_identical_with_one_and_two_threads() {
-    let sets: Vec<String> = [
-        "mesh.size=d/40",
-        "ice.length_y_mm=120",
-        "time.end_s=0.0028",
-        "post.window_s=[0, 0.0028]",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let scene = Scene::load(Path::new("assets/scenes/baseline.yaml"), &sets).unwrap();
+    let scene = early_milling();
     let set = icemill::mesh::build(&scene).unwrap();
     let go = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
@@ -478,16 +469,7 @@ fn both_hands_turn_leading_edge_first() {
 /// branch is `sliding_block_decelerates_at_mu_g`'s.)
 #[test]
 fn friction_stays_in_the_coulomb_cone_while_milling() {
-    let sets: Vec<String> = [
-        "mesh.size=d/40",
-        "ice.length_y_mm=120",
-        "time.end_s=0.0028",
-        "post.window_s=[0, 0.0028]",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let scene = Scene::load(Path::new("assets/scenes/baseline.yaml"), &sets).unwrap();
+    let scene = early_milling();
     let mu = scene.contact.propeller_ice_friction;
     let set = icemill::mesh::build(&scene).unwrap();
     let mut m = icemill::run::build_model(&scene, &set).unwrap();

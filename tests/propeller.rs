@@ -236,6 +236,16 @@ fn user_stl_round_trips_with_blade_ids_by_sector() {
     assert_eq!(set.propeller.source, path.display().to_string());
 }
 
+/// `p` written as an STL in mm at `path` and read back as a 4-bladed propeller: the error.
+fn refusal(path: &std::path::Path, p: &icemill::mesh::surface::TriSurface) -> String {
+    let mut f = std::fs::File::create(path).unwrap();
+    stl::write_stl(&mut f, p, 1e-3).unwrap();
+    drop(f);
+    stl::read_propeller_stl(path, 1e-3, 4, 0.045)
+        .unwrap_err()
+        .to_string()
+}
+
 #[test]
 fn open_stl_is_refused_with_its_open_edges() {
     let dir = tempfile::tempdir().unwrap();
@@ -243,13 +253,7 @@ fn open_stl_is_refused_with_its_open_edges() {
     let mut p = mesh::build_propeller(&s).unwrap().surface;
     p.triangles.truncate(p.triangles.len() - 5);
     p.part.truncate(p.triangles.len());
-    let path = dir.path().join("open.stl");
-    let mut f = std::fs::File::create(&path).unwrap();
-    stl::write_stl(&mut f, &p, 1e-3).unwrap();
-    drop(f);
-    let e = stl::read_propeller_stl(&path, 1e-3, 4, 0.045)
-        .unwrap_err()
-        .to_string();
+    let e = refusal(&dir.path().join("open.stl"), &p);
     assert!(
         e.contains("open.stl") && e.contains("not closed") && e.contains("open edges"),
         "{e}"
@@ -263,13 +267,7 @@ fn an_stl_with_a_non_finite_vertex_is_refused() {
     for bad in [f64::NAN, f64::INFINITY] {
         let mut p = mesh::build_propeller(&s).unwrap().surface;
         p.vertices[7][1] = bad;
-        let path = dir.path().join("nan.stl");
-        let mut f = std::fs::File::create(&path).unwrap();
-        stl::write_stl(&mut f, &p, 1e-3).unwrap();
-        drop(f);
-        let e = stl::read_propeller_stl(&path, 1e-3, 4, 0.045)
-            .unwrap_err()
-            .to_string();
+        let e = refusal(&dir.path().join("nan.stl"), &p);
         assert!(e.contains("nan.stl") && e.contains("finite number"), "{e}");
     }
 }

@@ -110,18 +110,22 @@ impl BladeTables {
             field: field.to_string(),
             message,
         };
-        // Every entry is a finite number (a NaN would pass every comparison below).
-        let mut lists: Vec<(&str, &Vec<Real>)> = vec![
-            ("r_over_R", &raw.r_over_r),
+        // The lists along r_over_R.
+        let radial: [(&str, &Vec<Real>); 6] = [
             ("chord_coef", &raw.chord_coef),
             ("a_over_c", &raw.a_over_c),
             ("b_over_c", &raw.b_over_c),
             ("Ar", &raw.ar),
             ("Br", &raw.br),
             ("pitch_factor_z4", &raw.pitch_factor_z4),
+        ];
+        // Every entry is a finite number (a NaN would pass every comparison below).
+        let mut lists: Vec<(&str, &Vec<Real>)> = vec![
+            ("r_over_R", &raw.r_over_r),
             ("P", &raw.p),
             ("r_over_R_sections", &raw.r_over_r_sections),
         ];
+        lists.extend(radial);
         lists.extend(raw.skew_deg.as_ref().map(|v| ("skew_deg", v)));
         lists.extend(raw.rake_mm.as_ref().map(|v| ("rake_mm", v)));
         lists.extend(raw.v1.iter().map(|r| ("V1", r)));
@@ -141,14 +145,7 @@ impl BladeTables {
                 "needs at least 3 strictly increasing radii".into(),
             ));
         }
-        for (name, v) in [
-            ("chord_coef", &raw.chord_coef),
-            ("a_over_c", &raw.a_over_c),
-            ("b_over_c", &raw.b_over_c),
-            ("Ar", &raw.ar),
-            ("Br", &raw.br),
-            ("pitch_factor_z4", &raw.pitch_factor_z4),
-        ] {
+        for (name, v) in radial {
             if v.len() != n {
                 return Err(shape(
                     name,

@@ -139,3 +139,19 @@ pub fn point_f64(piece: &vtkio::model::UnstructuredGridPiece, name: &str) -> Vec
         _ => panic!("point array {name} is not f64"),
     }
 }
+
+/// The baseline on a d/40 mesh and a 120 mm block for 2.8 ms, every effect: the first
+/// blade enters the ice at about 2.3 ms and mills it by the end.
+pub fn early_milling() -> icemill::scene::Scene {
+    let sets: Vec<String> = [
+        "mesh.size=d/40",
+        "ice.length_y_mm=120",
+        "time.end_s=0.0028",
+        "post.window_s=[0, 0.0028]",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    icemill::scene::Scene::load(&root.join("assets/scenes/baseline.yaml"), &sets).unwrap()
+}
