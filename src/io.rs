@@ -65,6 +65,32 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
+/// Remove the temporary files that a killed writer left in `dir`: `NAME.tmp-PID` whose
+/// process is gone (no `/proc/PID`; a live writer's files are kept). Returns how many.
+pub fn remove_stale_temporaries(dir: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some((_, pid)) = name.to_str().and_then(|n| n.rsplit_once(".tmp-")) else {
+            continue;
+        };
+        let Ok(pid) = pid.parse::<u32>() else {
+            continue;
+        };
+        let alive = pid == std::process::id() || Path::new("/proc").join(pid.to_string()).exists();
+        if !alive
+            && e.file_type().is_ok_and(|t| t.is_file())
+            && std::fs::remove_file(e.path()).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// Create a directory (and parents), naming it in the error.
 pub fn create_dir(path: &Path) -> Result<(), OutputError> {
     std::fs::create_dir_all(path).map_err(|source| OutputError::Io {
@@ -231,6 +257,22 @@ pub fn write_pvd(path: &Path, frames: &[(f64, String)]) -> Result<(), OutputErro
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stale_temporaries_go_and_live_ones_stay() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        // A process id that is not running: past the kernel's largest (4,194,304).
+        std::fs::write(d.join("loads.csv.tmp-4999999"), b"half").unwrap();
+        let mine = format!("energy.csv.tmp-{}", std::process::id());
+        std::fs::write(d.join(&mine), b"being written").unwrap();
+        std::fs::write(d.join("loads.csv"), b"whole").unwrap();
+        std::fs::write(d.join("notes.tmp-x"), b"not ours").unwrap();
+        assert_eq!(remove_stale_temporaries(d), 1);
+        assert!(!d.join("loads.csv.tmp-4999999").exists());
+        assert!(d.join(&mine).exists() && d.join("loads.csv").exists());
+        assert!(d.join("notes.tmp-x").exists());
+    }
 
     #[test]
     fn atomic_write_leaves_no_partial_file_on_error() {

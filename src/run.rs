@@ -235,6 +235,11 @@ pub fn run(
     resume: bool,
 ) -> Result<RunSummary, RunError> {
     io::create_dir(dir)?;
+    // What a killed run left half-written (its results are whole: every file is renamed
+    // into place only once complete).
+    for d in [dir.to_path_buf(), dir.join("frames")] {
+        io::remove_stale_temporaries(&d);
+    }
     let scene_yaml = scene.resolved_yaml();
     let set = mesh::build(scene)?;
     let mut model = build_model(scene, &set)?;
