@@ -59,9 +59,11 @@ fn gauss_points_survive_a_checkpoint() {
 fn stiffness_hourglass_forces_survive_a_checkpoint() {
     use icemill::solve::hourglass::HourglassForm;
     let mesh = block([2, 1, 1], 0.01, false);
-    let mut opts = icemill::solve::SolverOptions::default();
-    opts.element = icemill::solve::model::Element::Reduced;
-    opts.hourglass = HourglassForm::Stiffness;
+    let opts = icemill::solve::SolverOptions {
+        element: icemill::solve::model::Element::Reduced,
+        hourglass: HourglassForm::Stiffness,
+        ..Default::default()
+    };
     let new = || icemill::solve::Model::new(&mesh, &materials(), effects(&[]), opts);
     let mut a = new();
     let gamma0 = [1.0, 1.0, -1.0, -1.0, -1.0, -1.0, 1.0, 1.0];
