@@ -217,8 +217,7 @@ impl Grid {
 /// of vtkio's UInt64: readers that add a signed offset to them (meshio) would otherwise
 /// promote them to floats. The bytes are the same (every index is far below 2^63), so only
 /// the declared type changes; an unexpected layout is an error, not a silent skip.
-fn signed_cell_arrays(text: String) -> Result<String, String> {
-    let mut text = text;
+fn signed_cell_arrays(mut text: String) -> Result<String, String> {
     for name in ["connectivity", "offsets"] {
         let from = format!("<DataArray type=\"UInt64\" Name=\"{name}\"");
         if text.matches(&from).count() != 1 {

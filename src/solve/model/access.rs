@@ -45,6 +45,12 @@ impl Model {
         &mut self.v
     }
 
+    /// The nodal forces of the last step (N): internal, cohesive and contact, before the
+    /// node pass divides them by the masses.
+    pub fn forces(&self) -> &[Vec3] {
+        &self.f
+    }
+
     pub fn mass(&self) -> &[Real] {
         &self.mass
     }

@@ -606,12 +606,6 @@ impl Model {
         &self.conn
     }
 
-    /// The nodal forces of the last step (N): internal, cohesive and contact, before the
-    /// node pass divides them by the masses.
-    pub fn forces(&self) -> &[Vec3] {
-        &self.f
-    }
-
     pub fn node_count(&self) -> usize {
         self.x.len()
     }
