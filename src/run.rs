@@ -130,6 +130,7 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
         hourglass: scene.numerics.hourglass,
         hourglass_qh: scene.numerics.hourglass_qh,
         element: scene.numerics.element,
+        cohesive: scene.numerics.cohesive,
         bulk_viscosity: (
             scene.numerics.bulk_viscosity_q1,
             scene.numerics.bulk_viscosity_q2,
@@ -429,6 +430,7 @@ pub fn run(
         }
         if model.time >= schedule.next_checkpoint as f64 * t.checkpoint_interval {
             schedule.next_checkpoint = (model.time / t.checkpoint_interval).floor() as u64 + 1;
+            frames.sync()?;
             checkpoint::write(&ckpt_path, &model, &schedule, print)?;
         }
         if at_5ms.is_none() && model.time >= SPLIT_TIME && start_time < SPLIT_TIME {

@@ -94,7 +94,10 @@ fn stiffness_hourglass_forces_survive_a_checkpoint() {
 /// the two go on stepping to the same bits.
 #[test]
 fn every_field_of_a_milling_model_survives_a_checkpoint() {
-    let scene = early_milling();
+    // Intrinsic fracture: its cohesive elements are damaged this early in the milling
+    // (extrinsic faces are not; `tests/extrinsic.rs` resumes after activations).
+    let mut scene = early_milling();
+    scene.numerics.cohesive = icemill::scene::CohesiveForm::Intrinsic;
     let set = icemill::mesh::build(&scene).unwrap();
     let new = || icemill::run::build_model(&scene, &set).unwrap();
     let mut a = new();

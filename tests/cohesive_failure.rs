@@ -27,8 +27,10 @@ fn hinge(failed_points_to_delete: u32, element: Element) -> (Model, Vec<u32>) {
     let mesh = block([1, 1, 2], H, true);
     let mut mat = materials();
     mat.cohesive.failed_points_to_delete = failed_points_to_delete;
+    // The intrinsic form: the element is there from the start (its failure is the case).
     let opts = icemill::solve::SolverOptions {
         element,
+        cohesive: icemill::solve::model::CohesiveForm::Intrinsic,
         ..Default::default()
     };
     let mut m = Model::new(&mesh, &mat, effects(&["fracture"]), opts);

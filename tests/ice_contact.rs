@@ -111,7 +111,8 @@ fn equal_bars_exchange_momentum_across_a_separated_crack() {
         } else {
             &["fracture"]
         };
-        let mut m = model(&mesh, names);
+        // Intrinsic: the crack is made by deleting the cohesive elements on its plane.
+        let mut m = intrinsic(&mesh, names);
         // Separate the bars: delete every cohesive element on the plane x = 4h.
         let coh = m.cohesive_mut().unwrap();
         let mut cut = 0;
@@ -189,7 +190,7 @@ fn faces_freed_by_erosion_take_part_without_fracture() {
 #[test]
 fn intact_interfaces_make_no_contact() {
     let mesh = block([4, 4, 4], 0.005, true);
-    let mut m = model(&mesh, &["fracture", "ice_ice_contact"]);
+    let mut m = intrinsic(&mesh, &["fracture", "ice_ice_contact"]);
     m.add_ice_contact(None);
     let base = nodes_at(&m, 2, 0.0);
     m.fix_nodes(&base);

@@ -1,7 +1,7 @@
 //! The paper's case while the blade mills, not only as it enters: the baseline scene
 //! (every effect, the default fully integrated hex) on a coarse d/40 mesh and a 120 mm
 //! block, from t = 0 to 15 ms. The first blade enters after about 2 ms; by 15 ms it has
-//! cut through the block's face, crushing, eroding and breaking it. The ledger must stay
+//! cut through the block's face, crushing and eroding it. The ledger must stay
 //! closed to 2% the whole time (on the d/70 mesh the cohesive forces' missing normal term
 //! and the damaged pairs' compression penalty held at K_n let it drift to 36% by 20 ms:
 //! docs/validation.md).
@@ -54,7 +54,12 @@ fn the_baseline_milling_for_15_ms_keeps_its_ledger_within_2_percent() {
         "work {:.3e} J, {w5:.3e} J at 5 ms",
         l.external_work
     );
-    assert!(l.plastic > 0.0 && l.fracture > 0.0, "{l:?}");
+    // Crushing; with extrinsic fracture (the default) no face is activated this early:
+    // the crushed hexes' stress is held to sigma_Y = 200 kPa, under T0 = 500 kPa, and a
+    // face's shear reaches S0 = 100 kPa only where the yielded stress is nearly pure
+    // shear on the mesh's planes (docs/validation.md). So fracture is asserted where it
+    // happens: `tests/extrinsic.rs`.
+    assert!(l.plastic > 0.0, "{l:?}");
     assert!(
         m.counters().eroded_hexes > 0,
         "the blade erodes the ice it crushes"

@@ -88,7 +88,7 @@ fn a_killed_run_resumes_to_the_same_bits() {
 
     // Kill it part-way (after a checkpoint and a few more rows), then resume.
     let cut = tmp.path().join("cut");
-    let o = solve(&cut, &["--abort-at-step", "6000"]);
+    let o = solve(&cut, &["--abort-at-step", "1300"]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
     assert!(!cut.join("run.json").exists());
     let partial = std::fs::read_to_string(cut.join("energy.csv")).unwrap();

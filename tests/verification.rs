@@ -135,7 +135,7 @@ fn cohesive_stiffness_costs_compliance_and_time_step_as_documented() {
     let h = 0.005;
     let n = 160;
     let mesh = block([n, 1, 1], h, true);
-    let mut m = model(&mesh, &["fracture"]);
+    let mut m = intrinsic(&mesh, &["fracture"]);
     let left = nodes_at(&m, 0, 0.0);
     for k in 0..m.node_count() as u32 {
         if left.contains(&k) {
@@ -147,7 +147,7 @@ fn cohesive_stiffness_costs_compliance_and_time_step_as_documented() {
     // Time step of a 3D block (interior hexes have all six faces) against the estimate
     // of `icemill mesh`, and against the bulk step.
     let mats = materials();
-    let cube = model(&block([4, 4, 4], h, true), &["fracture"]);
+    let cube = intrinsic(&block([4, 4, 4], h, true), &["fracture"]);
     let plain = model(&block([4, 4, 4], h, false), &[]);
     let est = icemill::solve::estimate::estimate(
         [h; 3],
@@ -259,7 +259,7 @@ fn drive_cohesive(
 ) -> (icemill::solve::Ledger, Vec<(f64, f64)>, f64) {
     let h = 0.003;
     let mesh = block([1, 1, 2], h, true);
-    let mut m = model(&mesh, &["fracture"]);
+    let mut m = intrinsic(&mesh, &["fracture"]);
     let lower: Vec<u32> = (0..8).collect();
     let upper: Vec<u32> = (8..16).collect();
     m.prescribe_velocity(&lower, [0.0; 3], [true; 3]);

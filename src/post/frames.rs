@@ -59,6 +59,8 @@ pub struct Frames {
 struct Job {
     time: f64,
     grids: Vec<(usize, String, Grid)>,
+    /// Told once this job (and so every earlier one) is written.
+    done: Option<std::sync::mpsc::Sender<()>>,
 }
 
 const SERIES: [&str; 3] = ["ice.pvd", "cohesive.pvd", "propeller.pvd"];
@@ -81,9 +83,11 @@ impl Frames {
         let mut lists: [Vec<(f64, String)>; 3] = Default::default();
         if let Some(t) = resume_time {
             for (k, name) in SERIES.iter().enumerate() {
+                // The collection prints times to ten digits: a frame written at the
+                // checkpoint's own step reads back a hair after it.
                 lists[k] = read_pvd(&dir.join(name))
                     .into_iter()
-                    .filter(|(ft, _)| *ft <= t)
+                    .filter(|(ft, _)| *ft <= t * (1.0 + 1e-9))
                     .collect();
             }
         }
@@ -101,6 +105,9 @@ impl Frames {
                     io::write_pvd(&dir.join(SERIES[k]), &lists[k])?;
                 }
                 *spent.lock().expect("writer time") += start.elapsed();
+                if let Some(done) = job.done {
+                    let _ = done.send(());
+                }
             }
             Ok(())
         });
@@ -151,10 +158,14 @@ impl Frames {
             g.cell_scalar("blade_id", ids.clone());
             grids.push((2, name("propeller"), g));
         }
-        let sent = self
-            .jobs
-            .as_ref()
-            .is_some_and(|tx| tx.send(Job { time: t, grids }).is_ok());
+        let sent = self.jobs.as_ref().is_some_and(|tx| {
+            tx.send(Job {
+                time: t,
+                grids,
+                done: None,
+            })
+            .is_ok()
+        });
         if !sent {
             // The writer stopped: its error says why.
             return self.finish();
@@ -162,6 +173,25 @@ impl Frames {
         self.count += 1;
         self.written += 1;
         self.time += start.elapsed();
+        Ok(())
+    }
+
+    /// Wait until every frame sent so far is on disk (before a checkpoint: a checkpoint
+    /// that counts a frame as written must not outlive it in the writer's queue).
+    pub fn sync(&mut self) -> Result<(), OutputError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let sent = self.jobs.as_ref().is_some_and(|jobs| {
+            jobs.send(Job {
+                time: 0.0,
+                grids: Vec::new(),
+                done: Some(tx),
+            })
+            .is_ok()
+        });
+        if !sent || rx.recv().is_err() {
+            // The writer stopped: its error says why.
+            return self.finish();
+        }
         Ok(())
     }
 

@@ -298,6 +298,17 @@ pub enum Element {
     Full,
 }
 
+/// How fracture enters the block (`numerics.cohesive`), see `solve::model::extrinsic`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CohesiveForm {
+    /// A face is a cohesive element only once the bulk stress on it reaches the strength;
+    /// until then its two hexes are one continuum (their coincident nodes move as one).
+    Extrinsic,
+    /// A penalty cohesive element in every internal face from t = 0 (the paper's LS-DYNA
+    /// form, `*MAT_COHESIVE_MIXED_MODE`).
+    Intrinsic,
+}
+
 /// Hourglass control form of the one-point hex (`numerics.hourglass`), see
 /// `solve::hourglass`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -315,6 +326,7 @@ pub struct Numerics {
     pub hourglass: HourglassForm,
     pub hourglass_qh: Real,
     pub element: Element,
+    pub cohesive: CohesiveForm,
     pub bulk_viscosity_q1: Real,
     pub bulk_viscosity_q2: Real,
 }

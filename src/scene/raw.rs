@@ -348,6 +348,11 @@ pub struct RawNumerics {
     /// kind) or "full" (2x2x2 Gauss points, selectively reduced, ELFORM 2 in kind: no
     /// hourglass modes, several times the cost). Default "full".
     pub element: String,
+    /// Fracture: "extrinsic" (a face becomes a cohesive element when the stress on it
+    /// reaches the strength; until then the ice is one continuum) or "intrinsic" (a
+    /// penalty cohesive element in every internal face from the start, as the paper's
+    /// LS-DYNA model). Default "extrinsic".
+    pub cohesive: String,
     /// Quadratic bulk-viscosity coefficient Q1. Default 1.5.
     pub bulk_viscosity_q1: f64,
     /// Linear bulk-viscosity coefficient Q2. Default 0.06.
@@ -365,6 +370,7 @@ impl Default for RawNumerics {
             hourglass: "viscous".to_string(),
             hourglass_qh: 0.1,
             element: "full".to_string(),
+            cohesive: "extrinsic".to_string(),
             bulk_viscosity_q1: BV_Q1_DEFAULT,
             bulk_viscosity_q2: BV_Q2_DEFAULT,
         }

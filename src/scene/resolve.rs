@@ -619,9 +619,23 @@ pub fn resolve(
             Element::Reduced
         }
     };
+    use crate::scene::CohesiveForm;
+    let cohesive_form = match nm.cohesive.as_str() {
+        "extrinsic" => CohesiveForm::Extrinsic,
+        "intrinsic" => CohesiveForm::Intrinsic,
+        other => {
+            c.fail(
+                "numerics.cohesive",
+                format!("{other:?}"),
+                "\"extrinsic\" or \"intrinsic\"",
+            );
+            CohesiveForm::Extrinsic
+        }
+    };
     let numerics = Numerics {
         hourglass,
         element,
+        cohesive: cohesive_form,
         hourglass_qh: c.range(
             "numerics.hourglass_qh",
             nm.hourglass_qh,

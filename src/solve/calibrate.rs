@@ -112,8 +112,10 @@ pub fn reference_model() -> Model {
     effects.crushing = true;
     effects.erosion = true;
     effects.fracture = true;
+    // The reference is the intrinsic form, as it was when the calibration was defined.
     let options = SolverOptions {
         element: Element::Full,
+        cohesive: crate::solve::model::CohesiveForm::Intrinsic,
         ..SolverOptions::default()
     };
     let mut m = Model::new(&mesh, &Materials::spec_defaults(), effects, options);

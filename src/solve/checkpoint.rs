@@ -1,7 +1,7 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! Format (little endian): the magic `ICEMILL-CKPT-6\n`, a fingerprint of the resolved
+//! Format (little endian): the magic `ICEMILL-CKPT-7\n`, a fingerprint of the resolved
 //! scene and mesh (so a checkpoint is never applied to another model), then every field
 //! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly).
 //! Derived data (mesh, constants, boundary conditions) is rebuilt from the scene.
@@ -11,7 +11,7 @@ use std::path::Path;
 use crate::io::{OutputError, write_atomic};
 use crate::solve::model::{CohState, HexState, Model};
 
-const MAGIC: &[u8] = b"ICEMILL-CKPT-6\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-7\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -97,8 +97,12 @@ fn hex_fields(h: &HexState) -> impl ExactSizeIterator<Item = f64> + '_ {
     v.into_iter()
 }
 const HEX_FIELDS: usize = 6 + 6 + 12 + 5;
+/// The run's scalars (time, step, energies, counters).
+const SCALARS: usize = 29;
 
-fn coh_fields(c: &CohState) -> [f64; 7] {
+const COH_FIELDS: usize = 11;
+
+fn coh_fields(c: &CohState) -> [f64; COH_FIELDS] {
     [
         c.damage[0],
         c.damage[1],
@@ -107,6 +111,10 @@ fn coh_fields(c: &CohState) -> [f64; 7] {
         c.dissipated,
         c.stored,
         c.alive as u8 as f64,
+        c.active as u8 as f64,
+        c.shift[0],
+        c.shift[1],
+        c.shift[2],
     ]
 }
 
@@ -248,6 +256,11 @@ pub fn write(
         ice.map_or(0.0, |c| c.stale as u8 as f64),
         ice.map_or(0.0, |c| c.rebuilds as f64),
         ice.map_or(0.0, |c| c.topology as f64),
+        model
+            .cohesive
+            .as_ref()
+            .map_or(0.0, |c| c.activated().0 as f64),
+        model.cohesive.as_ref().map_or(0.0, |c| c.activated().1),
     ];
     o.arr(scalars.into_iter());
     write_atomic(path, |w| w.write_all(&o.0))
@@ -301,7 +314,7 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     let hex = arr("hexes", Some(HEX_FIELDS * ne))?;
     let gauss = arr("gauss points", Some(64 * model.gauss.len()))?;
     let nc = model.cohesive.as_ref().map_or(0, |c| c.state.len());
-    let coh = arr("cohesive", Some(7 * nc))?;
+    let coh = arr("cohesive", Some(COH_FIELDS * nc))?;
     let contact_nodes = arr("contact nodes", None)?;
     let tangential = arr("contact forces", Some(3 * contact_nodes.len()))?;
     let n_loads = model
@@ -314,7 +327,7 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     let ice_tangential = arr("ice contact forces", Some(3 * ice_pairs.len() / 2))?;
     let ice_faces = arr("ice contact faces", Some(ice_pairs.len() / 2))?;
     let ice_offsets = arr("ice contact offsets", Some(ice_pairs.len() / 2))?;
-    let s = arr("scalars", Some(27))?;
+    let s = arr("scalars", Some(SCALARS))?;
     for i in 0..nn {
         model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
         model.v[i] = [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
@@ -350,12 +363,15 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     }
     if let Some(c) = &mut model.cohesive {
         for (q, st) in c.state.iter_mut().enumerate() {
-            let f = &coh[7 * q..7 * q + 7];
+            let f = &coh[COH_FIELDS * q..COH_FIELDS * (q + 1)];
             st.damage = [f[0], f[1], f[2], f[3]];
             st.dissipated = f[4];
             st.stored = f[5];
             st.alive = f[6] != 0.0;
+            st.active = f[7] != 0.0;
+            st.shift = [f[8], f[9], f[10]];
         }
+        c.set_activated(s[27] as u64, s[28]);
     }
     if let Some(c) = &mut model.contact {
         c.nodes = contact_nodes.iter().map(|&n| n as u32).collect();
@@ -416,6 +432,8 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     model.gravity_work_eroded = s[9];
     model.counters.eroded_hexes = s[10] as u64;
     model.counters.deleted_cohesive = s[11] as u64;
+    // The topology follows from the faces' states and the live hexes.
+    model.rebuild_extrinsic();
     Ok(Schedule {
         next_output: s[12] as u64,
         next_field: s[13] as u64,

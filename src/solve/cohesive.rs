@@ -76,6 +76,13 @@ use crate::math::Real;
 use crate::scene::CohesiveMaterial;
 use crate::solve::hex8::Lanes;
 
+/// The penalty factor $\beta$ of an activated extrinsic face, $K_n = \beta E/h$: a quarter of
+/// the hex's own stiffness across the face, so that the faces activated around a hex
+/// take at most about an eighth off its stable step (measured in `tests/extrinsic.rs`),
+/// and the face opens by $T_0 h / (\beta E)$ (1.7 µm on a 4.3 mm hex) before it softens:
+/// a few hundredths of the full-separation opening $2 G_{IC}/T_0$ (120 µm).
+pub const EXTRINSIC_STIFFNESS: Real = 0.25;
+
 /// Per-element constants of the law (built from the face's edge across).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CohesiveLaw {
@@ -115,6 +122,21 @@ impl CohesiveLaw {
                 .powi(2),
             failed_to_delete: m.failed_points_to_delete,
         }
+    }
+
+    /// The law of an extrinsic face (see `solve::model::extrinsic`): the same onset,
+    /// mixed-mode and power-law criteria, with the penalty
+    /// $K_n = \beta E/h$, $K_t = \beta G/h$ ([`EXTRINSIC_STIFFNESS`] $= \beta$) that the face
+    /// starts from pre-stretched to the traction it was activated at, and the same $K_n$
+    /// in compression at any damage (no stiffness switch at closure).
+    pub fn extrinsic(m: &CohesiveMaterial, h_across: Real) -> Self {
+        let scaled = CohesiveMaterial {
+            stiffness_factor: EXTRINSIC_STIFFNESS,
+            ..m.clone()
+        };
+        let mut law = CohesiveLaw::new(&scaled, h_across);
+        law.k_c = law.k_n;
+        law
     }
 
     /// Damage for openings (delta_I >= 0, delta_II >= 0), before the history max.

@@ -70,6 +70,17 @@ pub fn model_with(mesh: &IceMesh, names: &[&str], element: Element) -> Model {
     Model::new(mesh, &materials(), effects(names), opts)
 }
 
+/// [`model`] with intrinsic fracture: a cohesive element in every internal face from the
+/// start (the tests of that form and of the machinery around its elements).
+pub fn intrinsic(mesh: &IceMesh, names: &[&str]) -> Model {
+    let opts = SolverOptions {
+        element: Element::Reduced,
+        cohesive: icemill::solve::model::CohesiveForm::Intrinsic,
+        ..SolverOptions::default()
+    };
+    Model::new(mesh, &materials(), effects(names), opts)
+}
+
 /// Both bulk elements, the default first.
 pub const ELEMENTS: [Element; 2] = [Element::Full, Element::Reduced];
 

@@ -341,7 +341,8 @@ pub(super) fn stable_steps<const N: usize>(omega2: &Lanes<N>, c: &[HexConst]) ->
     let n = c.len();
     let mut w2 = [0.0; N];
     for l in 0..N {
-        w2[l] = omega2[l] + c[if l < n { l } else { 0 }].omega2_cohesive;
+        let c = &c[if l < n { l } else { 0 }];
+        w2[l] = omega2[l] * c.detached + c.omega2_cohesive;
     }
     let mut dt = [0.0; N];
     for l in 0..N {
@@ -381,7 +382,7 @@ pub(super) fn judge(
             return;
         }
     }
-    let w2 = h.omega2 + c.omega2_cohesive;
+    let w2 = h.omega2 * c.detached + c.omega2_cohesive;
     if w2 > pass.omega2 || pass.element == usize::MAX {
         pass.omega2 = w2;
         pass.element = e;

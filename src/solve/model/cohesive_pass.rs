@@ -11,6 +11,11 @@ pub struct CohState {
     pub dissipated: Real,
     pub stored: Real,
     pub alive: bool,
+    /// Extrinsic only: the face has been activated (it is a cohesive element now), and
+    /// the pre-stretch its pairs' gaps start from, the activation traction over the
+    /// penalty (see `model::extrinsic`).
+    pub active: bool,
+    pub shift: Vec3,
 }
 
 #[derive(Debug, Clone)]
@@ -33,12 +38,45 @@ pub struct CohesiveModel {
     pub state: Vec<CohState>,
     /// Cohesive ids on each hex's faces (u32::MAX for none), -x,+x,-y,+y,-z,+z.
     pub hex_faces: Vec<[u32; 6]>,
+    /// With extrinsic fracture: the tied copies and the activation's state.
+    pub(crate) ties: Option<super::ties::Ties>,
+    pub(crate) ext: Option<super::extrinsic::Extrinsic>,
 }
 
 impl CohesiveModel {
+    /// Whether fracture is extrinsic (faces become cohesive elements when activated).
+    pub fn is_extrinsic(&self) -> bool {
+        self.ext.is_some()
+    }
+
+    /// Faces activated so far, and $W_{act}$, the energy booked at their cuts (J); zero
+    /// with intrinsic fracture.
+    pub fn activated(&self) -> (u64, Real) {
+        self.ext
+            .as_ref()
+            .map_or((0, 0.0), |e| (e.activated, e.activation_energy))
+    }
+
+    /// Restore [`CohesiveModel::activated`] (from a checkpoint).
+    pub(crate) fn set_activated(&mut self, count: u64, energy: Real) {
+        if let Some(e) = &mut self.ext {
+            e.activated = count;
+            e.activation_energy = energy;
+        }
+    }
+
+    /// Groups of tied copies (grid points and their cut parts); zero with intrinsic
+    /// fracture.
+    pub fn tie_groups(&self) -> usize {
+        self.ties.as_ref().map_or(0, |t| t.group_count())
+    }
+
     /// The energy a live element `q` holds at positions `x` (zero for a deleted one): what
     /// the step's kernel books, for one element.
     pub fn stored_energy(&self, x: &[Vec3], q: usize) -> Real {
+        if let Some(ties) = &self.ties {
+            return super::extrinsic::stored_energy(self, ties, x, q);
+        }
         let s = &self.state[q];
         if !s.alive {
             return 0.0;

@@ -88,5 +88,6 @@ impl Model {
                 }
             }
         }
+        self.recut_eroded(e);
     }
 }

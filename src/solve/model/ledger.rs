@@ -27,6 +27,7 @@ impl Model {
                 - self.counters.deleted_cohesive,
             contact_nodes: self.counters.contact_active,
             ice_contact_pairs: self.counters.ice_contact_active,
+            activated_cohesive: self.cohesive.as_ref().map_or(0, |c| c.activated().0),
         }
     }
 
@@ -124,7 +125,11 @@ impl Model {
             friction: self.friction_energy,
             contact: self.contact_energy + self.ice_contact.as_ref().map_or(0.0, |c| c.stored),
             eroded: self.eroded_energy + released,
-            external_work: self.external_work + gravity_work + self.propeller_work,
+            // With extrinsic fracture, the energy booked at the cuts (`model::extrinsic`).
+            external_work: self.external_work
+                + gravity_work
+                + self.propeller_work
+                + self.cohesive.as_ref().map_or(0.0, |c| c.activated().1),
             initial: self.initial_energy,
             added_mass: self.added_mass,
         }
@@ -140,21 +145,25 @@ pub struct Health {
     pub live_cohesive: u64,
     pub contact_nodes: u64,
     pub ice_contact_pairs: u64,
+    /// Extrinsic fracture: faces activated so far (the intact ones are the live cohesive
+    /// faces less the activated ones still alive).
+    pub activated_cohesive: u64,
 }
 
 impl Health {
     pub const CSV_HEADER: &'static str =
-        "dt_s,steps,live_hexes,live_cohesive,contact_nodes,ice_contact_pairs";
+        "dt_s,steps,live_hexes,live_cohesive,contact_nodes,ice_contact_pairs,activated_cohesive";
 
     pub fn csv_row(&self) -> String {
         format!(
-            "{:.6e},{},{},{},{},{}",
+            "{:.6e},{},{},{},{},{},{}",
             self.dt,
             self.steps,
             self.live_hexes,
             self.live_cohesive,
             self.contact_nodes,
-            self.ice_contact_pairs
+            self.ice_contact_pairs,
+            self.activated_cohesive
         )
     }
 }

@@ -81,8 +81,10 @@ mod bulk_reduced;
 mod cohesive_pass;
 mod contacts;
 mod erosion;
+mod extrinsic;
 mod ledger;
 mod nodes;
+mod ties;
 
 pub use bulk::StepTimes;
 use bulk::*;
@@ -150,10 +152,12 @@ pub struct SolverOptions {
     pub bulk_viscosity: (Real, Real),
     /// Gravity vector (m/s2), applied when the scene names `gravity`.
     pub gravity: Vec3,
+    /// How fracture enters (default extrinsic, see `model::extrinsic`).
+    pub cohesive: CohesiveForm,
 }
 
 /// The bulk hexahedron: a scene's choice (`numerics.element`), defined with the scene.
-pub use crate::scene::Element;
+pub use crate::scene::{CohesiveForm, Element};
 
 impl Default for SolverOptions {
     fn default() -> Self {
@@ -165,6 +169,7 @@ impl Default for SolverOptions {
             element: Element::Full,
             bulk_viscosity: (BV_Q1, BV_Q2),
             gravity: [0.0, 0.0, -9.81],
+            cohesive: CohesiveForm::Extrinsic,
         }
     }
 }
@@ -215,6 +220,9 @@ pub struct HexConst {
     pub density: Real,
     /// omega^2 of the cohesive springs on its nodes (mass scaling included).
     pub omega2_cohesive: Real,
+    /// Factor on the bulk omega^2 of a hex whose corners extrinsic fracture has cut
+    /// loose (1 otherwise; see `model::extrinsic`, "The step of a loose hex").
+    pub detached: Real,
     /// Initial stable step of the hex alone.
     pub dt0: Real,
     /// Initial volume and its cube root (for the hourglass coefficient).
@@ -372,18 +380,26 @@ impl Model {
                 corner_mass: material.density * vol / 8.0,
                 density: material.density,
                 omega2_cohesive: 0.0,
+                detached: 1.0,
                 dt0: 0.0,
                 volume0: vol,
                 cbrt_volume0: vol.cbrt(),
                 wave_speed: c,
             };
         }
-        let cohesive = mesh
+        let mut cohesive = mesh
             .cohesive
             .as_ref()
             .filter(|_| effects.fracture)
             .map(|set| {
-                let laws = [0, 1, 2].map(|a| CohesiveLaw::new(&materials.cohesive, mesh.h[a]));
+                let extrinsic = options.cohesive == CohesiveForm::Extrinsic;
+                let laws = [0, 1, 2].map(|a| {
+                    if extrinsic {
+                        CohesiveLaw::extrinsic(&materials.cohesive, mesh.h[a])
+                    } else {
+                        CohesiveLaw::new(&materials.cohesive, mesh.h[a])
+                    }
+                });
                 // The cohesive pass reads nodes and elements without bounds checks.
                 let nn = mesh.nodes.len();
                 assert!(
@@ -464,33 +480,17 @@ impl Model {
                         set.len()
                     ],
                     hex_faces,
+                    ties: None,
+                    ext: extrinsic
+                        .then(|| extrinsic::Extrinsic::new(ne, &materials.cohesive, &material)),
                 }
             });
-        // Cohesive springs' frequency per hex: a node pair across face q with k = K A/4,
-        // moving against each other, omega^2 = 2 sum k / m in the stiffest direction.
-        if let Some(coh) = &cohesive {
+        // Cohesive springs' frequency per hex (intrinsic: every face from the start; an
+        // extrinsic face's from its activation).
+        if let Some(coh) = cohesive.as_ref().filter(|c| !c.is_extrinsic()) {
             for e in 0..ne {
-                let m = hex_const[e].corner_mass;
-                // A node of the hex lies on one face per axis at most: per axis take the
-                // stiffer of the hex's two faces, then sum the axes per direction.
-                let mut k_dir = [0.0; 3];
-                for axis in 0..3 {
-                    let law = &coh.laws[axis];
-                    let ap = (0..2)
-                        .map(|side| coh.hex_faces[e][2 * axis + side])
-                        .filter(|&q| q != u32::MAX)
-                        .map(|q| 0.25 * coh.area[q as usize])
-                        .fold(0.0, Real::max);
-                    for (d, k) in k_dir.iter_mut().enumerate() {
-                        *k += if d == axis {
-                            law.k_n * ap
-                        } else {
-                            law.k_t * ap
-                        };
-                    }
-                }
-                let kmax = k_dir.iter().copied().fold(0.0, Real::max);
-                hex_const[e].omega2_cohesive = timestep::cohesive_omega2(kmax, m);
+                hex_const[e].omega2_cohesive =
+                    extrinsic::faces_omega2(coh, e, hex_const[e].corner_mass, |_| true);
             }
         }
         // Mass scaling: scale each hex's density so that its stable step reaches the target.
@@ -544,6 +544,11 @@ impl Model {
             }
             (count, corners)
         };
+        if let Some(coh) = cohesive_mut_of(&mut cohesive) {
+            if coh.is_extrinsic() {
+                coh.ties = Some(ties::Ties::new(mesh, &mass));
+            }
+        }
         let mut m = Model {
             effects,
             options,
@@ -637,16 +642,33 @@ impl Model {
         self.conn.len()
     }
 
+    /// With tied copies, `nodes` and every copy they move with (a boundary condition or
+    /// an initial velocity of one copy is its group's).
+    fn with_ties(&self, nodes: &[u32]) -> Vec<u32> {
+        match self.cohesive.as_ref().and_then(|c| c.ties.as_ref()) {
+            Some(t) => t.expand(nodes),
+            None => nodes.to_vec(),
+        }
+    }
+
+    /// The groups' boundary conditions from their nodes' (after they changed).
+    fn refresh_tie_bc(&mut self) {
+        if let Some(t) = self.cohesive.as_mut().and_then(|c| c.ties.as_mut()) {
+            t.refresh_bc(&self.bc);
+        }
+    }
+
     pub fn fix_nodes(&mut self, nodes: &[u32]) {
-        for &n in nodes {
+        for n in self.with_ties(nodes) {
             self.bc[n as usize] = NodeBc::Fixed;
             self.v[n as usize] = [0.0; 3];
         }
+        self.refresh_tie_bc();
     }
 
     /// Prescribe velocity components (where `mask` is true) on `nodes`.
     pub fn prescribe_velocity(&mut self, nodes: &[u32], velocity: Vec3, mask: [bool; 3]) {
-        for &n in nodes {
+        for n in self.with_ties(nodes) {
             self.prescribed.push((n, velocity, mask));
             self.bc[n as usize] = NodeBc::Velocity;
             for d in 0..3 {
@@ -655,11 +677,12 @@ impl Model {
                 }
             }
         }
+        self.refresh_tie_bc();
     }
 
     /// Set an initial velocity (before the first step).
     pub fn set_velocity(&mut self, nodes: &[u32], velocity: Vec3) {
-        for &n in nodes {
+        for n in self.with_ties(nodes) {
             self.v[n as usize] = velocity;
         }
     }
@@ -673,7 +696,7 @@ impl Model {
             .filter(|(_, (h, _))| h.alive)
             .map(|(e, (h, c))| Pass {
                 flagged: 0,
-                omega2: h.omega2 + c.omega2_cohesive,
+                omega2: h.omega2 * c.detached + c.omega2_cohesive,
                 element: e,
             })
             .reduce(Pass::default, Pass::join)
@@ -697,7 +720,7 @@ impl Model {
             self.initial_energy = self.kinetic_energy_plain();
         }
         let t0 = Instant::now();
-        let pass = self.bulk_update();
+        let mut pass = self.bulk_update();
         let t1 = Instant::now();
         self.counters.bulk += t1 - t0;
         if pass.flagged > 0 {
@@ -705,8 +728,15 @@ impl Model {
         }
         let t2 = Instant::now();
         self.counters.erosion += t2 - t1;
-        if self.cohesive.is_some() {
-            self.cohesive_update(want_ledger);
+        match &self.cohesive {
+            Some(c) if c.is_extrinsic() => {
+                self.activate_faces(&mut pass);
+                self.extrinsic_update(want_ledger);
+            }
+            Some(_) => {
+                self.cohesive_update(want_ledger);
+            }
+            None => {}
         }
         let t3 = Instant::now();
         self.counters.cohesive += t3 - t2;
@@ -741,7 +771,11 @@ impl Model {
         if let Some(ic) = &mut self.ice_contact {
             ic.advance(dt);
         }
-        self.node_update(want_ledger);
+        if self.cohesive.as_ref().is_some_and(|c| c.ties.is_some()) {
+            self.node_update_tied(want_ledger);
+        } else {
+            self.node_update(want_ledger);
+        }
         self.counters.nodes += t4.elapsed();
         let ledger = if want_ledger {
             let kinetic = det_sum(&self.scratch[..self.x.len()], &mut self.chunk_sums);
@@ -770,6 +804,10 @@ impl Model {
         self.counters.steps += 1;
         Ok(ledger)
     }
+}
+
+fn cohesive_mut_of(c: &mut Option<CohesiveModel>) -> Option<&mut CohesiveModel> {
+    c.as_mut()
 }
 
 /// Deterministic sum: fixed chunks summed in parallel, then in chunk order.

@@ -40,8 +40,12 @@ impl Model {
                 };
                 simd::dispatch(simd, k)
             });
-        // Prescribed velocities: the constraint force R = m (v_p - v_free)/dt_n does work
-        // R . (v_old + v_p)/2 dt_n.
+        self.apply_prescribed(dt_n, dt);
+    }
+
+    /// Prescribed velocities: the constraint force R = m (v_p - v_free)/dt_n does work
+    /// R . (v_old + v_p)/2 dt_n.
+    pub(super) fn apply_prescribed(&mut self, dt_n: Real, dt: Real) {
         for &(n, vp, mask) in &self.prescribed {
             let n = n as usize;
             let m = self.mass[n];
