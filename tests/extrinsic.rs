@@ -96,6 +96,18 @@ struct Pulled {
     area: f64,
 }
 
+impl Pulled {
+    /// The ledger closed to 1% of the work supplied on the whole way.
+    fn assert_ledger_closed(&self, what: &str) {
+        assert!(
+            self.worst < 0.01 * self.supplied,
+            "{what}: imbalance {:.3e} J of {:.3e} J",
+            self.worst,
+            self.supplied
+        );
+    }
+}
+
 fn pull(dir: [f64; 3], v_max: f64, element: Element) -> Pulled {
     let h = 0.003;
     let mesh = block([1, 1, 2], h, true);
@@ -166,12 +178,7 @@ fn a_column_pulled_apart_breaks_at_t0_and_dissipates_area_times_g_ic() {
             (g - 30.0).abs() < 0.03 * 30.0,
             "{element:?}: {g:.2} J/m2 against G_IC 30"
         );
-        assert!(
-            p.worst < 0.01 * p.supplied,
-            "{element:?}: imbalance {:.3e} J of {:.3e} J",
-            p.worst,
-            p.supplied
-        );
+        p.assert_ledger_closed(&format!("{element:?}"));
     }
 }
 
@@ -191,12 +198,7 @@ fn a_column_sheared_apart_breaks_at_s0_and_dissipates_area_times_g_iic() {
         (g - 30.0).abs() < 0.03 * 30.0,
         "{g:.2} J/m2 against G_IIC 30"
     );
-    assert!(
-        p.worst < 0.01 * p.supplied,
-        "imbalance {:.3e} J of {:.3e} J",
-        p.worst,
-        p.supplied
-    );
+    p.assert_ledger_closed("");
 }
 
 /// Pulled at 45 degrees between opening and shear: the face is activated on the quadratic
@@ -215,12 +217,7 @@ fn a_column_pulled_at_45_degrees_breaks_on_the_quadratic_criterion() {
     );
     let g = p.fracture / p.area;
     assert!((g - 30.0).abs() < 0.03 * 30.0, "{g:.2} J/m2 against 30");
-    assert!(
-        p.worst < 0.01 * p.supplied,
-        "imbalance {:.3e} J of {:.3e} J",
-        p.worst,
-        p.supplied
-    );
+    p.assert_ledger_closed("");
 }
 
 /// A block hit at 20 m/s (its base held): crushed, fractured and eroded. Returns the model

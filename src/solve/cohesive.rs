@@ -78,8 +78,8 @@ use crate::solve::hex8::Lanes;
 
 /// The penalty factor $\beta$ of an activated extrinsic face, $K_n = \beta E/h$: a quarter of
 /// the hex's own stiffness across the face, so that the faces activated around a hex
-/// take at most about an eighth off its stable step (measured in `tests/extrinsic.rs`),
-/// and the face opens by $T_0 h / (\beta E)$ (1.7 µm on a 4.3 mm hex) before it softens:
+/// take at most about an eighth off its stable step (its springs' omega^2 is about 0.3
+/// of the hex's with faces activated on all three axes), and the face opens by $T_0 h / (\beta E)$ (1.7 µm on a 4.3 mm hex) before it softens:
 /// a few hundredths of the full-separation opening $2 G_{IC}/T_0$ (120 µm).
 pub const EXTRINSIC_STIFFNESS: Real = 0.25;
 

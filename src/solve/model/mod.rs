@@ -544,10 +544,8 @@ impl Model {
             }
             (count, corners)
         };
-        if let Some(coh) = cohesive_mut_of(&mut cohesive) {
-            if coh.is_extrinsic() {
-                coh.ties = Some(ties::Ties::new(mesh, &mass));
-            }
+        if let Some(coh) = cohesive.as_mut().filter(|c| c.is_extrinsic()) {
+            coh.ties = Some(ties::Ties::new(mesh, &mass));
         }
         let mut m = Model {
             effects,
@@ -804,10 +802,6 @@ impl Model {
         self.counters.steps += 1;
         Ok(ledger)
     }
-}
-
-fn cohesive_mut_of(c: &mut Option<CohesiveModel>) -> Option<&mut CohesiveModel> {
-    c.as_mut()
 }
 
 /// Deterministic sum: fixed chunks summed in parallel, then in chunk order.

@@ -4,18 +4,24 @@
 use super::*;
 
 impl Model {
-    /// Step 4: accelerations, velocities (with boundary conditions), positions. With
-    /// `energy`, leaves $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$ per node in `scratch`.
-    // Out of line: a stage of its own in profiles (`callgrind`, `perf`).
-    #[inline(never)]
-    pub(super) fn node_update(&mut self, energy: bool) {
-        let dt_n = 0.5 * (self.dt_prev + self.dt);
-        let dt = self.dt;
+    /// The node pass's steps and gravity: $\Delta t_n = \tfrac12(\Delta t_{n-1/2} +
+    /// \Delta t_{n+1/2})$ for the velocities, $\Delta t_{n+1/2}$ for the positions, and
+    /// $\mathbf g$ when the scene names `gravity` (zero otherwise).
+    pub(super) fn node_terms(&self) -> (Real, Real, Vec3) {
         let g = if self.effects.gravity {
             self.options.gravity
         } else {
             [0.0; 3]
         };
+        (0.5 * (self.dt_prev + self.dt), self.dt, g)
+    }
+
+    /// Step 4: accelerations, velocities (with boundary conditions), positions. With
+    /// `energy`, leaves $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$ per node in `scratch`.
+    // Out of line: a stage of its own in profiles (`callgrind`, `perf`).
+    #[inline(never)]
+    pub(super) fn node_update(&mut self, energy: bool) {
+        let (dt_n, dt, g) = self.node_terms();
         let scratch = &mut self.scratch[..self.x.len()];
         let simd = simd::isa();
         const NODES: usize = 256;

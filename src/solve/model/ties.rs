@@ -294,13 +294,7 @@ impl Model {
     /// parallel over nodes). With `energy`, leaves
     /// $\tfrac12 m\,\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2}$ per node in `scratch`.
     pub(super) fn node_update_tied(&mut self, energy: bool) {
-        let dt_n = 0.5 * (self.dt_prev + self.dt);
-        let dt = self.dt;
-        let g = if self.effects.gravity {
-            self.options.gravity
-        } else {
-            [0.0; 3]
-        };
+        let (dt_n, dt, g) = self.node_terms();
         let ties = self
             .cohesive
             .as_mut()
