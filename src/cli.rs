@@ -93,6 +93,11 @@ pub(crate) enum Command {
         /// No progress bar and no log lines on the terminal.
         #[arg(short, long)]
         quiet: bool,
+        /// If the run directory holds a checkpoint of this same scene (a run that was
+        /// killed or requeued), continue from it, bitwise as if never stopped; else start
+        /// fresh. A checkpoint of another scene is an error.
+        #[arg(long)]
+        resume: bool,
         #[command(flatten)]
         post: PostArgs,
     },

@@ -120,6 +120,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             output,
             threads,
             quiet,
+            resume,
             post,
         } => {
             set_threads(threads)?;
@@ -131,9 +132,13 @@ fn run(cli: Cli) -> Result<(), Error> {
                 quiet,
                 abort_at_step: None,
             };
-            let set = mesh::build(&s)?;
-            icemill::run::write_mesh(&set, &s, &dir.join("mesh"))?;
-            let summary = icemill::run::run(&s, &dir, &opts, false)?;
+            // The checkpoint's fingerprint holds the scene: `run` refuses another's.
+            let resuming = resume && dir.join("checkpoint.bin").is_file();
+            if !resuming {
+                let set = mesh::build(&s)?;
+                icemill::run::write_mesh(&set, &s, &dir.join("mesh"))?;
+            }
+            let summary = icemill::run::run(&s, &dir, &opts, resuming)?;
             say!("{}", report::solve_line(&summary, &dir));
             let p = icemill::post::post(&dir, &post_opts)?;
             print(report::post_lines(&dir, &p));

@@ -93,11 +93,14 @@ pub fn mesh_lines(s: &Scene, m: &MeshSet) -> Vec<String> {
     ));
     let e = &json.estimate;
     out.push(format!(
-        "estimate: dt {:.3e} s (bulk {:.3e}{}), {} steps to {} s, {:.3e} element updates, ~{:.0} MB",
+        "estimate: dt {:.3e} s (bulk {:.3e}{}){}, {} steps to {} s, {:.3e} element updates, ~{:.0} MB",
         e.dt_s,
         e.dt_bulk_s,
         e.dt_cohesive_s
             .map(|d| format!(", cohesive {d:.3e}"))
+            .unwrap_or_default(),
+        e.dt_milling_s
+            .map(|d| format!(", milling {d:.3e}"))
             .unwrap_or_default(),
         e.steps,
         s.time.end,
@@ -119,13 +122,14 @@ pub fn size_table(scene: &Path, set: &[String]) -> Result<Vec<String>, Error> {
         cal.ns_per_hex_step
     ));
     out.push(format!(
-        "{:<5} {:>8} {:>18} {:>9} {:>9} {:>10} {:>11} {:>10} {:>13} {:>8} {:>11}",
+        "{:<5} {:>8} {:>18} {:>9} {:>9} {:>10} {:>10} {:>11} {:>10} {:>13} {:>8} {:>11}",
         "size",
         "s [mm]",
         "hexes (nx ny nz)",
         "nodes",
         "cohesive",
         "dt [s]",
+        "dt mill",
         "dt bulk",
         "steps",
         "elem-updates",
@@ -150,13 +154,15 @@ pub fn size_table(scene: &Path, set: &[String]) -> Result<Vec<String>, Error> {
             ice.hex_count(),
         );
         out.push(format!(
-            "{:<5} {:>8.3} {:>18} {:>9} {:>9} {:>10.3e} {:>11.3e} {:>10} {:>13.3e} {:>8.0} {:>11.2}",
+            "{:<5} {:>8.3} {:>18} {:>9} {:>9} {:>10.3e} {:>10} {:>11.3e} {:>10} {:>13.3e} {:>8.0} {:>11.2}",
             label,
             s.mesh.size * 1e3,
             format!("{} ({nx} {ny} {nz})", ice.hex_count()),
             ice.node_count(),
             ice.cohesive_count(),
             e.dt_s,
+            e.dt_milling_s
+                .map_or_else(|| "-".to_string(), |d| format!("{d:.3e}")),
             e.dt_bulk_s,
             e.steps,
             e.element_updates,

@@ -119,6 +119,11 @@ pub struct RunSummary {
     pub final_ledger: Ledger,
     pub warnings: Vec<String>,
     pub resumed_from_step: Option<u64>,
+    pub resumed_from_time_s: Option<f64>,
+    /// The wall time of the whole run as if it had never stopped: this process's
+    /// `wall_s` plus the rows of `timing.csv` kept from before the checkpoint it resumed
+    /// from (the work redone after the checkpoint is not counted twice).
+    pub wall_s_whole_run: f64,
 }
 
 /// The model of a scene: the ice block with its lateral ends fixed, and the turning,
@@ -256,6 +261,7 @@ pub fn run(
         next_checkpoint: 1,
     };
     let mut resumed_from = None;
+    let mut wall_before = 0.0;
     if resume {
         if !ckpt_path.exists() {
             return Err(RunError::Resume {
@@ -271,7 +277,7 @@ pub fn run(
             });
         }
         schedule = checkpoint::read(&ckpt_path, &mut model, print)?;
-        resumed_from = Some(model.step);
+        resumed_from = Some((model.step, model.time));
         for p in [&energy_path, &loads_path, &timing_path] {
             if p.exists() {
                 // Rows printed with 10 digits: rows before the checkpoint started a step
@@ -284,6 +290,10 @@ pub fn run(
                 })?;
             }
         }
+        wall_before = column_sum(&timing_path, 1).map_err(|e| RunError::Resume {
+            dir: dir.display().to_string(),
+            message: format!("{}: {e}", timing_path.display()),
+        })?;
     } else {
         io::write_atomic(&dir.join("scene.yaml"), |w| {
             w.write_all(scene_yaml.as_bytes())
@@ -512,7 +522,9 @@ pub fn run(
         },
         final_ledger,
         warnings,
-        resumed_from_step: resumed_from,
+        resumed_from_step: resumed_from.map(|r| r.0),
+        resumed_from_time_s: resumed_from.map(|r| r.1),
+        wall_s_whole_run: wall_before + wall_s,
     };
     note(
         &mut log,
@@ -651,6 +663,22 @@ fn truncate_rows(path: &Path, t: f64) -> Result<(), String> {
         Ok(())
     })
     .map_err(|e| e.to_string())
+}
+
+/// The sum of column `col` over the data rows of a CSV file.
+fn column_sum(path: &Path, col: usize) -> Result<f64, String> {
+    let f = File::open(path).map_err(|e| e.to_string())?;
+    let mut sum = 0.0;
+    for (i, line) in BufReader::new(f).lines().enumerate().skip(1) {
+        let line = line.map_err(|e| e.to_string())?;
+        let v: f64 = line
+            .split(',')
+            .nth(col)
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| format!("line {}: no number in column {}", i + 1, col + 1))?;
+        sum += v;
+    }
+    Ok(sum)
 }
 
 fn progress(quiet: bool, end: f64) -> indicatif::ProgressBar {

@@ -242,6 +242,7 @@ pub fn run_cases(
         ));
     }
     let mut failed = Vec::new();
+    let mut resumed = Vec::new();
     let mut running: Vec<(Child, &Case, Instant)> = Vec::new();
     let mut next = 0;
     let total = todo.len();
@@ -251,9 +252,13 @@ pub fn run_cases(
             let c = todo[next];
             next += 1;
             let case_dir = dir.join("cases").join(&c.name);
-            // A case killed part-way starts again from the beginning.
-            if case_dir.exists() {
-                let _ = std::fs::remove_dir_all(&case_dir);
+            // A case killed part-way continues from its last checkpoint (`run --resume`);
+            // one killed before its first starts again.
+            if !quiet && case_dir.join("checkpoint.bin").is_file() {
+                (lines.progress)(&format!(
+                    "case {}: resuming from its last checkpoint",
+                    c.name
+                ));
             }
             io::create_dir(&case_dir)?;
             let stderr_path = case_dir.join("stderr.txt");
@@ -284,12 +289,21 @@ pub fn run_cases(
                     if !ok {
                         failed.push(c.name.clone());
                     }
+                    let from = ok
+                        .then(|| resumed_at(&dir.join("cases").join(&c.name)))
+                        .flatten();
+                    if let Some(t) = from {
+                        resumed.push(format!("{} (at t = {t:.4} s)", c.name));
+                    }
                     if !quiet {
                         (lines.progress)(&format!(
-                            "case {done}/{total} {}: {} in {:.1} s",
+                            "case {done}/{total} {}: {} in {:.1} s{}",
                             c.name,
                             if ok { "done" } else { "FAILED" },
-                            start.elapsed().as_secs_f64()
+                            start.elapsed().as_secs_f64(),
+                            from.map_or(String::new(), |t| format!(
+                                ", resumed from its checkpoint at t = {t:.4} s"
+                            ))
                         ));
                     }
                 }
@@ -297,7 +311,20 @@ pub fn run_cases(
             }
         }
     }
+    if !resumed.is_empty() {
+        (lines.result)(&format!(
+            "resumed from a checkpoint: {}",
+            resumed.join(", ")
+        ));
+    }
     Ok(failed)
+}
+
+/// The simulated time a finished case's run resumed from (its run.json), if it did.
+fn resumed_at(case_dir: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(case_dir.join("run.json")).ok()?;
+    let json: serde_json::Value = serde_json::from_str(&text).ok()?;
+    json["resumed_from_time_s"].as_f64()
 }
 
 /// Write `cases.txt` (one case's `icemill` arguments per line, shell-quoted) and

@@ -27,9 +27,19 @@ fn mesh_writes_every_file_and_they_read_back() {
     assert_eq!(hexes, 7 * 30 * 7);
     assert_eq!(cohesive, 6 * 30 * 7 + 7 * 29 * 7 + 7 * 30 * 6);
     assert!((ice["mass_kg"].as_f64().unwrap() - 0.3 * 0.07 * 0.07 * 910.0).abs() < 1e-9);
+    // Extrinsic fracture: the step starts at the bulk one; milling crushes hexes to the
+    // failure strain, e^-0.5 of their length, and the steps are counted at that step.
     let est = &summary["estimate"];
-    assert!(est["dt_s"].as_f64().unwrap() < est["dt_bulk_s"].as_f64().unwrap());
-    assert!(est["steps"].as_u64().unwrap() > 0);
+    let f = |k: &str| est[k].as_f64().unwrap();
+    assert_eq!(f("dt_s"), f("dt_bulk_s"));
+    assert!(f("dt_cohesive_s") > f("dt_s"));
+    let ratio = f("dt_milling_s") / f("dt_s");
+    assert!((0.55..0.61).contains(&ratio), "milling step {ratio} of the bulk one");
+    // The baseline's time.end_s: 0.2 s.
+    assert_eq!(
+        est["steps"].as_u64().unwrap(),
+        (0.2 / f("dt_milling_s")).ceil() as u64
+    );
 
     // ice.vtu: hexes with ids, through vtkio.
     let g = read_grid(&out.join("ice.vtu"));

@@ -72,6 +72,28 @@ fn an_intact_block_is_one_continuum_with_the_hexes_wave_speed_and_step() {
             CohesiveForm::Intrinsic,
         );
         assert_eq!(cube.dt(), plain.dt(), "{element:?}: the bulk step");
+        // `icemill mesh`'s estimate of the extrinsic step is the bulk one.
+        let mats = materials();
+        let est = icemill::solve::estimate::estimate(
+            [h; 3],
+            &mats.ice,
+            Some((&mats.cohesive, CohesiveForm::Extrinsic)),
+            icemill::solve::model::BV_Q2,
+            0.9,
+            1.0,
+            (0, 0, 0),
+            None,
+        );
+        assert!(
+            (cube.dt() - est.dt_s).abs() < 1e-3 * est.dt_s,
+            "{element:?}: dt {} against the estimate {}",
+            cube.dt(),
+            est.dt_s
+        );
+        assert!(
+            est.dt_cohesive_s.unwrap() > est.dt_s,
+            "a quarter of E/h is softer than the hex"
+        );
         assert!(
             intrinsic.dt() < 0.25 * cube.dt(),
             "{element:?}: intrinsic {} s, extrinsic {} s",

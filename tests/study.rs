@@ -63,6 +63,8 @@ fn a_two_by_two_sweep_aggregates_and_a_killed_study_reruns_only_what_is_missing(
         "motion.rotation_rps=4,6",
         "--set",
         "ice.cutting_depth_mm=28,35",
+        "--set",
+        "time.checkpoint_interval_s=1e-3",
         "--jobs",
         "2",
     ];
@@ -138,6 +140,54 @@ fn a_two_by_two_sweep_aggregates_and_a_killed_study_reruns_only_what_is_missing(
         before
     );
     assert!(unfinished.join("post/post.json").is_file());
+
+    // Killed part-way, after its checkpoint at 2 ms: the study continues the case from
+    // it, says so, and its results are the uninterrupted run's, bitwise.
+    let whole: Vec<Vec<u8>> = ["loads.csv", "energy.csv"]
+        .iter()
+        .map(|f| std::fs::read(unfinished.join(f)).unwrap())
+        .collect();
+    let scene = tmp.path().join("case.yaml");
+    std::fs::copy(unfinished.join("scene.yaml"), &scene).unwrap();
+    std::fs::remove_dir_all(&unfinished).unwrap();
+    let o = icemill(&[
+        "solve",
+        scene.to_str().unwrap(),
+        "-o",
+        unfinished.to_str().unwrap(),
+        "--quiet",
+        "--abort-at-step",
+        "1000",
+    ]);
+    assert!(!o.status.success(), "the hook stops the run");
+    assert!(unfinished.join("checkpoint.bin").is_file());
+    let o = study("sweep", &dir, &sweep);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(err.contains("resuming from its last checkpoint"), "{err}");
+    assert!(
+        err.contains("resumed from its checkpoint at t = 0.0020 s"),
+        "{err}"
+    );
+    for (f, want) in ["loads.csv", "energy.csv"].iter().zip(&whole) {
+        assert!(
+            &std::fs::read(unfinished.join(f)).unwrap() == want,
+            "{f} of the resumed case differs from the uninterrupted run's"
+        );
+    }
+    let run: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(unfinished.join("run.json")).unwrap()).unwrap();
+    let this = run["wall_s"].as_f64().unwrap();
+    let all = run["wall_s_whole_run"].as_f64().unwrap();
+    assert!(
+        all > this,
+        "the whole run's wall {all} s counts the part before the kill"
+    );
+    let md = std::fs::read_to_string(dir.join("study.md")).unwrap();
+    assert!(
+        md.contains("Resumed from a checkpoint: rotation_rps=6_cutting_depth_mm=28"),
+        "{md}"
+    );
 }
 
 #[test]

@@ -152,11 +152,12 @@ fn cohesive_stiffness_costs_compliance_and_time_step_as_documented() {
     let est = icemill::solve::estimate::estimate(
         [h; 3],
         &mats.ice,
-        Some(&mats.cohesive),
+        Some((&mats.cohesive, icemill::scene::CohesiveForm::Intrinsic)),
         icemill::solve::model::BV_Q2,
         0.9,
         1.0,
         (0, 0, 0),
+        None,
     );
     assert!(
         (cube.dt() - est.dt_s).abs() < 1e-3 * est.dt_s,
@@ -203,6 +204,9 @@ fn single_hex_follows_the_crush_law_and_erodes_at_failure_strain() {
     let mut checked = 0;
     let mut max_err: Real = 0.0;
     let mut eroded_at = None;
+    let dt0 = m.dt();
+    // The step and the height at the last update before erosion.
+    let mut last = (dt0, h);
     while m.time() < 0.009 {
         m.step().unwrap();
         if !m.hex()[0].alive {
@@ -211,6 +215,7 @@ fn single_hex_follows_the_crush_law_and_erodes_at_failure_strain() {
             break;
         }
         let height = m.x()[top[0] as usize][2] - m.x()[bottom[0] as usize][2];
+        last = (m.dt(), height);
         // Stress corresponds to the positions of the previous update: use them.
         let height_prev = height + m.dt() * 1.0;
         let eps = (h / height_prev).ln(); // compressive log strain
@@ -248,6 +253,15 @@ fn single_hex_follows_the_crush_law_and_erodes_at_failure_strain() {
     );
     let ep = eroded_at.expect("the hex must erode");
     assert!(ep >= 0.5 && ep < 0.5 + 0.01, "eroded at eps_p = {ep}");
+    // The step follows the crushed hex's length V / A_max = its height (the milling step
+    // of `icemill mesh`'s estimate): within 2% (the quadratic bulk viscosity of the
+    // compression adds to the linear one of the step at rest).
+    let (dt, height) = last;
+    let want = dt0 * height / h;
+    assert!(
+        (dt / want - 1.0).abs() < 0.02 && height < 0.5 * h,
+        "dt {dt:.4e} s at height {height:.4e} m; a hex of that length: {want:.4e} s"
+    );
 }
 
 /// Drive a single cohesive element by moving the upper hex rigidly. Returns the ledger

@@ -171,6 +171,8 @@ impl Study {
             "-o".into(),
             dir.display().to_string(),
             "--quiet".into(),
+            // A case killed part-way (or requeued) continues from its last checkpoint.
+            "--resume".into(),
         ];
         if let Some(k) = self.key_blade {
             a.push("--key-blade".into());
@@ -225,6 +227,8 @@ pub struct Row {
     pub peak_rss_mb: f64,
     pub grind_ns: f64,
     pub predicted_s: Option<f64>,
+    /// The simulated time (s) the case was last resumed from, if it was.
+    pub resumed_at_s: Option<f64>,
     /// The blade aggregated (the case's post's key blade).
     pub key_blade: u32,
     /// (DOF, mean, std) of the key blade over the case's window.
@@ -358,7 +362,12 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             cohesive: run["cohesive_elements"].as_u64().unwrap_or(0),
             element_size_mm: h * 1e3,
             steps: run["steps"].as_u64().unwrap_or(0),
-            wall_s: run["wall_s"].as_f64().unwrap_or(f64::NAN),
+            // The whole run's, through any resume.
+            wall_s: run["wall_s_whole_run"]
+                .as_f64()
+                .or_else(|| run["wall_s"].as_f64())
+                .unwrap_or(f64::NAN),
+            resumed_at_s: run["resumed_from_time_s"].as_f64(),
             peak_rss_mb: run["peak_rss_mb"].as_f64().unwrap_or(f64::NAN),
             grind_ns: run["grind_ns_per_hex"].as_f64().unwrap_or(f64::NAN),
             predicted_s: study.predicted_s.get(i).copied().flatten(),
@@ -537,6 +546,21 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             r.peak_rss_mb,
             r.grind_ns,
             loads.join(" | ")
+        );
+    }
+    let resumed: Vec<String> = rows
+        .iter()
+        .filter_map(|r| {
+            r.resumed_at_s
+                .map(|t| format!("{} (at t = {t:.4} s)", r.case))
+        })
+        .collect();
+    if !resumed.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nResumed from a checkpoint: {}. Their wall times are the whole run's: the \
+             time before the checkpoint plus the time after it.",
+            resumed.join(", ")
         );
     }
     let _ = writeln!(

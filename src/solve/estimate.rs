@@ -14,46 +14,81 @@
 //! $\omega_c^2 = 2 \sum k / m$, taken in the stiffest direction.
 //! The node sees both, so $\omega^2 \le \omega_b^2 + \omega_c^2$ and
 //! $\Delta t = f\, 2 / \sqrt{\omega_b^2 + \omega_c^2}$ with the safety factor $f$.
+//!
+//! Extrinsic fracture (`numerics.cohesive: extrinsic`, `solve::model::extrinsic`): an
+//! intact face is no spring, so the run's step is the bulk one until faces activate;
+//! an activated face has $\alpha = \beta$ ([`EXTRINSIC_STIFFNESS`]), and the cohesive
+//! step reported is the one of a hex with every face active, which bounds the step of a
+//! cracked region from below.
+//!
+//! Milling: a hex that the blade crushes shortens along the blade's path at constant
+//! volume (plastic flow), so after a uniaxial log strain $\varepsilon$ its length
+//! $L_c = V / A_{max}$ is $h e^{-\varepsilon}$: the bulk $\omega_b$ grows by
+//! $e^{\varepsilon}$, up to the failure strain at which the hex erodes. The milling step
+//! takes the bulk term at $\varepsilon_f$: $\Delta t_m = f\, 2 / \sqrt{\omega_b^2
+//! e^{2\varepsilon_f} + \omega_c^2}$ (SPEC's $\varepsilon_f = 0.5$: 0.61 of the bulk step
+//! with extrinsic fracture; the runs' sawtooth between erosions averages about that,
+//! docs/performance.md). A scene with crushing and propeller contact is costed at the
+//! milling step throughout, which a blade's entry in the first few ms hardly changes.
 
 use serde::Serialize;
 
 use crate::math::{Real, Vec3};
 use crate::mesh::ice::IceMesh;
-use crate::scene::{CohesiveMaterial, IceMaterial, Scene};
+use crate::scene::{CohesiveForm, CohesiveMaterial, IceMaterial, Scene};
+use crate::solve::cohesive::EXTRINSIC_STIFFNESS;
 use crate::solve::timestep;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Estimate {
     /// Stable step of the bulk hexes alone (with the safety factor), s.
     pub dt_bulk_s: Real,
-    /// Stable step of the cohesive springs alone (with the safety factor), s; null without fracture.
+    /// Stable step of the cohesive springs alone (with the safety factor), s; null without
+    /// fracture. Extrinsic: of a hex with every face activated.
     pub dt_cohesive_s: Option<Real>,
-    /// The step the run will take (both), s.
+    /// The step the run starts with (both; extrinsic: the bulk one, until faces
+    /// activate), s.
     pub dt_s: Real,
+    /// The step once the blade crushes hexes up to the failure strain, s; null without
+    /// crushing and propeller contact.
+    pub dt_milling_s: Option<Real>,
+    /// Steps to the end, at the milling step when there is one.
     pub steps: u64,
-    /// steps x (hexes + cohesive elements).
+    /// steps x (hexes + cohesive elements); extrinsic: steps x hexes (an intact face costs
+    /// no update).
     pub element_updates: f64,
     /// Estimated solver memory, MB (per node 16 f64, per hex 24 f64 + 8 u32, per cohesive
     /// element 12 f64 + 10 u32).
     pub memory_mb: Real,
 }
 
-/// Stable-step estimate for hexes of edges `h` with or without cohesive layers.
+/// Stable-step estimate for hexes of edges `h` with or without cohesive layers, and in
+/// which form; `milling_strain`, the strain a crushed hex reaches before it erodes, when
+/// the blade crushes.
+#[allow(clippy::too_many_arguments)]
 pub fn estimate(
     h: Vec3,
     ice: &IceMaterial,
-    cohesive: Option<&CohesiveMaterial>,
+    cohesive: Option<(&CohesiveMaterial, CohesiveForm)>,
     q2: Real,
     safety: Real,
     end_time: Real,
     counts: (usize, usize, usize),
+    milling_strain: Option<Real>,
 ) -> Estimate {
     let lc = h[0].min(h[1]).min(h[2]);
     let c = ice.dilatational_wave_speed();
     // The solver's step always allows for the linear bulk-viscosity term Q2 c.
     let w_b = timestep::hex_omega_at_rest(c, lc, q2);
     let mass = ice.density * h[0] * h[1] * h[2] / 8.0;
-    let w_c = cohesive.map(|k| {
+    let w_c = cohesive.map(|(k, form)| {
+        let k = &match form {
+            CohesiveForm::Intrinsic => k.clone(),
+            CohesiveForm::Extrinsic => CohesiveMaterial {
+                stiffness_factor: EXTRINSIC_STIFFNESS,
+                ..k.clone()
+            },
+        };
         // The penalty of a face normal to axis a is built on the edge h[a] across it.
         let area = |a: usize| h[(a + 1) % 3] * h[(a + 2) % 3];
         let worst = (0..3)
@@ -69,15 +104,28 @@ pub fn estimate(
             .fold(0.0, Real::max);
         timestep::cohesive_omega2(worst, mass).sqrt()
     });
-    let dt = timestep::stable_dt(w_b * w_b + w_c.map_or(0.0, |w| w * w), safety);
-    let steps = (end_time / dt).ceil() as u64;
+    // An intact extrinsic face is no spring: the step is the bulk one.
+    let w_run = match cohesive {
+        Some((_, CohesiveForm::Intrinsic)) => w_c.unwrap_or(0.0),
+        _ => 0.0,
+    };
+    let dt = timestep::stable_dt(w_b * w_b + w_run * w_run, safety);
+    let dt_milling = milling_strain
+        .map(|e| timestep::stable_dt(w_b * w_b * (2.0 * e).exp() + w_run * w_run, safety));
+    let steps = (end_time / dt_milling.unwrap_or(dt)).ceil() as u64;
     let (nodes, hexes, coh) = counts;
     Estimate {
         dt_bulk_s: timestep::stable_dt(w_b * w_b, safety),
         dt_cohesive_s: w_c.map(|w| timestep::stable_dt(w * w, safety)),
         dt_s: dt,
+        dt_milling_s: dt_milling,
         steps,
-        element_updates: steps as f64 * (hexes + coh) as f64,
+        element_updates: steps as f64
+            * (hexes
+                + match cohesive {
+                    Some((_, CohesiveForm::Intrinsic)) => coh,
+                    _ => 0,
+                }) as f64,
         memory_mb: (nodes as Real * 16.0 * 8.0
             + hexes as Real * (24.0 * 8.0 + 32.0)
             + coh as Real * (12.0 * 8.0 + 40.0))
@@ -91,10 +139,15 @@ pub fn for_scene(scene: &Scene, ice: &IceMesh) -> Estimate {
     estimate(
         ice.h,
         &scene.materials.ice,
-        scene.effects.fracture.then_some(&scene.materials.cohesive),
+        scene
+            .effects
+            .fracture
+            .then_some((&scene.materials.cohesive, scene.numerics.cohesive)),
         scene.numerics.bulk_viscosity_q2,
         scene.time.dt_safety,
         scene.time.end,
         (ice.node_count(), ice.hex_count(), ice.cohesive_count()),
+        (scene.effects.crushing && scene.effects.propeller_contact)
+            .then_some(scene.materials.ice.failure_strain),
     )
 }
