@@ -327,40 +327,60 @@ fn resumed_at(case_dir: &Path) -> Option<f64> {
     json["resumed_from_time_s"].as_f64()
 }
 
-/// Write `cases.txt` (one case's `icemill` arguments per line, shell-quoted) and
-/// `slurm.sh`, a job array with one case per task running `exe`, into `dir`.
+/// Write `cases.txt` (one case's `icemill` arguments per line, shell-quoted), `slurm.sh`
+/// (a job array with one case per task running `exe`), `collect.sh` (the aggregation) and
+/// `submit.sh` (submits the array, then the collect job after it) into `dir`.
+///
+/// The array asks for the largest case's predicted wall time and memory with a margin
+/// (`--time`, `--mem`): predicted on this machine's calibration, so on a cluster whose
+/// nodes are slower than the one that emits, raise them. Tasks are requeue-safe: a task
+/// that is killed or requeued continues its case from the last checkpoint
+/// (`run --resume`), and a finished case is skipped.
 pub fn emit_slurm(dir: &Path, study: &Study, threads: usize, exe: &Path) -> Result<(), Error> {
     study.write(dir)?;
+    // The tasks write their logs there before any case has run.
+    io::create_dir(&dir.join("cases"))?;
     // Absolute, so that the tasks find the cases from wherever they start.
     let dir = &std::fs::canonicalize(dir).map_err(|source| OutputError::Io {
         path: dir.to_path_buf(),
         source,
     })?;
+    let (wall_s, memory_mb) = largest_case(study, threads)?;
+    let minutes = (SLURM_TIME_MARGIN * wall_s / 60.0).ceil() as u64 + SLURM_TIME_EXTRA_MIN;
+    let mem = (SLURM_MEM_MARGIN * memory_mb).ceil() as u64;
     let mut lines = String::new();
     for c in &study.cases {
         let case_dir = dir.join("cases").join(&c.name);
         let args: Vec<String> = study
-            .run_args(c, &case_dir, Some(threads))
+            .run_args(c, &case_dir, None)
             .iter()
             .map(|a| shell_quote(a))
             .collect();
         let _ = writeln!(lines, "{}", args.join(" "));
     }
     io::write_atomic(&dir.join("cases.txt"), |w| w.write_all(lines.as_bytes()))?;
-    let exe = exe.display().to_string();
+    let exe = shell_quote(&exe.display().to_string());
     let n = study.cases.len();
+    let qdir = shell_quote(&dir.display().to_string());
     let script = format!(
         r#"#!/usr/bin/env bash
-# icemill study: {n} cases, one per array task. Submit with: sbatch slurm.sh
-# Every task runs `icemill run` for one line of cases.txt; a finished case is skipped.
-# Afterwards: icemill study collect {dir}
+# icemill study: {n} cases, one per array task. Submit with: bash submit.sh
+# (the array, then `icemill study collect` once every task has succeeded).
+# Every task runs `icemill run --resume` for one line of cases.txt: a finished case is
+# skipped, and a killed or requeued one continues from its last checkpoint.
+# --time and --mem: the largest case's prediction on the machine that emitted this
+# ({wall_min:.0} min, {memory_mb:.0} MB), times {tm} plus {te} min and times {mm}.
 #SBATCH --job-name=icemill-study
 #SBATCH --array=0-{last}
 #SBATCH --cpus-per-task={threads}
-#SBATCH --output={dir}/cases/slurm-%A_%a.out
+#SBATCH --time={minutes}
+#SBATCH --mem={mem}M
+#SBATCH --requeue
+#SBATCH --open-mode=append
+#SBATCH --output={qdir}/cases/slurm-%A_%a.out
 set -euo pipefail
 ICEMILL="${{ICEMILL:-{exe}}}"
-STUDY={dir}
+STUDY={qdir}
 line=$(sed -n "$((SLURM_ARRAY_TASK_ID + 1))p" "$STUDY/cases.txt")
 if [ -z "$line" ]; then
   echo "no case $SLURM_ARRAY_TASK_ID in $STUDY/cases.txt" >&2
@@ -372,15 +392,71 @@ if [ -f "$4/post/post.json" ]; then
   echo "case $4 already finished"
   exit 0
 fi
-rm -rf "$4"
 mkdir -p "$4"
-exec "$ICEMILL" "$@"
+exec "$ICEMILL" "$@" --threads "${{SLURM_CPUS_PER_TASK:-{threads}}}"
 "#,
         last = n.saturating_sub(1),
-        dir = shell_quote(&dir.display().to_string()),
+        wall_min = wall_s / 60.0,
+        tm = SLURM_TIME_MARGIN,
+        te = SLURM_TIME_EXTRA_MIN,
+        mm = SLURM_MEM_MARGIN,
     );
     io::write_atomic(&dir.join("slurm.sh"), |w| w.write_all(script.as_bytes()))?;
+    let collect = format!(
+        r#"#!/usr/bin/env bash
+# Aggregate the study's finished cases (run by submit.sh after the array succeeded).
+#SBATCH --job-name=icemill-collect
+#SBATCH --cpus-per-task=1
+#SBATCH --time=30
+#SBATCH --mem=2048M
+#SBATCH --output={qdir}/collect-%j.out
+set -euo pipefail
+ICEMILL="${{ICEMILL:-{exe}}}"
+exec "$ICEMILL" study collect {qdir}
+"#
+    );
+    io::write_atomic(&dir.join("collect.sh"), |w| w.write_all(collect.as_bytes()))?;
+    let submit = format!(
+        r#"#!/usr/bin/env bash
+# Submit the study's array, then its collect job once every task has succeeded.
+set -euo pipefail
+cd {qdir}
+array=$(sbatch --parsable slurm.sh)
+array=${{array%%;*}}
+collect=$(sbatch --parsable --dependency=afterok:"$array" collect.sh)
+echo "array job $array ({n} cases), collect job ${{collect%%;*}}"
+"#
+    );
+    io::write_atomic(&dir.join("submit.sh"), |w| w.write_all(submit.as_bytes()))?;
     Ok(())
+}
+
+/// What the array asks for over the predictions: wall time times this, plus this many
+/// minutes (the mesher, the post, a loaded node); memory times this.
+const SLURM_TIME_MARGIN: f64 = 2.0;
+const SLURM_TIME_EXTRA_MIN: u64 = 10;
+const SLURM_MEM_MARGIN: f64 = 1.5;
+
+/// The largest predicted wall time (s) on `threads` threads and memory (MB) over the
+/// study's cases, from this machine's calibration and each case's mesh.
+fn largest_case(study: &Study, threads: usize) -> Result<(f64, f64), Error> {
+    let cal = calibrate::calibrate();
+    let mut worst = (0.0_f64, 0.0_f64);
+    for c in &study.cases {
+        let s = Scene::load(&study.scene, &study.overrides(c))?;
+        let set = mesh::build(&s)?;
+        let e = estimate::for_scene(&s, &set.ice);
+        let wall = calibrate::predict_wall(
+            &cal,
+            s.numerics.element,
+            s.effects.fracture,
+            threads,
+            e.steps,
+            set.ice.hex_count(),
+        );
+        worst = (worst.0.max(wall), worst.1.max(e.memory_mb));
+    }
+    Ok(worst)
 }
 
 /// Quote for POSIX sh: bare when safe, else in single quotes.

@@ -34,7 +34,10 @@ fn mesh_writes_every_file_and_they_read_back() {
     assert_eq!(f("dt_s"), f("dt_bulk_s"));
     assert!(f("dt_cohesive_s") > f("dt_s"));
     let ratio = f("dt_milling_s") / f("dt_s");
-    assert!((0.55..0.61).contains(&ratio), "milling step {ratio} of the bulk one");
+    assert!(
+        (0.55..0.61).contains(&ratio),
+        "milling step {ratio} of the bulk one"
+    );
     // The baseline's time.end_s: 0.2 s.
     assert_eq!(
         est["steps"].as_u64().unwrap(),

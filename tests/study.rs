@@ -253,25 +253,48 @@ fn an_emitted_slurm_study_is_valid_shell_runs_a_task_and_collects() {
     let script = dir.join("slurm.sh");
     let s = std::fs::read_to_string(&script).unwrap();
     assert!(s.contains("#SBATCH --array=0-2") && s.contains("#SBATCH --cpus-per-task=1"));
-    assert_eq!(
-        std::fs::read_to_string(dir.join("cases.txt"))
-            .unwrap()
-            .lines()
-            .count(),
-        3
+    assert!(
+        s.contains("#SBATCH --requeue") && !s.contains("rm -rf"),
+        "{s}"
     );
-    assert!(!dir.join("cases").exists(), "emit must not run anything");
-    let syntax = std::process::Command::new("bash")
-        .arg("-n")
-        .arg(&script)
-        .output()
-        .unwrap();
-    assert!(syntax.status.success(), "{}", text(&syntax.stderr));
-    // Run array task 1 as Slurm would, then collect what has finished.
+    // A time and memory request: at least the margin over the mesher and post, and at
+    // least the memory model's base.
+    let sbatch = |key: &str| -> u64 {
+        let line = s
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("#SBATCH --{key}=")))
+            .unwrap_or_else(|| panic!("no --{key} in {s}"));
+        line.trim_end_matches('M').parse().unwrap()
+    };
+    assert!(sbatch("time") >= 10 && sbatch("mem") >= 25, "{s}");
+    let cases = std::fs::read_to_string(dir.join("cases.txt")).unwrap();
+    assert_eq!(cases.lines().count(), 3);
+    assert!(
+        cases
+            .lines()
+            .all(|l| l.contains("--resume") && !l.contains("--threads")),
+        "{cases}"
+    );
+    // The logs' folder exists before any task; nothing has run.
+    assert!(dir.join("cases").is_dir());
+    assert_eq!(std::fs::read_dir(dir.join("cases")).unwrap().count(), 0);
+    for f in ["slurm.sh", "collect.sh", "submit.sh"] {
+        let syntax = std::process::Command::new("bash")
+            .arg("-n")
+            .arg(dir.join(f))
+            .output()
+            .unwrap();
+        assert!(syntax.status.success(), "{f}: {}", text(&syntax.stderr));
+    }
+    let submit = std::fs::read_to_string(dir.join("submit.sh")).unwrap();
+    assert!(submit.contains("--dependency=afterok:"), "{submit}");
+    // Run array task 1 as Slurm would, with the threads Slurm gives it, then collect what
+    // has finished.
     let bin = env!("CARGO_BIN_EXE_icemill");
     let task = std::process::Command::new("bash")
         .arg(&script)
         .env("SLURM_ARRAY_TASK_ID", "1")
+        .env("SLURM_CPUS_PER_TASK", "2")
         .env("ICEMILL", bin)
         .output()
         .unwrap();

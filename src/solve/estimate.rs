@@ -57,10 +57,20 @@ pub struct Estimate {
     /// steps x (hexes + cohesive elements); extrinsic: steps x hexes (an intact face costs
     /// no update).
     pub element_updates: f64,
-    /// Estimated solver memory, MB (per node 16 f64, per hex 24 f64 + 8 u32, per cohesive
-    /// element 12 f64 + 10 u32).
+    /// Estimated peak memory of the run, MB: [`MEMORY_BASE_MB`] plus per node, hex and
+    /// cohesive element the measured costs of [`MEMORY_PER_NODE_KB`],
+    /// [`MEMORY_PER_HEX_KB`] and [`MEMORY_PER_COHESIVE_KB`].
     pub memory_mb: Real,
 }
+
+/// The memory model of [`Estimate::memory_mb`], fitted to the peak resident memory of
+/// short baseline runs (mesh, model, contact, the first frame written) from d/25 to S2,
+/// with and without fracture (AMD EPYC, 2026-12-17, docs/performance.md): within 6% of
+/// each. The executable, the propeller and the thread pools: the base.
+pub const MEMORY_BASE_MB: Real = 25.0;
+pub const MEMORY_PER_NODE_KB: Real = 0.15;
+pub const MEMORY_PER_HEX_KB: Real = 1.2;
+pub const MEMORY_PER_COHESIVE_KB: Real = 0.66;
 
 /// Stable-step estimate for hexes of edges `h` with or without cohesive layers, and in
 /// which form; `milling_strain`, the strain a crushed hex reaches before it erodes, when
@@ -126,10 +136,11 @@ pub fn estimate(
                     Some((_, CohesiveForm::Intrinsic)) => coh,
                     _ => 0,
                 }) as f64,
-        memory_mb: (nodes as Real * 16.0 * 8.0
-            + hexes as Real * (24.0 * 8.0 + 32.0)
-            + coh as Real * (12.0 * 8.0 + 40.0))
-            / 1e6,
+        memory_mb: MEMORY_BASE_MB
+            + (nodes as Real * MEMORY_PER_NODE_KB
+                + hexes as Real * MEMORY_PER_HEX_KB
+                + coh as Real * MEMORY_PER_COHESIVE_KB)
+                * 1.024e-3,
     }
 }
 
