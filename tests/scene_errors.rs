@@ -416,3 +416,69 @@ fn a_scene_name_is_a_file_name_not_a_path() {
     let ok = Scene::from_str(BASELINE, Path::new("b.yaml"), &["name=run-2 (S4)".into()]);
     assert_eq!(ok.unwrap().name, "run-2 (S4)");
 }
+
+/// An absurd mesh is refused before anything of it is allocated (it used to panic with
+/// `capacity overflow`, abort on a failed 376 GB allocation, or run for minutes at 2 GB),
+/// by `numerics.max_elements` or by the estimated memory against what the machine has,
+/// naming `mesh.size`, the hexes it would make and the limit.
+#[test]
+fn an_absurd_mesh_is_refused_before_it_is_built() {
+    use icemill::mesh::{self, MeshError};
+    let load = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Scene::from_str(BASELINE, Path::new("b.yaml"), &sets).unwrap()
+    };
+    for size in [
+        "mesh.size=1e-9",
+        "mesh.size=0.05",
+        "mesh.size=d/1e6",
+        "mesh.size=0.5",
+    ] {
+        let s = load(&[size]);
+        let e = mesh::build(&s).err().expect(size).to_string();
+        assert_has(
+            &e,
+            &["`mesh.size`", "hexes", "`numerics.max_elements` = 5000000"],
+        );
+    }
+    // A 100 m block at S2.
+    let s = load(&["ice.length_y_mm=100000"]);
+    let e = mesh::build(&s).err().unwrap().to_string();
+    assert_has(&e, &["23 x 33333 x 23 = 1.763e7 hexes"]);
+    // The limit is the scene's, and the count is the mesher's: S2 is 23 x 100 x 23.
+    let s = load(&["numerics.max_elements=52899"]);
+    assert!(matches!(mesh::build(&s), Err(MeshError::TooLarge { .. })));
+    let s = load(&["numerics.max_elements=52900"]);
+    assert_eq!(mesh::build(&s).unwrap().ice.hex_count(), 52900);
+    // Memory: S2 with fracture needs about 250 MB; a machine with 100 MB free refuses it,
+    // without fracture (shared nodes, no cohesive layer) it fits.
+    let s = load(&[]);
+    let prop = mesh::build_propeller(&s).unwrap();
+    let block = mesh::place_block(&s, &prop);
+    let e = mesh::check_size(&s, &block, Some(100.0))
+        .unwrap_err()
+        .to_string();
+    assert_has(
+        &e,
+        &["MB to solve against the 100 MB this machine has available"],
+    );
+    assert!(mesh::check_size(&s, &block, Some(300.0)).is_ok());
+    let plain = load(&["effects=[crushing, erosion, propeller_contact]"]);
+    assert!(mesh::check_size(&plain, &block, Some(100.0)).is_ok());
+    // The limit itself is checked like any number.
+    for bad in [
+        "numerics.max_elements=.nan",
+        "numerics.max_elements=0",
+        "numerics.max_elements=2.5",
+    ] {
+        assert_has(&err(BASELINE, &[bad]), &["`numerics.max_elements`"]);
+    }
+}
+
+/// Erosion is the crush law's: a hex is deleted at its failure strain, which only
+/// `crushing` reaches.
+#[test]
+fn erosion_without_crushing_is_refused() {
+    let msg = err(BASELINE, &["effects=[erosion, propeller_contact]"]);
+    assert_has(&msg, &["`effects`", "name `crushing` too"]);
+}

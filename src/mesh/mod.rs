@@ -38,6 +38,17 @@ pub enum MeshError {
         given_mm: Real,
         found_mm: Real,
     },
+    #[error(
+        "`mesh.size` = {size} mm: the {extent} mm block would be {dims} = {hexes:.3e} hexes, {why}; choose a larger `mesh.size`{hint}"
+    )]
+    TooLarge {
+        size: String,
+        extent: String,
+        dims: String,
+        hexes: f64,
+        why: String,
+        hint: &'static str,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -172,8 +183,83 @@ pub struct MeshSet {
 pub fn build(scene: &Scene) -> Result<MeshSet, MeshError> {
     let propeller = build_propeller(scene)?;
     let block = place_block(scene, &propeller);
+    check_size(scene, &block, available_memory_mb())?;
     let ice = ice::mesh_block(block, scene.mesh.size, scene.effects.fracture);
     Ok(MeshSet { propeller, ice })
+}
+
+/// Refuse a mesh before anything of it is allocated: more hexes than
+/// `numerics.max_elements`, or an estimated peak memory (`solve::estimate`'s model) above
+/// `available_mb`, this machine's available memory (none: unknown).
+pub fn check_size(
+    scene: &Scene,
+    block: &ice::Block,
+    available_mb: Option<Real>,
+) -> Result<(), MeshError> {
+    use crate::solve::estimate::{
+        MEMORY_BASE_MB, MEMORY_PER_COHESIVE_KB, MEMORY_PER_HEX_KB, MEMORY_PER_NODE_KB,
+    };
+    let size = scene.mesh.size;
+    // As `ice::divisions` counts, in floating point: no product can overflow.
+    let n: [f64; 3] =
+        std::array::from_fn(|a| ((block.max[a] - block.min[a]) / size).round().max(1.0));
+    let hexes = n[0] * n[1] * n[2];
+    let (nodes, cohesive) = if scene.effects.fracture {
+        (
+            8.0 * hexes,
+            3.0 * hexes - (n[1] * n[2] + n[0] * n[2] + n[0] * n[1]),
+        )
+    } else {
+        ((n[0] + 1.0) * (n[1] + 1.0) * (n[2] + 1.0), 0.0)
+    };
+    let memory_mb = MEMORY_BASE_MB
+        + (nodes * MEMORY_PER_NODE_KB
+            + hexes * MEMORY_PER_HEX_KB
+            + cohesive * MEMORY_PER_COHESIVE_KB)
+            * 1.024e-3;
+    let limit = scene.numerics.max_elements as f64;
+    let why = if hexes > limit {
+        Some((
+            format!("past `numerics.max_elements` = {limit:.0}"),
+            " or raise `numerics.max_elements`",
+        ))
+    } else {
+        available_mb.filter(|&a| memory_mb > a).map(|a| {
+            (
+                format!(
+                    "about {memory_mb:.0} MB to solve against the {a:.0} MB this machine has available"
+                ),
+                "",
+            )
+        })
+    };
+    match why {
+        None => Ok(()),
+        Some((why, hint)) => Err(MeshError::TooLarge {
+            size: if size >= 1e-5 {
+                format!("{}", (size * 1e7).round() / 1e4)
+            } else {
+                format!("{:.3e}", size * 1e3)
+            },
+            extent: (0..3)
+                .map(|a| format!("{:.0}", (block.max[a] - block.min[a]) * 1e3))
+                .collect::<Vec<_>>()
+                .join(" x "),
+            dims: format!("{:.0} x {:.0} x {:.0}", n[0], n[1], n[2]),
+            hexes,
+            why,
+            hint,
+        }),
+    }
+}
+
+/// This machine's available memory (`MemAvailable` of /proc/meminfo), MB; `None` where
+/// unknown.
+pub fn available_memory_mb() -> Option<Real> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: Real = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }
 
 /// What `mesh.json` says of the mesh (the run adds the step estimate, see

@@ -329,6 +329,8 @@ pub struct Numerics {
     pub cohesive: CohesiveForm,
     pub bulk_viscosity_q1: Real,
     pub bulk_viscosity_q2: Real,
+    /// The most hexes a mesh may have (`numerics.max_elements`).
+    pub max_elements: usize,
 }
 
 #[derive(Debug, Clone, PartialEq)]

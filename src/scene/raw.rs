@@ -357,7 +357,13 @@ pub struct RawNumerics {
     pub bulk_viscosity_q1: f64,
     /// Linear bulk-viscosity coefficient Q2. Default 0.06.
     pub bulk_viscosity_q2: f64,
+    /// The most hexes a mesh may have: a larger one is refused before it is built.
+    /// Default 5,000,000 (a 600 mm sheet at S2 is about 450,000).
+    pub max_elements: f64,
 }
+
+/// The default of `numerics.max_elements`.
+pub const MAX_ELEMENTS_DEFAULT: f64 = 5.0e6;
 
 /// LS-DYNA's default bulk-viscosity coefficients (quadratic Q1, linear Q2), unless the
 /// scene says otherwise.
@@ -373,6 +379,7 @@ impl Default for RawNumerics {
             cohesive: "extrinsic".to_string(),
             bulk_viscosity_q1: BV_Q1_DEFAULT,
             bulk_viscosity_q2: BV_Q2_DEFAULT,
+            max_elements: MAX_ELEMENTS_DEFAULT,
         }
     }
 }

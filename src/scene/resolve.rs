@@ -534,6 +534,13 @@ pub fn resolve(
             }
         }
     }
+    if effects.erosion && !effects.crushing {
+        c.fail(
+            "effects",
+            "[.., erosion, ..]",
+            "`erosion` deletes a hex at the crush law's failure strain: name `crushing` too",
+        );
+    }
     if effects.friction && !effects.propeller_contact && !effects.ice_ice_contact {
         c.fail(
             "effects",
@@ -660,6 +667,20 @@ pub fn resolve(
             false,
             "",
         ),
+        max_elements: {
+            let v = c.range(
+                "numerics.max_elements",
+                nm.max_elements,
+                1.0,
+                1e9,
+                false,
+                "",
+            );
+            if v.is_finite() && v.fract() != 0.0 {
+                c.fail("numerics.max_elements", v, "a whole number of hexes");
+            }
+            v.clamp(1.0, 1e9) as usize
+        },
     };
 
     // --- post
