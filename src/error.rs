@@ -93,7 +93,10 @@ impl CheckpointError {
     pub fn blame(&self) -> Blame {
         match self {
             // The run directory given to `--resume` is the input.
-            CheckpointError::Corrupt { .. } | CheckpointError::Mismatch { .. } => Blame::Input,
+            CheckpointError::Corrupt { .. }
+            | CheckpointError::Checksum { .. }
+            | CheckpointError::Version { .. }
+            | CheckpointError::Mismatch { .. } => Blame::Input,
             CheckpointError::Read { .. } => Blame::Run,
         }
     }

@@ -93,6 +93,49 @@ fn a_killed_run_resumes_to_the_same_bits() {
     assert!(!cut.join("run.json").exists());
     let partial = std::fs::read_to_string(cut.join("energy.csv")).unwrap();
     assert!(partial.lines().count() < rows.len());
+    // A checkpoint changed after it was written is refused by name, exit 2: one byte of
+    // one f64 in the middle (a plausible value, which used to resume silently), the last
+    // byte, or another format's magic. The run directory is left as it was.
+    let ckpt = cut.join("checkpoint.bin");
+    let good = std::fs::read(&ckpt).unwrap();
+    let resume = || {
+        std::process::Command::new(env!("CARGO_BIN_EXE_icemill"))
+            .args(["solve", "--resume", cut.to_str().unwrap(), "--quiet"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let mid = good.len() / 2;
+    let last_byte = good.len() - 1;
+    for (what, at, want) in [
+        ("a byte in the middle", Some(mid), "checksum does not match"),
+        ("the checksum", Some(last_byte), "checksum does not match"),
+        (
+            "the format",
+            None,
+            "format 7, written by another icemill version",
+        ),
+    ] {
+        let mut bad = good.clone();
+        match at {
+            Some(i) => bad[i] ^= 0x01,
+            None => bad[13] = b'7',
+        }
+        std::fs::write(&ckpt, &bad).unwrap();
+        let o = resume();
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert!(
+            err.contains("checkpoint.bin") && err.contains(want),
+            "{what}: {err}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(cut.join("energy.csv")).unwrap(),
+            partial,
+            "{what}: a refused resume changed the run"
+        );
+    }
+    std::fs::write(&ckpt, &good).unwrap();
     // The resumed part runs the element kernels without AVX2: the same IEEE operations
     // lane by lane, so the same bits (see solve::simd).
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_icemill"))

@@ -1,9 +1,11 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! Format (little endian): the magic `ICEMILL-CKPT-7\n`, a fingerprint of the resolved
+//! Format (little endian): the magic `ICEMILL-CKPT-8\n`, a fingerprint of the resolved
 //! scene and mesh (so a checkpoint is never applied to another model), then every field
-//! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly).
+//! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly), and
+//! last a checksum (FNV-1a, 64 bits) of everything before it, so that a checkpoint
+//! changed or damaged after it was written is refused by name instead of resumed.
 //! Derived data (mesh, constants, boundary conditions) is rebuilt from the scene.
 
 use std::path::Path;
@@ -11,7 +13,9 @@ use std::path::Path;
 use crate::io::{OutputError, write_atomic};
 use crate::solve::model::{CohState, HexState, Model};
 
-const MAGIC: &[u8] = b"ICEMILL-CKPT-7\n";
+/// The format's name and version: `PREFIX`, the version, a newline.
+const PREFIX: &[u8] = b"ICEMILL-CKPT-";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-8\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -25,6 +29,18 @@ pub enum CheckpointError {
     },
     #[error("{path}: not an icemill checkpoint, or truncated ({what})")]
     Corrupt { path: String, what: &'static str },
+    #[error(
+        "{path}: the checkpoint's checksum does not match its contents: it was changed or damaged after it was written; start the run afresh (without --resume)"
+    )]
+    Checksum { path: String },
+    #[error(
+        "{path}: a checkpoint of format {found}, written by another icemill version; this one reads format {expected}: finish the run with that version, or start it afresh"
+    )]
+    Version {
+        path: String,
+        found: String,
+        expected: String,
+    },
     #[error(
         "{path}: the checkpoint belongs to another scene or mesh (fingerprint {found:016x}, this run {expected:016x})"
     )]
@@ -263,6 +279,8 @@ pub fn write(
         model.cohesive.as_ref().map_or(0.0, |c| c.activated().1),
     ];
     o.arr(scalars.into_iter());
+    let sum = fingerprint(&o.0);
+    o.0.extend_from_slice(&sum.to_le_bytes());
     write_atomic(path, |w| w.write_all(&o.0))
 }
 
@@ -278,7 +296,25 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
         what,
     };
     if !bytes.starts_with(MAGIC) {
+        if let Some(rest) = bytes.strip_prefix(PREFIX) {
+            let version = |b: &[u8]| {
+                let end = b.iter().position(|&c| c == b'\n').unwrap_or(b.len()).min(8);
+                String::from_utf8_lossy(&b[..end]).into_owned()
+            };
+            return Err(CheckpointError::Version {
+                path: p.clone(),
+                found: version(rest),
+                expected: version(&MAGIC[PREFIX.len()..]),
+            });
+        }
         return Err(corrupt("magic"));
+    }
+    let Some(body) = bytes.len().checked_sub(8).filter(|&n| n >= MAGIC.len()) else {
+        return Err(corrupt("checksum"));
+    };
+    let (bytes, sum) = bytes.split_at(body);
+    if fingerprint(bytes).to_le_bytes() != sum {
+        return Err(CheckpointError::Checksum { path: p.clone() });
     }
     let mut at = MAGIC.len();
     let u64_at = |at: &mut usize| -> Option<u64> {
