@@ -69,6 +69,9 @@ pub(crate) enum Command {
         /// No progress bar and no log lines on the terminal.
         #[arg(short, long)]
         quiet: bool,
+        /// Replace the run of another scene that the run directory holds (refused without).
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
         /// Test hook: exit abruptly at this step, as if killed.
         #[arg(long, hide = true)]
         abort_at_step: Option<u64>,
@@ -98,6 +101,9 @@ pub(crate) enum Command {
         /// fresh. A checkpoint of another scene is an error.
         #[arg(long)]
         resume: bool,
+        /// Replace the run of another scene that the run directory holds (refused without).
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
         #[command(flatten)]
         post: PostArgs,
     },

@@ -81,7 +81,10 @@ impl RunError {
     pub fn blame(&self) -> Blame {
         match self {
             RunError::Scene(_) | RunError::Mesh(_) | RunError::Contact(_) => Blame::Input,
-            RunError::Resume { .. } => Blame::Input,
+            RunError::Resume { .. } | RunError::OtherScene { .. } => Blame::Input,
+            // Another writer on the directory: the user's `-o`.
+            RunError::Lock(crate::io::LockError::Busy { .. }) => Blame::Input,
+            RunError::Lock(crate::io::LockError::Io { .. }) => Blame::Run,
             RunError::Checkpoint(e) => e.blame(),
             RunError::Output(_) | RunError::Solve { .. } => Blame::Run,
             RunError::Aborted { .. } => Blame::Aborted,

@@ -92,6 +92,82 @@ pub fn remove_stale_temporaries(dir: &Path) -> usize {
 }
 
 /// Create a directory (and parents), naming it in the error.
+/// A run directory owned by this process: the file `icemill.lock` holds its PID while
+/// the guard lives. A lock whose process is gone (killed) is stale and taken over.
+#[derive(Debug)]
+pub struct DirLock {
+    path: PathBuf,
+}
+
+/// The lock's file name in a run directory.
+pub const LOCK_FILE: &str = "icemill.lock";
+
+impl DirLock {
+    /// Take `dir`'s lock; `Err(Some(pid))` when another live process holds it.
+    pub fn acquire(dir: &Path) -> Result<DirLock, LockError> {
+        let path = dir.join(LOCK_FILE);
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    writeln!(f, "{}", std::process::id()).map_err(|source| LockError::Io {
+                        path: path.clone(),
+                        source,
+                    })?;
+                    return Ok(DirLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(&path)
+                        .ok()
+                        .and_then(|s| s.trim().parse::<u32>().ok());
+                    if let Some(pid) = holder.filter(|&p| icemill_alive(p)) {
+                        return Err(LockError::Busy { path, pid });
+                    }
+                    // Stale: its writer was killed.
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(source) => return Err(LockError::Io { path, source }),
+            }
+        }
+        Err(LockError::Io {
+            path,
+            source: std::io::Error::other("the lock file keeps reappearing"),
+        })
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Whether `pid` is a live icemill process other than this one (Linux: /proc).
+fn icemill_alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return false;
+    }
+    std::fs::read(Path::new("/proc").join(pid.to_string()).join("cmdline"))
+        .is_ok_and(|c| String::from_utf8_lossy(&c).contains("icemill"))
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LockError {
+    #[error(
+        "{path}: the run directory is being written by another icemill (process {pid}); wait for it to end, or choose another `-o`"
+    )]
+    Busy { path: PathBuf, pid: u32 },
+    #[error("{path}: cannot take the run directory's lock: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
 pub fn create_dir(path: &Path) -> Result<(), OutputError> {
     std::fs::create_dir_all(path).map_err(|source| OutputError::Io {
         path: path.to_path_buf(),

@@ -89,6 +89,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             resume,
             threads,
             quiet,
+            force,
             abort_at_step,
         } => {
             set_threads(threads)?;
@@ -106,6 +107,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     (s, dir, false)
                 }
             };
+            let _lock = icemill::run::claim(&dir, &s, resuming, force)?;
             let summary = icemill::run::run(&s, &dir, &opts, resuming)?;
             say!("{}", report::solve_line(&summary, &dir));
             Ok(())
@@ -121,6 +123,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             threads,
             quiet,
             resume,
+            force,
             post,
         } => {
             set_threads(threads)?;
@@ -134,6 +137,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             // The checkpoint's fingerprint holds the scene: `run` refuses another's.
             let resuming = resume && dir.join("checkpoint.bin").is_file();
+            let _lock = icemill::run::claim(&dir, &s, resuming, force)?;
             if !resuming {
                 let set = mesh::build(&s)?;
                 icemill::run::write_mesh(&set, &s, &dir.join("mesh"))?;

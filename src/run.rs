@@ -49,6 +49,12 @@ pub enum RunError {
     #[error("{dir}: cannot resume: {message}")]
     Resume { dir: String, message: String },
     #[error(transparent)]
+    Lock(#[from] io::LockError),
+    #[error(
+        "{dir}: holds the run of another scene (its scene.yaml differs from this one's{name}); choose another `-o`, or give --force to replace that run"
+    )]
+    OtherScene { dir: String, name: String },
+    #[error(transparent)]
     Contact(#[from] crate::solve::contact::ContactSetupError),
     /// The test hook `abort_at_step` was reached: the run stops where it stands, its files
     /// as a kill would leave them (no end-of-run outputs).
@@ -233,7 +239,66 @@ fn fingerprint(scene_yaml: &str, m: &Model) -> u64 {
     checkpoint::fingerprint(&bytes)
 }
 
-/// Run a scene into `dir` (fresh), or resume the run in `dir`.
+/// What a run leaves in its directory besides the files every fresh run rewrites: a
+/// fresh run removes them first, so that nothing of an earlier run mixes with its own.
+const EARLIER_OUTPUTS: [&str; 6] = [
+    "checkpoint.bin",
+    "run.json",
+    "report.md",
+    "post",
+    "frames",
+    "mesh",
+];
+
+/// Take `dir` for a run of `scene`, before anything is written into it: its lock (one
+/// writer at a time), and unless resuming, the check that it does not hold another
+/// scene's run (`force`: replace it) and the removal of an earlier run's outputs. The
+/// directory is the run's while the returned guard lives.
+pub fn claim(
+    dir: &Path,
+    scene: &Scene,
+    resume: bool,
+    force: bool,
+) -> Result<io::DirLock, RunError> {
+    io::create_dir(dir)?;
+    let lock = io::DirLock::acquire(dir)?;
+    if !resume {
+        if let Ok(earlier) = std::fs::read_to_string(dir.join("scene.yaml")) {
+            if earlier != scene.resolved_yaml() && !force {
+                let name = earlier
+                    .lines()
+                    .find_map(|l| l.strip_prefix("name: "))
+                    .map(|n| format!(": `name: {}`", n.trim()))
+                    .unwrap_or_default();
+                return Err(RunError::OtherScene {
+                    dir: dir.display().to_string(),
+                    name,
+                });
+            }
+        }
+        for f in EARLIER_OUTPUTS {
+            let p = dir.join(f);
+            let gone = if p.is_dir() {
+                std::fs::remove_dir_all(&p)
+            } else {
+                std::fs::remove_file(&p)
+            };
+            if let Err(source) = gone.or_else(|e| {
+                if e.kind() == std::io::ErrorKind::NotFound {
+                    Ok(())
+                } else {
+                    Err(e)
+                }
+            }) {
+                return Err(RunError::Output(OutputError::Io { path: p, source }));
+            }
+        }
+    }
+    Ok(lock)
+}
+
+/// Run a scene into `dir` (fresh), or resume the run in `dir`. The caller holds `dir`
+/// ([`claim`]).
 pub fn run(
     scene: &Scene,
     dir: &Path,

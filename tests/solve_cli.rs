@@ -223,16 +223,78 @@ fn a_resume_before_the_first_checkpoint_says_how_to_start_again() {
         "{err}"
     );
     let scene = dir.join("scene.yaml");
-    let o = icemill(&[
-        "solve",
-        scene.to_str().unwrap(),
-        "-o",
-        d,
-        "--quiet",
-        "--set",
-        "time.end_s=2e-4",
-        "--set",
-        "post.window_s=[0, 2e-4]",
-    ]);
+    let o = icemill(&["solve", scene.to_str().unwrap(), "-o", d, "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
+/// A run directory has one writer: a second run into it while the first is alive is
+/// refused (exit 2, naming the first's process); once the first is killed its lock is
+/// stale and the next run takes the directory. A fresh run into a directory that holds
+/// another scene's run is refused unless `--force`, which replaces that run whole: none
+/// of the earlier run's frames, checkpoint or report is left to mix with the new one's.
+#[test]
+fn a_run_directory_has_one_writer_and_one_scene() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("shared");
+    let d = dir.to_str().unwrap();
+    let mut args: Vec<String> = ["solve", "assets/scenes/baseline.yaml", "-o", d, "--quiet"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for s in SETS {
+        args.push("--set".into());
+        args.push(s.into());
+    }
+    // The first run, long enough to be alive during the second.
+    let mut first = std::process::Command::new(env!("CARGO_BIN_EXE_icemill"))
+        .args(&args)
+        .args(["--set", "time.end_s=1.0", "--set", "post.window_s=[0, 1.0]"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .spawn()
+        .unwrap();
+    let lock = dir.join("icemill.lock");
+    let mut waited = 0;
+    // Its lock is taken first; its scene is written once the model is built.
+    while !(lock.is_file() && dir.join("energy.csv").is_file()) {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        waited += 1;
+        assert!(waited < 3000, "the first run never took its lock");
+    }
+    let o = solve(&dir, &[]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("another icemill (process {})", first.id())),
+        "{err}"
+    );
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert!(lock.is_file(), "a killed run leaves its lock");
+    // Stale: taken over. This run is another scene (its end time): refused without force.
+    let o = solve(&dir, &[]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("holds the run of another scene"), "{err}");
+    std::fs::write(dir.join("frames").join("ice_00099.vtu"), "earlier").unwrap();
+    let o = solve(&dir, &["--force"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(!lock.exists(), "a finished run releases its lock");
+    assert!(!dir.join("frames/ice_00099.vtu").exists());
+    // The same scene again: a fresh run of it needs no force.
+    let o = solve(
+        &dir,
+        &[
+            "--set",
+            "time.end_s=1.0e-3",
+            "--set",
+            "post.window_s=[0, 1.0e-3]",
+        ],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "another end time is another scene"
+    );
+    let o = solve(&dir, &[]);
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
