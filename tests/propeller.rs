@@ -260,6 +260,50 @@ fn open_stl_is_refused_with_its_open_edges() {
     );
 }
 
+/// The blades are counted on the surface: the generated 3-, 4- and 5-bladed propellers
+/// show their own count, and read as another count they are refused, naming the file,
+/// `propeller.blades` and both numbers (a 3-blade STL used to pass as 4 blades).
+#[test]
+fn an_stl_with_another_blade_count_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for z in [3u32, 4, 5] {
+        let s = scene(&[&format!("propeller.blades={z}")]);
+        let p = mesh::build_propeller(&s).unwrap();
+        assert_eq!(stl::count_blades(&p.surface), Some(z));
+        let path = dir.path().join(format!("z{z}.stl"));
+        let mut f = std::fs::File::create(&path).unwrap();
+        stl::write_stl(&mut f, &p.surface, 1e-3).unwrap();
+        drop(f);
+        assert!(stl::read_propeller_stl(&path, 1e-3, z, p.hub_radius).is_ok());
+        if z != 4 {
+            let e = refusal(&path, &p.surface);
+            assert!(
+                e.contains(&format!("z{z}.stl"))
+                    && e.contains("`propeller.blades` = 4")
+                    && e.contains(&format!("the surface has {z} blades")),
+                "{e}"
+            );
+        }
+    }
+    // Wide, skewed blades whose tips may overlap in angle: the count is theirs or none
+    // (accepted unchecked), never another number.
+    for z in 2..=12u32 {
+        for (ear, skew) in [(0.669, 0.0), (1.2, 0.0), (1.2, 40.0), (1.5, 30.0)] {
+            let s = scene(&[
+                &format!("propeller.blades={z}"),
+                &format!("propeller.generator.ear={ear}"),
+                &format!("propeller.generator.skew_deg={skew}"),
+            ]);
+            let p = mesh::build_propeller(&s).unwrap();
+            let n = stl::count_blades(&p.surface);
+            assert!(
+                n.is_none() || n == Some(z),
+                "{z} blades, EAR {ear}, skew {skew}: {n:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn an_stl_with_a_non_finite_vertex_is_refused() {
     let dir = tempfile::tempdir().unwrap();

@@ -38,6 +38,14 @@ pub enum StlError {
         a: String,
         b: String,
     },
+    #[error(
+        "{file}: `propeller.blades` = {given}, but the surface has {found} blades (separate in angle near the tips, 0.85 to 0.98 of its largest radius); give `blades: {found}`, or the STL of a {given}-bladed propeller"
+    )]
+    BladeCount {
+        file: String,
+        given: u32,
+        found: u32,
+    },
 }
 
 /// Read a user's STL (`unit_m` metres per file unit), check it is closed, orient it
@@ -109,9 +117,56 @@ pub fn read_propeller_stl(
     }
     let n = s.triangles.len();
     s.orient_outward(0..n);
+    if let Some(found) = count_blades(&s).filter(|&f| f != blades) {
+        return Err(StlError::BladeCount {
+            file,
+            given: blades,
+            found,
+        });
+    }
     s.part = assign_blades(&s, blades, r_hub);
     Ok(s)
 }
+
+/// The blades of a surface, where they can be told apart: the azimuths about the x axis
+/// of its vertices near the tips (0.85 to 0.98 of the largest radius), sorted, fall into
+/// one cluster per blade, separated by gaps wider than [`BLADE_GAP`]. `None` when they
+/// cannot be told apart (no gap: the tips overlap in angle; unequal gaps: they overlap in
+/// part; or too few vertices there).
+pub fn count_blades(s: &TriSurface) -> Option<u32> {
+    let r_of = |v: &Vec3| v[1].hypot(v[2]);
+    let r_max = s.vertices.iter().map(r_of).fold(0.0, Real::max);
+    let mut th: Vec<Real> = s
+        .vertices
+        .iter()
+        .filter(|v| (0.85 * r_max..=0.98 * r_max).contains(&r_of(v)))
+        .map(|v| v[1].atan2(v[2]))
+        .collect();
+    if th.len() < 8 {
+        return None;
+    }
+    th.sort_by(Real::total_cmp);
+    let wrap = th[0] + 2.0 * PI - th[th.len() - 1];
+    let big: Vec<Real> = th
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .chain([wrap])
+        .filter(|&g| g > BLADE_GAP)
+        .collect();
+    // The blades are copies of one another: the spaces between them are equal. Unequal
+    // ones are tips that overlap in part, and then the count is not to be trusted.
+    let (lo, hi) = big
+        .iter()
+        .fold((Real::INFINITY, 0.0), |(lo, hi): (Real, Real), &g| {
+            (lo.min(g), hi.max(g))
+        });
+    (!big.is_empty() && hi < 1.5 * lo).then_some(big.len() as u32)
+}
+
+/// The least angle between two blades' tips (10 degrees): wider than the vertex spacing
+/// along any blade section, narrower than the space between the tips of a propeller of up
+/// to seven blades.
+pub const BLADE_GAP: Real = 10.0 * PI / 180.0;
 
 /// Blade id per triangle.
 ///
