@@ -177,6 +177,24 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
         err.contains("measured.csv") && err.contains("F_furlongs") && err.contains("_kN"),
         "{err}"
     );
+    // A measured series: time backwards, a NaN time, or no sample in the window.
+    for (bad, want) in [
+        ("time_s,F_kN\n0.002,1\n0.001,2\n0.003,1\n", "increase"),
+        ("time_s,F_kN\n0.001,1\nnan,2\n0.003,1\n", "line 3"),
+        (
+            "time_s,F_kN\n5,1\n6,2\n7,1\n",
+            "0 of its samples fall in the analysis window",
+        ),
+    ] {
+        std::fs::write(&measured, bad).unwrap();
+        let o = icemill(&["post", d, "--measured", measured.to_str().unwrap()]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(
+            err.contains("measured.csv") && err.contains(want),
+            "{bad}: {err}"
+        );
+    }
     let missing = dir.join("no_such_measured.csv");
     let o = icemill(&["post", d, "--measured", missing.to_str().unwrap()]);
     let err = text(&o.stderr);

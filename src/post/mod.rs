@@ -372,6 +372,19 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
             let mw: Vec<usize> = (0..mt.len())
                 .filter(|&i| mt[i] >= window[0] && mt[i] <= window[1])
                 .collect();
+            if mw.len() < 2 {
+                return Err(PostError::Table {
+                    path: path.display().to_string(),
+                    message: format!(
+                        "{} of its samples fall in the analysis window [{}, {}] s (its time runs from {} to {} s): at least two are needed; compare over a window it covers (`--window`), or give the series of this one",
+                        mw.len(),
+                        window[0],
+                        window[1],
+                        mt[0],
+                        mt[mt.len() - 1]
+                    ),
+                });
+            }
             let mt_w: Vec<f64> = mw.iter().map(|&i| mt[i]).collect();
             let my_w: Vec<f64> = mw.iter().map(|&i| my[i]).collect();
             let measured_peaks = signal::passes(&mt_w, &my_w, PASS_FRACTION, min_gap);
