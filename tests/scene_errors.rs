@@ -482,3 +482,33 @@ fn erosion_without_crushing_is_refused() {
     let msg = err(BASELINE, &["effects=[erosion, propeller_contact]"]);
     assert_has(&msg, &["`effects`", "name `crushing` too"]);
 }
+
+/// Deep nesting is refused at once, naming the line (200 KB of `[[[...` took 95 s to reach
+/// the YAML parser's recursion limit, growing with the square of the depth), and so is a
+/// scene far larger than any scene; nesting inside quotes or comments is text.
+#[test]
+fn deeply_nested_or_huge_scenes_are_refused_at_once() {
+    let deep = format!(
+        "name: x\neffects: {}{}\n",
+        "[".repeat(100_000),
+        "]".repeat(100_000)
+    );
+    let msg = err(&deep, &[]);
+    assert_has(&msg, &["bad.yaml:2", "nested more than 32 deep"]);
+    let msg = err(
+        BASELINE,
+        &[&format!("effects={}{}", "[".repeat(50), "]".repeat(50))],
+    );
+    assert_has(&msg, &["--set", "nests lists or maps more than 32 deep"]);
+    let huge = format!("{BASELINE}\n# {}\n", "x".repeat(2 << 20));
+    assert_has(&err(&huge, &[]), &["a scene is at most 1048576 bytes"]);
+    let quoted = edit(
+        "description: SPEC 9 validation case - n = 5 rps, V = 0.5 m/s, h = 35 mm, mesh S2",
+        &format!(
+            "description: \"{}\"  # {}",
+            "[".repeat(100),
+            "{".repeat(100)
+        ),
+    );
+    assert!(Scene::from_str(&quoted, Path::new("q.yaml"), &[]).is_ok());
+}

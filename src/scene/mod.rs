@@ -399,6 +399,23 @@ impl Scene {
     /// Parse a scene from text; `path` names it in errors and anchors relative paths.
     pub fn from_str(text: &str, path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
         let file = path.display().to_string();
+        if text.len() > MAX_SCENE_BYTES {
+            return Err(SceneError::Syntax {
+                location: file,
+                message: format!(
+                    "{} bytes: a scene is at most {MAX_SCENE_BYTES} bytes (the baseline is about 4,000)",
+                    text.len()
+                ),
+            });
+        }
+        if let Some(line) = too_deep(text) {
+            return Err(SceneError::Syntax {
+                location: format!("{file}:{line}"),
+                message: format!(
+                    "lists or maps nested more than {MAX_NESTING} deep; no scene field nests more than 3"
+                ),
+            });
+        }
         let mut value: yaml_serde::Value =
             yaml_serde::from_str(text).map_err(|e| SceneError::Syntax {
                 location: match e.location() {
@@ -448,6 +465,47 @@ impl Scene {
 
 /// Apply one `PATH=VALUE` override to the YAML tree; VALUE is parsed as YAML.
 /// Returns the path.
+/// The largest scene text read, and the deepest nesting of flow lists and maps: the YAML
+/// parser's time grows with the square of the nesting before its own recursion limit
+/// (200 KB of `[[[...` took 35 s to refuse), so both are refused before it runs.
+pub const MAX_SCENE_BYTES: usize = 1 << 20;
+pub const MAX_NESTING: usize = 32;
+
+/// The line (1-based) where flow collections (`[`, `{`) first nest deeper than
+/// [`MAX_NESTING`], outside quotes and comments; `None` if they never do.
+fn too_deep(text: &str) -> Option<usize> {
+    let (mut depth, mut line) = (0usize, 1);
+    let mut quote: Option<char> = None;
+    let mut comment = false;
+    let mut prev = '\n';
+    for c in text.chars() {
+        if c == '\n' {
+            line += 1;
+            comment = false;
+        } else if comment {
+        } else if let Some(q) = quote {
+            if c == q {
+                quote = None;
+            }
+        } else {
+            match c {
+                '\'' | '"' => quote = Some(c),
+                '#' if prev.is_whitespace() => comment = true,
+                '[' | '{' => {
+                    depth += 1;
+                    if depth > MAX_NESTING {
+                        return Some(line);
+                    }
+                }
+                ']' | '}' => depth = depth.saturating_sub(1),
+                _ => {}
+            }
+        }
+        prev = c;
+    }
+    None
+}
+
 fn apply_override(root: &mut yaml_serde::Value, arg: &str) -> Result<String, SceneError> {
     let bad = |message: &str| SceneError::Override {
         arg: arg.to_string(),
@@ -461,6 +519,11 @@ fn apply_override(root: &mut yaml_serde::Value, arg: &str) -> Result<String, Sce
         return Err(bad(
             "the path must be dotted field names, e.g. ice.cutting_depth_mm",
         ));
+    }
+    if too_deep(text).is_some() {
+        return Err(bad(&format!(
+            "the value nests lists or maps more than {MAX_NESTING} deep"
+        )));
     }
     let value: yaml_serde::Value = yaml_serde::from_str(text)
         .map_err(|e| bad(&format!("the value is not valid YAML: {e}")))?;
