@@ -211,6 +211,21 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
         err.contains("loads.csv") && err.contains("Nyquist"),
         "{err}"
     );
+    // A damaged run.json, or the loads of a propeller scene missing: refused by name, not
+    // a report made without them.
+    for (file, damage) in [("run.json", Some("{garbage")), ("loads.csv", None)] {
+        let p = dir.join(file);
+        let good = std::fs::read(&p).unwrap();
+        match damage {
+            Some(d) => std::fs::write(&p, d).unwrap(),
+            None => std::fs::remove_file(&p).unwrap(),
+        }
+        let o = icemill(&["post", d]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains(file), "{file}: {err}");
+        std::fs::write(&p, good).unwrap();
+    }
     assert_eq!(std::fs::read(dir.join("report.md")).unwrap(), before);
 }
 

@@ -229,9 +229,33 @@ pub struct PostSummary {
 /// Post-process run directory `dir`.
 pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     let scene = Scene::load(&dir.join("scene.yaml"), &[])?;
+    // The run's own summaries, where written (a killed run has no run.json yet), must be
+    // whole: a report is not made from a damaged one.
+    for name in ["run.json", "mesh.json"] {
+        let p = dir.join(name);
+        if let Ok(bytes) = std::fs::read(&p) {
+            if let Err(e) = serde_json::from_slice::<serde_json::Value>(&bytes) {
+                return Err(PostError::Table {
+                    path: p.display().to_string(),
+                    message: format!("not the JSON a run writes ({e}); run the scene again"),
+                });
+            }
+        }
+    }
     let loads_path = dir.join("loads.csv");
-    if !loads_path.exists() && dir.join("energy.csv").exists() {
-        return post_without_loads(dir, &scene, opts);
+    if !loads_path.exists() {
+        if scene.effects.propeller_contact {
+            return Err(PostError::Table {
+                path: loads_path.display().to_string(),
+                message: "missing: the scene names `propeller_contact`, so its run writes the \
+                          blade loads there from its first output row; the run directory is \
+                          not a whole run"
+                    .into(),
+            });
+        }
+        if dir.join("energy.csv").exists() {
+            return post_without_loads(dir, &scene, opts);
+        }
     }
     let loads = Table::read(&loads_path)?;
     let shown = loads_path.display().to_string();
