@@ -96,3 +96,58 @@ fn the_scene_reference_names_every_field_and_no_other() {
     // And the parser is not vacuous: the table has the scene's fields.
     assert!(table.len() > 50, "{} documented fields", table.len());
 }
+
+/// Every `icemill` command in the README's shell blocks runs as written, on tiny sizes: a
+/// coarse mesh, a short run and its whole window appended as overrides (a mesh study's
+/// `--sizes` made coarse), each into a temporary directory. So the README cannot drift from
+/// the binary.
+#[test]
+fn every_icemill_command_in_the_readme_runs() {
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let mut commands = Vec::new();
+    let mut in_sh = false;
+    for line in readme.lines() {
+        if line.starts_with("```") {
+            in_sh = line == "```sh";
+            continue;
+        }
+        if in_sh && line.starts_with("icemill ") {
+            commands.push(line.to_string());
+        }
+    }
+    assert!(commands.len() >= 4, "{commands:?}");
+    let tmp = tempfile::tempdir().unwrap();
+    for (i, c) in commands.iter().enumerate() {
+        let mut args: Vec<String> = c.split_whitespace().skip(1).map(String::from).collect();
+        let mesh_study = args.get(1).is_some_and(|a| a == "mesh");
+        if let Some(k) = args.iter().position(|a| a == "--sizes") {
+            args[k + 1] = "16,12".into();
+        }
+        let mut tiny = vec![
+            "time.end_s=2.0e-3",
+            "post.window_s=[0, 2.0e-3]",
+            "time.field_interval_s=1.0e-3",
+            "ice.length_y_mm=120",
+        ];
+        if !mesh_study {
+            tiny.push("mesh.size=d/25");
+        }
+        for t in tiny {
+            args.push("--set".into());
+            args.push(t.into());
+        }
+        args.push("-o".into());
+        args.push(tmp.path().join(format!("c{i}")).display().to_string());
+        args.push("--quiet".into());
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_icemill"))
+            .args(&args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "`{c}` (as {args:?}): {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}

@@ -80,4 +80,4 @@ numerics:                  # as LS-DYNA's *CONTROL_HOURGLASS / *CONTROL_BULK_VIS
   bulk_viscosity_q2: 0.06  # linear
 
 post:
-  window_s: [0.0, 0.02]
+  window_s: null           # the whole run (a window not given follows time.end_s)
