@@ -6,7 +6,7 @@ use std::path::Path;
 
 use crate::error::Error;
 use crate::mesh::{self, MeshSet};
-use crate::post::PostSummary;
+use crate::post::{PostSummary, num};
 use crate::run::{MeshJson, RunSummary};
 use crate::scene::Scene;
 use crate::solve::{calibrate, estimate};
@@ -32,17 +32,21 @@ pub fn post_lines(dir: &Path, s: &PostSummary) -> Vec<String> {
     for dof in ["F_N", "M_Nm"] {
         if let Some(r) = s.stats.iter().find(|r| r.group == key && r.dof == dof) {
             out.push(format!(
-                "{key} {dof} over [{}, {}] s: mean {:.4e}, std {:.4e}, max {:.4e}",
-                s.window_s[0], s.window_s[1], r.raw.mean, r.raw.std, r.raw.max
+                "{key} {dof} over [{}, {}] s: mean {}, std {}, max {}",
+                s.window_s[0],
+                s.window_s[1],
+                num(r.raw.mean),
+                num(r.raw.std),
+                num(r.raw.max)
             ));
         }
     }
     for m in &s.peak_means {
         out.push(format!(
-            "{}: mean peak measured {:.4e}, simulated {:.4e} ({:+.1}%)",
+            "{}: mean peak measured {}, simulated {} ({:+.1}%)",
             m.column,
-            m.measured,
-            m.simulated,
+            num(m.measured),
+            num(m.simulated),
             100.0 * m.relative_error
         ));
     }

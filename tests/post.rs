@@ -6,6 +6,7 @@
 mod common;
 
 use common::{icemill, read_grid, text};
+use icemill::post::num;
 use std::path::Path;
 
 /// loads.csv (or any icemill CSV) as header and columns.
@@ -119,6 +120,35 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
     );
     assert_eq!(row[8] as usize, f.len());
     assert_eq!(stats.lines().count(), 1 + 5 * 8);
+    // The report gives them as an engineer writes numbers (never `8.2754e0`), with the
+    // ledger's balance error at the end as energy.csv has it; the window ends 1.7 ms
+    // into blade 0's pass, which it says; only blade 0 carried load, so no table of the
+    // sum of all blades.
+    let line = report.lines().find(|l| l.starts_with("| F_N |")).unwrap();
+    assert!(
+        line.starts_with(&format!(
+            "| F_N | {} | {} | {} |",
+            num(mean),
+            num(std),
+            num(max)
+        )),
+        "{line}"
+    );
+    assert!(
+        !report.contains("e0 ") && !report.contains("e0,"),
+        "{report}"
+    );
+    let energy = columns(&dir.join("energy.csv"));
+    let end = *col(&energy, "balance_error").last().unwrap();
+    assert!(
+        report.contains(&format!("{:+.3}% at the end", 100.0 * end)),
+        "{report}"
+    );
+    assert!(
+        report.contains("blade0_F_N's last pass runs past the window's end"),
+        "{report}"
+    );
+    assert!(!report.contains("All blades together"), "{report}");
 
     // Filtered resultants are the lengths of the filtered components (never negative,
     // where a low-pass of the length would ring below zero at the blade's entry).

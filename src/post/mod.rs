@@ -181,11 +181,67 @@ pub struct StatRow {
     pub filtered: Stats,
 }
 
+/// A number as an engineer writes it in a report: four significant digits, in plain
+/// decimals from 0.001 to 99,999 (`8.275`, `-0.4103`, `1234`), else in scientific
+/// notation (`2.159e-5`); zero as `0`.
+pub fn num(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let a = x.abs();
+    if (1e-3..99_995.0).contains(&a) {
+        let exp = a.log10().floor() as i32;
+        let digits = (3 - exp).max(0) as usize;
+        let s = format!("{x:.digits$}");
+        // 9.9996 rounds up to 10.000: a decade higher, one decimal fewer.
+        let up = s
+            .parse::<f64>()
+            .is_ok_and(|v| v.abs() >= 10f64.powi(exp + 1));
+        if up && digits > 0 {
+            return format!("{x:.prec$}", prec = digits - 1);
+        }
+        s
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+#[cfg(test)]
+mod num_tests {
+    use super::num;
+
+    #[test]
+    fn four_significant_digits_in_plain_decimals_or_scientific() {
+        for (x, want) in [
+            (8.2754, "8.275"),
+            (-0.41033, "-0.4103"),
+            (1234.56, "1235"),
+            (9.99996, "10.00"),
+            (0.0099999, "0.01000"),
+            (0.0012345, "0.001234"),
+            (2.159e-5, "2.159e-5"),
+            (123456.0, "1.235e5"),
+            (99999.0, "1.000e5"),
+            (0.0, "0"),
+            (f64::NAN, "NaN"),
+        ] {
+            assert_eq!(num(x), want, "{x}");
+        }
+    }
+}
+
 /// The peaks of one signal.
 #[derive(Debug, Clone, Serialize)]
 pub struct PeakSet {
     pub column: String,
     pub peaks: Vec<Peak>,
+    /// The first pass began before the window, or the last one runs past its end: its
+    /// peak is the largest value seen, not the pass's.
+    pub cut_at_start: bool,
+    pub cut_at_end: bool,
 }
 
 /// One measured peak against the simulated peak nearest in time.
@@ -382,8 +438,11 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         for dof in ["F_N", "M_Nm"] {
             let name = format!("blade{b}_{dof}");
             let k = column(&name)?;
+            let found = signal::passes(&tw, &pick(&filtered[k]), PASS_FRACTION, min_gap);
             peaks.push(PeakSet {
-                peaks: signal::passes(&tw, &pick(&filtered[k]), PASS_FRACTION, min_gap),
+                cut_at_start: found.first().is_some_and(|p| p.start <= tw[0]),
+                cut_at_end: found.last().is_some_and(|p| p.end >= tw[tw.len() - 1]),
+                peaks: found,
                 column: name,
             });
         }

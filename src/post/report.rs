@@ -58,17 +58,26 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
         let g = |k: &str| l[k].as_f64().unwrap_or(f64::NAN);
         let _ = writeln!(
             r,
-            "Energy at the end: external work {:.4e} J; kinetic {:.3e}, plastic {:.3e}, fracture {:.3e}, friction {:.3e}, hourglass {:.3e}, eroded {:.3e} J. Eroded hexes {}, deleted cohesive elements {}.\n",
-            g("external_work"),
-            g("kinetic"),
-            g("plastic"),
-            g("fracture"),
-            g("friction"),
-            g("hourglass"),
-            g("eroded"),
+            "Energy at the end: external work {} J; kinetic {}, plastic {}, fracture {}, friction {}, hourglass {}, eroded {} J. Eroded hexes {}, deleted cohesive elements {}.\n",
+            num(g("external_work")),
+            num(g("kinetic")),
+            num(g("plastic")),
+            num(g("fracture")),
+            num(g("friction")),
+            num(g("hourglass")),
+            num(g("eroded")),
             j["eroded_hexes"],
             j["deleted_cohesive"]
         );
+        if let Some((end, worst, at)) = balance(dir) {
+            let _ = writeln!(
+                r,
+                "Energy balance error (what the ledger accounts for against the work supplied): {:+.3}% at the end; the largest, {:+.3}%, at t = {} s.\n",
+                100.0 * end,
+                100.0 * worst,
+                num(at)
+            );
+        }
         if let Some(w) = j["warnings"].as_array().filter(|w| !w.is_empty()) {
             let _ = writeln!(r, "Warnings of the run:\n");
             for x in w {
@@ -90,7 +99,20 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
         s.window_s[0], s.window_s[1], s.samples, s.cutoff_hz, s.order
     );
     let key = format!("blade{}", s.key_blade);
-    for group in [key.as_str(), "total"] {
+    // The sum of all blades is news only when another blade than the key one carried load.
+    let loaded = (0..scene.propeller.blades)
+        .filter(|b| {
+            s.stats
+                .iter()
+                .any(|x| x.group == format!("blade{b}") && x.dof == "F_N" && x.raw.max > 0.0)
+        })
+        .count();
+    let groups: &[&str] = if loaded > 1 {
+        &[key.as_str(), "total"]
+    } else {
+        &[key.as_str()]
+    };
+    for &group in groups {
         let _ = writeln!(
             r,
             "### {}\n",
@@ -115,19 +137,36 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
         for row in s.stats.iter().filter(|x| x.group == group) {
             let _ = writeln!(
                 r,
-                "| {} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
                 row.dof,
-                row.raw.mean,
-                row.raw.std,
-                row.raw.max,
-                row.raw.min,
-                row.filtered.mean,
-                row.filtered.std,
-                row.filtered.max
+                num(row.raw.mean),
+                num(row.raw.std),
+                num(row.raw.max),
+                num(row.raw.min),
+                num(row.filtered.mean),
+                num(row.filtered.std),
+                num(row.filtered.max)
             );
         }
         let _ = writeln!(r);
     }
+    if loaded <= 1 {
+        let _ = writeln!(
+            r,
+            "{}: the sum of all blades is the key blade's loads.\n",
+            if loaded == 0 {
+                "No blade carried load over the window"
+            } else {
+                "Only the key blade carried load over the window"
+            }
+        );
+    }
+    let _ = writeln!(
+        r,
+        "The zero-phase filter runs forwards and backwards, so it smears a sudden change both ways in time: a filtered load starts to rise before the contact that causes it, by up to about half a period of the cutoff (1/(2 x {} Hz) = {} ms). Read times from the raw signal.\n",
+        s.cutoff_hz,
+        num(0.5e3 / s.cutoff_hz)
+    );
     let _ = writeln!(r, "### Every blade: resultants (mean / std, raw)\n");
     let _ = writeln!(
         r,
@@ -140,17 +179,21 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
         if let (Some(f), Some(m)) = (find("F_N"), find("M_Nm")) {
             let _ = writeln!(
                 r,
-                "| {b} | {:.4e} | {:.4e} | {:.4e} | {:.4e} |",
-                f.raw.mean, f.raw.std, m.raw.mean, m.raw.std
+                "| {b} | {} | {} | {} | {} |",
+                num(f.raw.mean),
+                num(f.raw.std),
+                num(m.raw.mean),
+                num(m.raw.std)
             );
         }
     }
     let _ = writeln!(r, "\n## Peaks: one per blade pass (filtered resultants)\n");
     let _ = writeln!(r, "| column | passes | peak times [s] | peak values |");
     let _ = writeln!(r, "|---|---:|---|---|");
+    let mut cut = Vec::new();
     for p in &s.peaks {
         let times: Vec<String> = p.peaks.iter().map(|x| format!("{:.4}", x.time)).collect();
-        let values: Vec<String> = p.peaks.iter().map(|x| format!("{:.3e}", x.value)).collect();
+        let values: Vec<String> = p.peaks.iter().map(|x| num(x.value)).collect();
         let _ = writeln!(
             r,
             "| {} | {} | {} | {} |",
@@ -158,6 +201,22 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             p.peaks.len(),
             times.join(", "),
             values.join(", ")
+        );
+        if p.cut_at_start {
+            cut.push(format!("{}'s first pass began before the window", p.column));
+        }
+        if p.cut_at_end {
+            cut.push(format!(
+                "{}'s last pass runs past the window's end",
+                p.column
+            ));
+        }
+    }
+    if !cut.is_empty() {
+        let _ = writeln!(
+            r,
+            "\n**Cut off by the window:** {}. The peak of such a pass is the largest value inside the window, not necessarily the pass's own: widen the window to see the whole pass.",
+            cut.join("; ")
         );
     }
     if !s.comparison.is_empty() {
@@ -168,15 +227,15 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
         );
         let _ = writeln!(r, "|---|---:|---:|---:|---:|---:|");
         for c in &s.comparison {
-            let o = |v: Option<f64>, p: usize| v.map_or("–".into(), |v| format!("{v:.p$e}"));
+            let o = |v: Option<f64>| v.map_or("–".into(), num);
             let _ = writeln!(
                 r,
-                "| {} | {:.4} | {:.3e} | {} | {} | {} |",
+                "| {} | {:.4} | {} | {} | {} | {} |",
                 c.column,
                 c.measured_time,
-                c.measured,
-                o(c.simulated_time, 3),
-                o(c.simulated, 3),
+                num(c.measured),
+                c.simulated_time.map_or("–".into(), |t| format!("{t:.4}")),
+                o(c.simulated),
                 c.relative_error
                     .map_or("–".into(), |e| format!("{:+.1}%", 100.0 * e))
             );
@@ -184,10 +243,10 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
         for m in &s.peak_means {
             let _ = writeln!(
                 r,
-                "\nMean of the peaks of {}: measured {:.4e}, simulated {:.4e} ({:+.1}%).",
+                "\nMean of the peaks of {}: measured {}, simulated {} ({:+.1}%).",
                 m.column,
-                m.measured,
-                m.simulated,
+                num(m.measured),
+                num(m.simulated),
                 100.0 * m.relative_error
             );
         }
@@ -197,4 +256,15 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
         let _ = writeln!(r, "![{p}](post/plots/{p}.png)\n");
     }
     Ok(r)
+}
+
+/// The ledger's balance error from `energy.csv`: at the end, and the largest in magnitude
+/// with its time; `None` without the file or the column.
+fn balance(dir: &Path) -> Option<(f64, f64, f64)> {
+    let e = Table::read(&dir.join("energy.csv")).ok()?;
+    let b = e.col("balance_error")?;
+    let t = e.col("time_s")?;
+    let end = *b.last()?;
+    let k = (0..b.len()).max_by(|&i, &j| b[i].abs().total_cmp(&b[j].abs()))?;
+    Some((end, b[k], t[k]))
 }
