@@ -76,7 +76,7 @@ pub(super) fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, 
     }
     Chart {
         title: "energy ledger".into(),
-        x_label: "time [s]".into(),
+        x_label: plot::TIME_AXIS.into(),
         y_label: "energy [J]".into(),
         curves,
     }
@@ -85,7 +85,7 @@ pub(super) fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, 
         let pct: Vec<f64> = b.iter().map(|v| 100.0 * v).collect();
         Chart {
             title: "energy balance error (accounted - supplied) / max".into(),
-            x_label: "time [s]".into(),
+            x_label: plot::TIME_AXIS.into(),
             y_label: "balance error [%]".into(),
             curves: vec![curve("balance error", et, &pct, PALETTE[3], 2)],
         }

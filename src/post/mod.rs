@@ -511,7 +511,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         let stem = format!("blade{key}_{}", dof_stem(dof));
         Chart {
             title: format!("blade {key} (key blade): {}", dof_title(dof)),
-            x_label: "time [s]".into(),
+            x_label: plot::TIME_AXIS.into(),
             y_label: dof_axis(dof),
             curves: vec![
                 curve("raw", &tw, &raw, PALETTE[7], 1),
@@ -537,7 +537,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         let stem = format!("blades_{}", dof_stem(dof));
         Chart {
             title: format!("all blades, filtered: {}", dof_title(dof)),
-            x_label: "time [s]".into(),
+            x_label: plot::TIME_AXIS.into(),
             y_label: dof_axis(dof),
             curves: series
                 .iter()
@@ -556,7 +556,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
             let stem = format!("comparison_{name}");
             Chart {
                 title: format!("{name}: measured and simulated (filtered)"),
-                x_label: "time [s]".into(),
+                x_label: plot::TIME_AXIS.into(),
                 y_label: name.clone(),
                 curves: vec![
                     curve("measured", mt, my, PALETTE[3], 2),

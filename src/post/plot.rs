@@ -1,8 +1,10 @@
-//! Line charts as PNG and SVG (plotters), with a bundled font (DejaVu Sans) so that every
-//! machine draws the same text without system fonts.
+//! Line charts as SVG (plotters) and PNG (the SVG rasterised by resvg), with a bundled font
+//! (DejaVu Sans) so that every machine draws the same text without system fonts. The PNG
+//! is not drawn by plotters' bitmap backend: its glyph placement ignores each glyph's side
+//! bearing (`tim e [s]`).
 
 use std::path::Path;
-use std::sync::Once;
+use std::sync::{Once, OnceLock};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -40,6 +42,11 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
+/// The x label of a time axis in seconds: a chart draws it in ms when the times are under
+/// [`MS_BELOW_S`] (a blade pass is tens of ms).
+pub const TIME_AXIS: &str = "time [s]";
+pub const MS_BELOW_S: f64 = 2.0;
+
 /// A chart with a title, axis labels and a legend.
 pub struct Chart<'a> {
     pub title: String,
@@ -67,20 +74,8 @@ impl Chart<'_> {
         }
         io::write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()))?;
         let png_path = stem.with_extension("png");
-        // The encoder goes by the extension: a hidden temporary of the same kind.
-        let name = stem
-            .file_name()
-            .map_or("chart".into(), |n| n.to_string_lossy());
-        let tmp = stem.with_file_name(format!(".{name}.part.png"));
-        {
-            let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
-            self.draw(&root).map_err(|e| err(&png_path, e))?;
-            root.present().map_err(|e| err(&png_path, e.to_string()))?;
-        }
-        std::fs::rename(&tmp, &png_path).map_err(|source| OutputError::Io {
-            path: png_path.clone(),
-            source,
-        })
+        let png = rasterise(&svg).map_err(|e| err(&png_path, e))?;
+        io::write_atomic(&png_path, |w| w.write_all(&png))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -100,11 +95,18 @@ impl Chart<'_> {
         if x0 > x1 {
             (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
         }
+        let (xs, x_label) = if self.x_label == TIME_AXIS && x1.abs().max(x0.abs()) < MS_BELOW_S {
+            (1e3, "time [ms]".to_string())
+        } else {
+            (1.0, self.x_label.clone())
+        };
+        (x0, x1) = (x0 * xs, x1 * xs);
         if x1 <= x0 {
             x1 = x0 + 1.0;
         }
         let pad = 0.05 * (y1 - y0).abs().max(1e-12);
         let (y0, y1) = (y0 - pad, y1 + pad);
+        let corner = self.emptiest_corner(xs, [x0, x1], [y0, y1]);
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, ("sans-serif", 24))
             .margin(12)
@@ -114,17 +116,26 @@ impl Chart<'_> {
             .map_err(e)?;
         chart
             .configure_mesh()
-            .x_desc(&self.x_label)
+            .x_desc(&x_label)
             .y_desc(&self.y_label)
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .draw()
             .map_err(e)?;
-        for c in &self.curves {
+        // A curve that is zero throughout is named, not drawn: flat lines on the axis would
+        // hide each other (the blades that did not reach the ice, the ledger's unused terms).
+        let is_zero = |c: &Curve| c.y.iter().all(|&v| v == 0.0);
+        let zero: Vec<&str> = self
+            .curves
+            .iter()
+            .filter(|c| is_zero(c))
+            .map(|c| c.label.as_str())
+            .collect();
+        for c in self.curves.iter().filter(|c| !is_zero(c)) {
             let color = c.color;
             chart
                 .draw_series(LineSeries::new(
-                    c.x.iter().zip(c.y).map(|(&x, &y)| (x, y)),
+                    c.x.iter().zip(c.y).map(|(&x, &y)| (x * xs, y)),
                     color.stroke_width(c.width),
                 ))
                 .map_err(e)?
@@ -133,16 +144,100 @@ impl Chart<'_> {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
                 });
         }
+        if !zero.is_empty() {
+            chart
+                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                .map_err(e)?
+                .label(format!("zero throughout: {}", zero.join(", ")))
+                .legend(|(x, y)| PathElement::new(vec![(x, y)], WHITE));
+        }
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 15))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(corner)
             .draw()
             .map_err(e)?;
         Ok(())
     }
+
+    /// The corner whose legend box would cover the fewest curve points (the upper right
+    /// on a tie): the box is about the legend's size, a third of the width and a line of
+    /// the height per curve.
+    fn emptiest_corner(&self, xs: f64, x: [f64; 2], y: [f64; 2]) -> SeriesLabelPosition {
+        use SeriesLabelPosition::*;
+        let lines = self
+            .curves
+            .iter()
+            .filter(|c| c.y.iter().any(|&v| v != 0.0))
+            .count()
+            + 1;
+        let (w, h) = (
+            (x[1] - x[0]) / 3.0,
+            (y[1] - y[0]) * (0.05 + 0.06 * lines as f64),
+        );
+        let count = |right: bool, upper: bool| {
+            let bx = if right {
+                [x[1] - w, x[1]]
+            } else {
+                [x[0], x[0] + w]
+            };
+            let by = if upper {
+                [y[1] - h, y[1]]
+            } else {
+                [y[0], y[0] + h]
+            };
+            self.curves
+                .iter()
+                .flat_map(|c| c.x.iter().zip(c.y))
+                .filter(|&(&px, &py)| {
+                    let px = px * xs;
+                    px >= bx[0] && px <= bx[1] && py >= by[0] && py <= by[1]
+                })
+                .count()
+        };
+        [
+            (UpperRight, count(true, true)),
+            (UpperLeft, count(false, true)),
+            (LowerRight, count(true, false)),
+            (LowerLeft, count(false, false)),
+        ]
+        .into_iter()
+        .min_by_key(|&(_, n)| n)
+        .map_or(UpperRight, |(p, _)| p)
+    }
+}
+
+/// The bundled font for the rasteriser, as the `sans-serif` the SVG names.
+fn fonts() -> &'static resvg::usvg::FontdbResolver {
+    static FONTS: OnceLock<resvg::usvg::FontdbResolver> = OnceLock::new();
+    FONTS.get_or_init(|| {
+        resvg::usvg::FontdbResolver::new(|| {
+            let mut db = resvg::usvg::fontdb::Database::new();
+            db.load_font_data(FONT.to_vec());
+            db.set_sans_serif_family("DejaVu Sans");
+            db
+        })
+    })
+}
+
+/// An SVG as PNG bytes, at its own size.
+fn rasterise(svg: &str) -> Result<Vec<u8>, String> {
+    use resvg::{tiny_skia, usvg};
+    let resolvers = usvg::Resolvers {
+        font: fonts(),
+        ..Default::default()
+    };
+    let tree = usvg::Tree::from_str(svg, &usvg::Options::default(), &resolvers)
+        .map_err(|e| format!("cannot read the chart's SVG: {e}"))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| "cannot allocate the chart's image".to_string())?;
+    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    pixmap
+        .encode_png()
+        .map_err(|e| format!("cannot encode the chart's PNG: {e}"))
 }
 
 #[cfg(test)]
