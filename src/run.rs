@@ -499,6 +499,11 @@ pub fn run(
             }
             Ok(None) => {}
         }
+        if !model.erosion_notes.is_empty() {
+            for n in std::mem::take(&mut model.erosion_notes) {
+                note(&mut log, true, &format!("note: {n}"))?;
+            }
+        }
         if model.time >= schedule.next_field as f64 * t.field_interval {
             frames.write(&model, scene, schedule.next_field)?;
             schedule.next_field = (model.time / t.field_interval).floor() as u64 + 1;

@@ -450,21 +450,22 @@ fn an_absurd_mesh_is_refused_before_it_is_built() {
     assert!(matches!(mesh::build(&s), Err(MeshError::TooLarge { .. })));
     let s = load(&["numerics.max_elements=52900"]);
     assert_eq!(mesh::build(&s).unwrap().ice.hex_count(), 52900);
-    // Memory: S2 with fracture needs about 250 MB; a machine with 100 MB free refuses it,
-    // without fracture (shared nodes, no cohesive layer) it fits.
+    // Memory: milling S2 with fracture needs about 510 MB by its end; a machine with 400 MB
+    // available refuses it, and without fracture (shared nodes, no cohesive layer, about
+    // 350 MB) it fits.
     let s = load(&[]);
     let prop = mesh::build_propeller(&s).unwrap();
     let block = mesh::place_block(&s, &prop);
-    let e = mesh::check_size(&s, &block, Some(100.0))
+    let e = mesh::check_size(&s, &block, Some(400.0))
         .unwrap_err()
         .to_string();
     assert_has(
         &e,
-        &["MB to solve against the 100 MB this machine has available"],
+        &["MB to solve against the 400 MB this machine has available"],
     );
-    assert!(mesh::check_size(&s, &block, Some(300.0)).is_ok());
+    assert!(mesh::check_size(&s, &block, Some(600.0)).is_ok());
     let plain = load(&["effects=[crushing, erosion, propeller_contact]"]);
-    assert!(mesh::check_size(&plain, &block, Some(100.0)).is_ok());
+    assert!(mesh::check_size(&plain, &block, Some(400.0)).is_ok());
     // The limit itself is checked like any number.
     for bad in [
         "numerics.max_elements=.nan",

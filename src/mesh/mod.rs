@@ -196,9 +196,6 @@ pub fn check_size(
     block: &ice::Block,
     available_mb: Option<Real>,
 ) -> Result<(), MeshError> {
-    use crate::solve::estimate::{
-        MEMORY_BASE_MB, MEMORY_PER_COHESIVE_KB, MEMORY_PER_HEX_KB, MEMORY_PER_NODE_KB,
-    };
     let size = scene.mesh.size;
     // As `ice::divisions` counts, in floating point: no product can overflow.
     let n: [f64; 3] =
@@ -212,11 +209,12 @@ pub fn check_size(
     } else {
         ((n[0] + 1.0) * (n[1] + 1.0) * (n[2] + 1.0), 0.0)
     };
-    let memory_mb = MEMORY_BASE_MB
-        + (nodes * MEMORY_PER_NODE_KB
-            + hexes * MEMORY_PER_HEX_KB
-            + cohesive * MEMORY_PER_COHESIVE_KB)
-            * 1.024e-3;
+    let memory_mb = crate::solve::estimate::memory_mb(
+        nodes,
+        hexes,
+        cohesive,
+        scene.effects.crushing && scene.effects.propeller_contact,
+    );
     let limit = scene.numerics.max_elements as f64;
     let why = if hexes > limit {
         Some((

@@ -57,20 +57,36 @@ pub struct Estimate {
     /// steps x (hexes + cohesive elements); extrinsic: steps x hexes (an intact face costs
     /// no update).
     pub element_updates: f64,
-    /// Estimated peak memory of the run, MB: [`MEMORY_BASE_MB`] plus per node, hex and
-    /// cohesive element the measured costs of [`MEMORY_PER_NODE_KB`],
-    /// [`MEMORY_PER_HEX_KB`] and [`MEMORY_PER_COHESIVE_KB`].
+    /// Estimated peak memory of the run, MB ([`memory_mb`]).
     pub memory_mb: Real,
 }
 
-/// The memory model of [`Estimate::memory_mb`], fitted to the peak resident memory of
-/// short baseline runs (mesh, model, contact, the first frame written) from d/25 to S2,
-/// with and without fracture (AMD EPYC, 2026-12-17, docs/performance.md): within 6% of
-/// each. The executable, the propeller and the thread pools: the base.
+/// The memory model of [`memory_mb`], fitted to the peak resident memory of short baseline
+/// runs (mesh, model, contact, the first frame written) from d/25 to S2, with and without
+/// fracture, within 6% of each; a milling run grows by [`MEMORY_MILLING_PER_HEX_KB`] more
+/// to its end (the baseline's whole 0.2 s: 1.8x at S4, 1.2x at d/40). AMD EPYC,
+/// 2026-12-17, docs/performance.md. The executable, the propeller and the thread pools:
+/// the base.
 pub const MEMORY_BASE_MB: Real = 25.0;
 pub const MEMORY_PER_NODE_KB: Real = 0.15;
 pub const MEMORY_PER_HEX_KB: Real = 1.2;
 pub const MEMORY_PER_COHESIVE_KB: Real = 0.66;
+pub const MEMORY_MILLING_PER_HEX_KB: Real = 4.6;
+
+/// The estimated peak memory (MB) of a run over `nodes`, `hexes` and `cohesive` elements,
+/// the growth of milling included when the propeller crushes the ice (`milling`).
+pub fn memory_mb(nodes: Real, hexes: Real, cohesive: Real, milling: bool) -> Real {
+    let growth = if milling {
+        MEMORY_MILLING_PER_HEX_KB
+    } else {
+        0.0
+    };
+    MEMORY_BASE_MB
+        + (nodes * MEMORY_PER_NODE_KB
+            + hexes * (MEMORY_PER_HEX_KB + growth)
+            + cohesive * MEMORY_PER_COHESIVE_KB)
+            * 1.024e-3
+}
 
 /// Stable-step estimate for hexes of edges `h` with or without cohesive layers, and in
 /// which form; `milling_strain`, the strain a crushed hex reaches before it erodes, when
@@ -136,11 +152,12 @@ pub fn estimate(
                     Some((_, CohesiveForm::Intrinsic)) => coh,
                     _ => 0,
                 }) as f64,
-        memory_mb: MEMORY_BASE_MB
-            + (nodes as Real * MEMORY_PER_NODE_KB
-                + hexes as Real * MEMORY_PER_HEX_KB
-                + coh as Real * MEMORY_PER_COHESIVE_KB)
-                * 1.024e-3,
+        memory_mb: memory_mb(
+            nodes as Real,
+            hexes as Real,
+            coh as Real,
+            milling_strain.is_some(),
+        ),
     }
 }
 

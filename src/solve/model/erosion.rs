@@ -10,6 +10,11 @@ pub const FLAG_INVERTED: u8 = 2;
 pub const FLAG_DT: u8 = 3;
 pub const FLAG_NONFINITE: u8 = 4;
 
+/// An erosion is noted in the run's log once this many hexes have eroded, when it takes
+/// more than this many times the mean eroded hex's energy.
+const NOTE_AFTER: u64 = 20;
+const NOTE_FACTOR: Real = 20.0;
+
 impl Model {
     /// Step 2: remove flagged hexes (sequential; erosion is rare).
     pub(super) fn process_erosion(&mut self) -> Result<(), SolveError> {
@@ -51,8 +56,14 @@ impl Model {
         if !h.alive {
             return;
         }
+        let before = (self.eroded_energy, self.counters.eroded_hexes);
         let stored = hex_elastic_energy(&self.material, &h, self.gauss.get(e));
         self.eroded_energy += stored;
+        let mut speed: Real = 0.0;
+        for &n in &self.conn[e] {
+            let v = self.v[n as usize];
+            speed = speed.max((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
+        }
         let dm = self.hex_const[e].corner_mass;
         let g = if self.effects.gravity {
             self.options.gravity
@@ -89,5 +100,23 @@ impl Model {
             }
         }
         self.recut_eroded(e);
+        let taken = self.eroded_energy - before.0;
+        let mean = before.0 / before.1.max(1) as Real;
+        if before.1 >= NOTE_AFTER && taken > NOTE_FACTOR * mean {
+            self.erosion_notes.push(format!(
+                "hex {e} eroded at step {}, t = {:.6e} s ({}) with {taken:.3e} J, {:.0}x the mean eroded hex's: stored {stored:.3e} J, corner speeds up to {speed:.3} m/s, eps_p {:.3}, step factor of a loose hex {:.2}",
+                self.step,
+                self.time,
+                match h.flag {
+                    FLAG_INVERTED => "inverted",
+                    FLAG_DT => "its step collapsed",
+                    FLAG_FAILED => "failure strain",
+                    _ => "deleted",
+                },
+                taken / mean.max(1e-300),
+                h.eps_p,
+                self.hex_const[e].detached,
+            ));
+        }
     }
 }

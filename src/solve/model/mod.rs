@@ -325,6 +325,9 @@ pub struct Model {
     pub(crate) initial_energy: Real,
     pub(crate) external_work: Real,
     pub(crate) eroded_energy: Real,
+    /// Erosions that took far more energy than the mean eroded hex, described for the
+    /// run's log (drained by the caller; not part of the state).
+    pub(crate) erosion_notes: Vec<String>,
     pub(crate) gravity_work_eroded: Real,
     pub(crate) added_mass: Real,
     /// Largest mass added to one hex by mass scaling (kg).
@@ -593,6 +596,7 @@ impl Model {
             initial_energy: 0.0,
             external_work: 0.0,
             eroded_energy: 0.0,
+            erosion_notes: Vec::new(),
             gravity_work_eroded: 0.0,
             added_mass,
             max_added_mass: max_added,

@@ -1,0 +1,104 @@
+//! The results committed in `validation/` are consistent with their data: for every study
+//! there, each row of `study.csv` is recomputed from the committed per-case files (the key
+//! blade's loads over the case's window from its `loads.csv`, the cost from its
+//! `run.json`), and each case's ledger in `energy.csv` closes as its run.json says. So a
+//! table can never drift from the data it summarises.
+
+use std::path::Path;
+
+fn table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = s.lines();
+    let head = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .filter(|l| !l.is_empty())
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (head, rows)
+}
+
+fn column(t: &(Vec<String>, Vec<Vec<String>>), name: &str) -> Vec<f64> {
+    let k =
+        t.0.iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("no column {name}"));
+    t.1.iter().map(|r| r[k].parse().unwrap()).collect()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(
+        &std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
+    )
+    .unwrap()
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * b.abs().max(1e-12)
+}
+
+#[test]
+fn committed_study_tables_match_their_cases() {
+    let root = Path::new("validation");
+    let mut studies = 0;
+    for entry in std::fs::read_dir(root).unwrap() {
+        let dir = entry.unwrap().path();
+        if !dir.join("study.csv").is_file() {
+            continue;
+        }
+        studies += 1;
+        let t = table(&dir.join("study.csv"));
+        let k_case = t.0.iter().position(|n| n == "case").unwrap();
+        for (i, row) in t.1.iter().enumerate() {
+            let case = dir.join("cases").join(&row[k_case]);
+            let post = json(&case.join("post/post.json"));
+            let window = [
+                post["window_s"][0].as_f64().unwrap(),
+                post["window_s"][1].as_f64().unwrap(),
+            ];
+            let key = post["key_blade"].as_u64().unwrap();
+            let loads = table(&case.join("loads.csv"));
+            let time = column(&loads, "time_s");
+            for dof in ["F_N", "M_Nm"] {
+                let name = format!("{dof}_mean");
+                if !t.0.contains(&name) {
+                    continue;
+                }
+                let y = column(&loads, &format!("blade{key}_{dof}"));
+                let w: Vec<f64> = (0..y.len())
+                    .filter(|&j| time[j] >= window[0] && time[j] <= window[1])
+                    .map(|j| y[j])
+                    .collect();
+                let n = w.len() as f64;
+                let mean = w.iter().sum::<f64>() / n;
+                let std = (w.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+                let (m, s) = (column(&t, &name)[i], column(&t, &format!("{dof}_std"))[i]);
+                assert!(
+                    close(m, mean, 1e-5) && close(s, std, 1e-5),
+                    "{}: {dof} mean/std {m}/{s} in study.csv, {mean}/{std} from loads.csv",
+                    case.display()
+                );
+            }
+            let run = json(&case.join("run.json"));
+            let wall = run["wall_s_whole_run"]
+                .as_f64()
+                .or_else(|| run["wall_s"].as_f64())
+                .unwrap();
+            assert!(
+                close(column(&t, "wall_s")[i], wall, 1e-3),
+                "{}: wall",
+                case.display()
+            );
+            assert_eq!(column(&t, "steps")[i], run["steps"].as_f64().unwrap());
+            // The ledger: energy.csv's last row is the run's final ledger.
+            let energy = table(&case.join("energy.csv"));
+            let ext = *column(&energy, "external_work_J").last().unwrap();
+            let final_ext = run["final_ledger"]["external_work"].as_f64().unwrap();
+            assert!(
+                close(ext, final_ext, 1e-6),
+                "{}: {ext} vs {final_ext}",
+                case.display()
+            );
+        }
+    }
+    assert!(studies > 0, "no study in validation/");
+}
