@@ -434,11 +434,22 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     };
     let min_gap = 0.25 / scene.motion.rotation_rps;
     let mut peaks = Vec::new();
+    // A pass is a blade's load above a fraction of the largest on any blade: a blade that
+    // never reached the ice has none (the filter's ringing of another's is not one).
+    let dofs = ["F_N", "M_Nm"];
+    let mut top = [0.0_f64; 2];
+    for (d, dof) in dofs.iter().enumerate() {
+        for b in 0..blades {
+            let k = column(&format!("blade{b}_{dof}"))?;
+            top[d] = pick(&filtered[k]).iter().copied().fold(top[d], f64::max);
+        }
+    }
     for b in 0..blades {
-        for dof in ["F_N", "M_Nm"] {
+        for (d, dof) in dofs.iter().enumerate() {
             let name = format!("blade{b}_{dof}");
             let k = column(&name)?;
-            let found = signal::passes(&tw, &pick(&filtered[k]), PASS_FRACTION, min_gap);
+            let found =
+                signal::passes_above(&tw, &pick(&filtered[k]), PASS_FRACTION * top[d], min_gap);
             peaks.push(PeakSet {
                 cut_at_start: found.first().is_some_and(|p| p.start <= tw[0]),
                 cut_at_end: found.last().is_some_and(|p| p.end >= tw[tw.len() - 1]),

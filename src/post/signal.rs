@@ -95,10 +95,15 @@ pub struct Peak {
 /// re-enters the ice within a pass as chips break off); its peak is its largest sample.
 pub fn passes(t: &[f64], y: &[f64], fraction: f64, min_gap: f64) -> Vec<Peak> {
     let top = y.iter().copied().fold(0.0, f64::max);
-    if top <= 0.0 {
+    passes_above(t, y, fraction * top, min_gap)
+}
+
+/// [`passes`] with the threshold given: the runs of samples above `threshold` (none when
+/// it is not positive).
+pub fn passes_above(t: &[f64], y: &[f64], threshold: f64, min_gap: f64) -> Vec<Peak> {
+    if !(threshold > 0.0) {
         return Vec::new();
     }
-    let threshold = fraction * top;
     let mut out: Vec<Peak> = Vec::new();
     let mut i = 0;
     while i < y.len() {

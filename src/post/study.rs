@@ -33,8 +33,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::io::{self, OutputError};
-use crate::post::PostError;
 use crate::post::plot::{Chart, Curve, PALETTE};
+use crate::post::{PostError, num};
 use crate::scene::Scene;
 
 /// A study, as written to `study.json`.
@@ -521,14 +521,18 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
                 let (_, rm, rs) = rows[reference].loads[k];
                 if mesh {
                     format!(
-                        "{m:.3e} ({:+.1}%) | {s:.3e} ({:+.1}%)",
+                        "{} ({:+.1}%) | {} ({:+.1}%)",
+                        num(*m),
                         100.0 * rel(*m, rm),
+                        num(*s),
                         100.0 * rel(*s, rs)
                     )
                 } else {
                     format!(
-                        "{m:.3e} ({:.0}%) | {s:.3e} ({:.0}%)",
+                        "{} ({:.0}%) | {} ({:.0}%)",
+                        num(*m),
                         100.0 * m / rm,
+                        num(*s),
                         100.0 * s / rs
                     )
                 }
