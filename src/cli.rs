@@ -107,7 +107,8 @@ pub(crate) enum Command {
         #[command(flatten)]
         post: PostArgs,
     },
-    /// Many runs of a scene: a mesh study (accuracy against cost) or a parametric sweep.
+    /// Many runs of a scene: a mesh study (accuracy against cost), a parametric sweep, the
+    /// scatter of chance; and the aggregation of a study's finished cases.
     Study {
         #[command(subcommand)]
         what: StudyCommand,

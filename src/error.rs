@@ -57,6 +57,17 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// `icemill run`: the solve finished (its results are whole), its post did not.
+    #[error(
+        "{}: the run finished and its results are intact; only its post-processing failed: {source}. Post it again with `icemill post {}` (other options if they were the cause)",
+        dir.display(),
+        dir.display()
+    )]
+    PostAfterRun {
+        dir: std::path::PathBuf,
+        #[source]
+        source: PostError,
+    },
     /// Some cases of a study failed; the others are aggregated.
     #[error("cases failed: {} (see their run.log and stderr.txt)", .0.join(", "))]
     CasesFailed(Vec<String>),
@@ -67,7 +78,7 @@ impl Error {
         match self {
             Error::Scene(_) | Error::Mesh(_) => Blame::Input,
             Error::Run(e) => e.blame(),
-            Error::Post(e) => e.blame(),
+            Error::Post(e) | Error::PostAfterRun { source: e, .. } => e.blame(),
             Error::Output(_)
             | Error::Solve(_)
             | Error::Threads(_)

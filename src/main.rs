@@ -31,10 +31,17 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // A cause that the message already quotes (thiserror's `{source}`) is not
+            // printed again.
+            let mut said = e.to_string();
+            eprintln!("error: {said}");
             let mut cause = std::error::Error::source(&e);
             while let Some(c) = cause {
-                eprintln!("  caused by: {c}");
+                let text = c.to_string();
+                if !said.contains(&text) {
+                    eprintln!("  caused by: {text}");
+                    said.push_str(&text);
+                }
                 cause = c.source();
             }
             ExitCode::from(e.blame().exit_code())
@@ -130,6 +137,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let post_opts = post.options()?;
             let quiet = quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr());
             let s = load(&scene)?;
+            post_opts.check_before(&s)?;
             let dir = output.unwrap_or_else(|| Path::new("out").join(&s.name).join("run"));
             let opts = icemill::run::RunOptions {
                 quiet,
@@ -144,7 +152,11 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             let summary = icemill::run::run(&s, &dir, &opts, resuming)?;
             say!("{}", report::solve_line(&summary, &dir));
-            let p = icemill::post::post(&dir, &post_opts)?;
+            let p =
+                icemill::post::post(&dir, &post_opts).map_err(|source| Error::PostAfterRun {
+                    dir: dir.clone(),
+                    source,
+                })?;
             print(report::post_lines(&dir, &p));
             Ok(())
         }

@@ -518,7 +518,7 @@ pub fn run(
         }
         if model.step % 256 == 0 {
             bar.set_position((model.time * 1e6) as u64);
-            bar.set_message(format!("step {} dt {:.2e} s", model.step, model.dt));
+            bar.set_message(format!("step {} dt {:.2e}", model.step, model.dt));
         }
         if opts.abort_at_step == Some(model.step) {
             return Err(RunError::Aborted { step: model.step });
@@ -596,9 +596,10 @@ pub fn run(
         resumed_from_time_s: resumed_from.map(|r| r.1),
         wall_s_whole_run: wall_before + wall_s,
     };
+    // The log's; the terminal gets the command's own summary line.
     note(
         &mut log,
-        opts.quiet,
+        true,
         &format!(
             "done: {} steps to t = {:.6e} s in {:.2} s ({:.0} ns per hex-step, propeller contact {:.0}% and ice-ice contact {:.0}% of it); energy balance {:.3}%",
             summary.steps,
@@ -763,7 +764,9 @@ fn progress(quiet: bool, end: f64) -> indicatif::ProgressBar {
     );
     bar.set_style(
         ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} us simulated ({per_sec} of simulated us), ETA {eta}, {msg}",
+            // At most 80 columns for a 0.2 s run (`00:01:23 [####    ] 123456/200000 us
+            // ETA 00:12:34 step 123456 dt 7.36e-7`).
+            "{elapsed_precise} [{bar:16}] {pos}/{len} us ETA {eta} {msg}",
         )
         .expect("template")
         .progress_chars("=> "),

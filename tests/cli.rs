@@ -208,3 +208,52 @@ fn a_closed_stdout_pipe_is_not_an_error() {
     assert!(o.status.success(), "{:?}: {err}", o.status);
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// What `icemill run` can know before solving it refuses before solving (a cutoff above
+/// the Nyquist frequency of the output interval: nothing is written); a post that fails
+/// after a whole run says the run is intact; each cause of an error is printed once.
+#[test]
+fn run_refuses_bad_post_options_first_and_says_a_finished_run_is_intact() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("r");
+    let d = dir.to_str().unwrap();
+    let base = [
+        "run",
+        "assets/scenes/quick.yaml",
+        "--set",
+        "time.end_s=1e-3",
+        "--set",
+        "mesh.size=d/20",
+        "-o",
+        d,
+        "--quiet",
+    ];
+    let mut args = base.to_vec();
+    args.extend(["--cutoff", "99999"]);
+    let o = icemill(&args);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--cutoff 99999") && err.contains("Nyquist"),
+        "{err}"
+    );
+    assert!(!dir.exists(), "nothing written before the refusal");
+    // A measured series with a column of no unit: read by post, after the run.
+    let measured = tmp.path().join("m.csv");
+    std::fs::write(&measured, "time_s,F\n0,1\n0.001,2\n").unwrap();
+    let mut args = base.to_vec();
+    args.extend(["--measured", measured.to_str().unwrap()]);
+    let o = icemill(&args);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("the run finished and its results are intact")
+            && err.contains(&format!("icemill post {d}")),
+        "{err}"
+    );
+    assert!(dir.join("run.json").is_file() && dir.join("loads.csv").is_file());
+    // A cause quoted by its error's message is not printed again.
+    let o = icemill(&["check", "no/such/scene.yaml"]);
+    let err = text(&o.stderr);
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+}

@@ -53,6 +53,36 @@ pub struct PostOptions {
     pub measured: Option<PathBuf>,
 }
 
+impl PostOptions {
+    /// What can be checked before a run that this post will follow: the cutoff against
+    /// the Nyquist frequency of the scene's output interval, the key blade against its
+    /// blades, a window against its time. So `icemill run` refuses these before solving.
+    pub fn check_before(&self, scene: &Scene) -> Result<(), PostError> {
+        let nyquist = 0.5 / scene.time.output_interval;
+        if !(self.cutoff_hz > 0.0 && self.cutoff_hz < nyquist) {
+            return Err(PostError::Option(format!(
+                "--cutoff {}: must be positive and below {nyquist} Hz, the Nyquist frequency of `time.output_interval_s` = {} s",
+                self.cutoff_hz, scene.time.output_interval
+            )));
+        }
+        if let Some(k) = self.key_blade.filter(|&k| k >= scene.propeller.blades) {
+            return Err(PostError::Option(format!(
+                "--key-blade {k}: the propeller has blades 0 to {}",
+                scene.propeller.blades - 1
+            )));
+        }
+        if let Some(w) = self.window {
+            if !(w[0] >= 0.0 && w[1] > w[0] && w[0] < scene.time.end) {
+                return Err(PostError::Option(format!(
+                    "--window {},{}: must be increasing and start before `time.end_s` = {} s",
+                    w[0], w[1], scene.time.end
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Default for PostOptions {
     fn default() -> Self {
         PostOptions {
