@@ -263,18 +263,19 @@ pub fn claim(
     io::create_dir(dir)?;
     let lock = io::DirLock::acquire(dir)?;
     if !resume {
-        if let Ok(earlier) = std::fs::read_to_string(dir.join("scene.yaml")) {
-            if earlier != scene.resolved_yaml() && !force {
-                let name = earlier
-                    .lines()
-                    .find_map(|l| l.strip_prefix("name: "))
-                    .map(|n| format!(": `name: {}`", n.trim()))
-                    .unwrap_or_default();
-                return Err(RunError::OtherScene {
-                    dir: dir.display().to_string(),
-                    name,
-                });
-            }
+        if let Ok(earlier) = std::fs::read_to_string(dir.join("scene.yaml"))
+            && earlier != scene.resolved_yaml()
+            && !force
+        {
+            let name = earlier
+                .lines()
+                .find_map(|l| l.strip_prefix("name: "))
+                .map(|n| format!(": `name: {}`", n.trim()))
+                .unwrap_or_default();
+            return Err(RunError::OtherScene {
+                dir: dir.display().to_string(),
+                name,
+            });
         }
         for f in EARLIER_OUTPUTS {
             let p = dir.join(f);

@@ -435,7 +435,7 @@ fn an_absurd_mesh_is_refused_before_it_is_built() {
         "mesh.size=0.5",
     ] {
         let s = load(&[size]);
-        let e = mesh::build(&s).err().expect(size).to_string();
+        let e = mesh::build(&s).expect_err(size).to_string();
         assert_has(
             &e,
             &["`mesh.size`", "hexes", "`numerics.max_elements` = 5000000"],

@@ -71,13 +71,13 @@ impl PostOptions {
                 scene.propeller.blades - 1
             )));
         }
-        if let Some(w) = self.window {
-            if !(w[0] >= 0.0 && w[1] > w[0] && w[0] < scene.time.end) {
-                return Err(PostError::Option(format!(
-                    "--window {},{}: must be increasing and start before `time.end_s` = {} s",
-                    w[0], w[1], scene.time.end
-                )));
-            }
+        if let Some(w) = self.window
+            && !(w[0] >= 0.0 && w[1] > w[0] && w[0] < scene.time.end)
+        {
+            return Err(PostError::Option(format!(
+                "--window {},{}: must be increasing and start before `time.end_s` = {} s",
+                w[0], w[1], scene.time.end
+            )));
         }
         Ok(())
     }
@@ -319,13 +319,13 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     // whole: a report is not made from a damaged one.
     for name in ["run.json", "mesh.json"] {
         let p = dir.join(name);
-        if let Ok(bytes) = std::fs::read(&p) {
-            if let Err(e) = serde_json::from_slice::<serde_json::Value>(&bytes) {
-                return Err(PostError::Table {
-                    path: p.display().to_string(),
-                    message: format!("not the JSON a run writes ({e}); run the scene again"),
-                });
-            }
+        if let Ok(bytes) = std::fs::read(&p)
+            && let Err(e) = serde_json::from_slice::<serde_json::Value>(&bytes)
+        {
+            return Err(PostError::Table {
+                path: p.display().to_string(),
+                message: format!("not the JSON a run writes ({e}); run the scene again"),
+            });
         }
     }
     let loads_path = dir.join("loads.csv");
