@@ -65,4 +65,11 @@ fn an_ice_frame_reads_back_as_the_solver_state() {
     cohesive_frame(&m).unwrap().write_vtu(&cpath).unwrap();
     let cg = read_grid(&cpath);
     assert_eq!(cell_f64(&cg, "damage").len(), alive);
+    // Which faces are cracks: the activated ones (extrinsic) marked 1, the others 0.
+    let active = cell_i32(&cg, "active");
+    let ids = cell_i32(&cg, "cohesive_id");
+    for (a, q) in active.iter().zip(&ids) {
+        let want = !coh.is_extrinsic() || coh.state[*q as usize].active;
+        assert_eq!(*a, i32::from(want), "face {q}");
+    }
 }

@@ -11,8 +11,9 @@
 //!   `hourglass_energy` (J, the work the element's hourglass control has taken so far:
 //!   where the ledger's hourglass energy goes), `element_id`. Point data: `displacement` and `velocity` (m, m/s).
 //! - `frames/cohesive_NNNNN.vtu` (with fracture): the live cohesive elements as quads on
-//!   their side-a nodes, with `damage` (the largest of the four node pairs) and
-//!   `cohesive_id`.
+//!   their side-a nodes, with `damage` (the largest of the four node pairs), `active`
+//!   (extrinsic fracture: 1 where the stress has activated the face, a crack; threshold it
+//!   in ParaView to see the cracks) and `cohesive_id`.
 //! - `frames/propeller_NNNNN.vtu`: the propeller's triangles at the frame's pose, with
 //!   `blade_id`.
 //!
@@ -296,6 +297,15 @@ pub fn cohesive_frame(m: &Model) -> Option<Grid> {
         live.iter()
             .map(|&q| c.state[q].damage.iter().copied().fold(0.0, f64::max))
             .collect::<Vec<f64>>(),
+    );
+    // Extrinsic: 1 on a face the stress has activated (a crack, open or not), 0 on an intact
+    // one (the ice continuous through it); intrinsic: every face is a cohesive element.
+    let extrinsic = c.is_extrinsic();
+    g.cell_scalar(
+        "active",
+        live.iter()
+            .map(|&q| i32::from(!extrinsic || c.state[q].active))
+            .collect::<Vec<i32>>(),
     );
     g.cell_scalar(
         "cohesive_id",
