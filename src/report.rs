@@ -9,7 +9,7 @@ use crate::mesh::{self, MeshSet};
 use crate::post::{PostSummary, num};
 use crate::run::{MeshJson, RunSummary};
 use crate::scene::Scene;
-use crate::solve::{calibrate, estimate};
+use crate::solve::calibrate;
 
 /// `solve` and `run`: the line that ends a run.
 pub fn solve_line(summary: &RunSummary, dir: &Path) -> String {
@@ -147,16 +147,8 @@ pub fn size_table(scene: &Path, set: &[String]) -> Result<Vec<String>, Error> {
         let prop = mesh::build_propeller(&s)?;
         let block = mesh::place_block(&s, &prop);
         let ice = mesh::ice::mesh_block(block, s.mesh.size, s.effects.fracture);
-        let e = estimate::for_scene(&s, &ice);
+        let (e, wall) = calibrate::predict_run(&cal, &s, &ice, threads);
         let [nx, ny, nz] = ice.dims;
-        let wall = calibrate::predict_wall(
-            &cal,
-            s.numerics.element,
-            s.effects.fracture,
-            threads,
-            e.steps,
-            ice.hex_count(),
-        );
         out.push(format!(
             "{:<5} {:>8.3} {:>18} {:>9} {:>9} {:>10.3e} {:>10} {:>11.3e} {:>10} {:>13.3e} {:>8.0} {:>11.2}",
             label,

@@ -191,17 +191,7 @@ fn predict_mesh_costs(st: &mut Study, quiet: bool, lines: &mut Lines) -> Result<
         ));
     }
     for i in 0..st.cases.len() {
-        let s = Scene::load(&st.scene, &st.overrides(&st.cases[i]))?;
-        let set = mesh::build(&s)?;
-        let e = estimate::for_scene(&s, &set.ice);
-        let p = calibrate::predict_wall(
-            &cal,
-            s.numerics.element,
-            s.effects.fracture,
-            threads,
-            e.steps,
-            set.ice.hex_count(),
-        );
+        let (s, set, e, p) = predict_case(st, &st.cases[i], &cal, threads)?;
         st.predicted_s[i] = Some(p);
         if !quiet {
             (lines.result)(&format!(
@@ -443,20 +433,23 @@ fn largest_case(study: &Study, threads: usize) -> Result<(f64, f64), Error> {
     let cal = calibrate::calibrate();
     let mut worst = (0.0_f64, 0.0_f64);
     for c in &study.cases {
-        let s = Scene::load(&study.scene, &study.overrides(c))?;
-        let set = mesh::build(&s)?;
-        let e = estimate::for_scene(&s, &set.ice);
-        let wall = calibrate::predict_wall(
-            &cal,
-            s.numerics.element,
-            s.effects.fracture,
-            threads,
-            e.steps,
-            set.ice.hex_count(),
-        );
+        let (_, _, e, wall) = predict_case(study, c, &cal, threads)?;
         worst = (worst.0.max(wall), worst.1.max(e.memory_mb));
     }
     Ok(worst)
+}
+
+/// A case's scene, mesh, estimate and predicted wall time (s) on `threads` threads.
+fn predict_case(
+    study: &Study,
+    c: &Case,
+    cal: &calibrate::Calibration,
+    threads: usize,
+) -> Result<(Scene, mesh::MeshSet, estimate::Estimate, f64), Error> {
+    let s = Scene::load(&study.scene, &study.overrides(c))?;
+    let set = mesh::build(&s)?;
+    let (e, wall) = calibrate::predict_run(cal, &s, &set.ice, threads);
+    Ok((s, set, e, wall))
 }
 
 /// Quote for POSIX sh: bare when safe, else in single quotes.

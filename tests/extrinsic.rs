@@ -73,17 +73,7 @@ fn an_intact_block_is_one_continuum_with_the_hexes_wave_speed_and_step() {
         );
         assert_eq!(cube.dt(), plain.dt(), "{element:?}: the bulk step");
         // `icemill mesh`'s estimate of the extrinsic step is the bulk one.
-        let mats = materials();
-        let est = icemill::solve::estimate::estimate(
-            [h; 3],
-            &mats.ice,
-            Some((&mats.cohesive, CohesiveForm::Extrinsic)),
-            icemill::solve::model::BV_Q2,
-            0.9,
-            1.0,
-            (0, 0, 0),
-            None,
-        );
+        let est = cube_estimate(h, CohesiveForm::Extrinsic);
         assert!(
             (cube.dt() - est.dt_s).abs() < 1e-3 * est.dt_s,
             "{element:?}: dt {} against the estimate {}",

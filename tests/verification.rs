@@ -149,16 +149,7 @@ fn cohesive_stiffness_costs_compliance_and_time_step_as_documented() {
     let mats = materials();
     let cube = intrinsic(&block([4, 4, 4], h, true), &["fracture"]);
     let plain = model(&block([4, 4, 4], h, false), &[]);
-    let est = icemill::solve::estimate::estimate(
-        [h; 3],
-        &mats.ice,
-        Some((&mats.cohesive, icemill::scene::CohesiveForm::Intrinsic)),
-        icemill::solve::model::BV_Q2,
-        0.9,
-        1.0,
-        (0, 0, 0),
-        None,
-    );
+    let est = cube_estimate(h, icemill::scene::CohesiveForm::Intrinsic);
     assert!(
         (cube.dt() - est.dt_s).abs() < 1e-3 * est.dt_s,
         "dt {} vs estimate {}",

@@ -84,6 +84,26 @@ pub fn predict_wall(
         * 1e-9
 }
 
+/// A scene's step estimate over its ice mesh, and its predicted wall time (s) on
+/// `threads` threads of this machine.
+pub fn predict_run(
+    cal: &Calibration,
+    scene: &crate::scene::Scene,
+    ice: &crate::mesh::ice::IceMesh,
+    threads: usize,
+) -> (crate::solve::estimate::Estimate, f64) {
+    let e = crate::solve::estimate::for_scene(scene, ice);
+    let wall = predict_wall(
+        cal,
+        scene.numerics.element,
+        scene.effects.fracture,
+        threads,
+        e.steps,
+        ice.hex_count(),
+    );
+    (e, wall)
+}
+
 /// The CPU's model name, or "unknown".
 pub fn cpu_name() -> String {
     std::fs::read_to_string("/proc/cpuinfo")

@@ -166,3 +166,22 @@ pub fn early_milling() -> icemill::scene::Scene {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     icemill::scene::Scene::load(&root.join("assets/scenes/baseline.yaml"), &sets).unwrap()
 }
+
+/// `icemill mesh`'s step estimate for hexes of edge `h` with fracture in `form` (SPEC's
+/// materials, the default bulk viscosity, safety 0.9, no milling).
+pub fn cube_estimate(
+    h: f64,
+    form: icemill::scene::CohesiveForm,
+) -> icemill::solve::estimate::Estimate {
+    let mats = materials();
+    icemill::solve::estimate::estimate(
+        [h; 3],
+        &mats.ice,
+        Some((&mats.cohesive, form)),
+        icemill::solve::model::BV_Q2,
+        0.9,
+        1.0,
+        (0, 0, 0),
+        None,
+    )
+}
