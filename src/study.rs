@@ -99,13 +99,15 @@ pub fn study(req: StudyRequest, lines: &mut Lines) -> Result<(), Error> {
         "--order".into(),
         req.order.to_string(),
     ];
-    let mut st = Study::new(kind, &req.scene, &set, dofs, req.key_blade, post_args)?;
+    let scene = keep_scene(&dir, &req.scene, &base)?;
+    let mut st = Study::new(kind, &scene, &set, dofs, req.key_blade, post_args)?;
     if let Some(threads) = req.emit_slurm {
         emit_slurm(&dir, &st, threads, &req.exe)?;
         (lines.result)(&format!(
-            "{} cases in {}; submit with: sbatch {}; then: icemill study collect {}",
+            "{} cases in {}; submit with: bash {} (or sbatch {}, then icemill study collect {})",
             st.cases.len(),
             dir.join("cases.txt").display(),
+            dir.join("submit.sh").display(),
             dir.join("slurm.sh").display(),
             dir.display()
         ));
@@ -137,6 +139,30 @@ pub fn study(req: StudyRequest, lines: &mut Lines) -> Result<(), Error> {
         return Err(Error::CasesFailed(failed));
     }
     Ok(())
+}
+
+/// The study's own copy of its scene, `DIR/scene.yaml` (resolved: every default filled
+/// in, file paths absolute), which its cases run: an edit of the user's file after the
+/// study began cannot change the cases still to run. A study directory whose copy is of
+/// another version of the scene is refused.
+fn keep_scene(dir: &Path, user: &Path, base: &Scene) -> Result<PathBuf, Error> {
+    let copy = dir.join("scene.yaml");
+    let text = base.resolved_yaml();
+    if let Ok(kept) = std::fs::read_to_string(&copy)
+        && kept != text
+    {
+        return Err(PostError::Option(format!(
+            "{}: the study there was begun from another version of {} (its copy is {}); \
+             finish it with that version, or choose another `-o`",
+            dir.display(),
+            user.display(),
+            copy.display()
+        ))
+        .into());
+    }
+    io::create_dir(dir)?;
+    io::write_atomic(&copy, |w| w.write_all(text.as_bytes()))?;
+    Ok(copy)
 }
 
 /// `icemill study collect DIR`: aggregate whatever cases have finished.

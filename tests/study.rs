@@ -405,3 +405,46 @@ fn a_scatter_study_gives_the_spread_of_copies_a_nanometre_apart() {
         text(&o.stderr)
     );
 }
+
+/// A study runs its own copy of the scene (`DIR/scene.yaml`, resolved), so an edit of the
+/// user's file after the study began cannot change the cases still to run: a study
+/// directory begun from another version of the scene is refused.
+#[test]
+fn a_study_keeps_its_own_copy_of_the_scene() {
+    let tmp = tempfile::tempdir().unwrap();
+    let user = tmp.path().join("user.yaml");
+    let yaml = std::fs::read_to_string("assets/scenes/quick.yaml").unwrap();
+    std::fs::write(&user, &yaml).unwrap();
+    let dir = tmp.path().join("s");
+    let emit = |scene: &std::path::Path| {
+        icemill(&[
+            "study",
+            "sweep",
+            scene.to_str().unwrap(),
+            "-o",
+            dir.to_str().unwrap(),
+            "--set",
+            "motion.advance_mps=0.3,0.5",
+            "--emit",
+            "slurm",
+        ])
+    };
+    let o = emit(&user);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let copy = std::fs::canonicalize(dir.join("scene.yaml")).unwrap();
+    let cases = std::fs::read_to_string(dir.join("cases.txt")).unwrap();
+    assert!(
+        cases.lines().all(|l| l.contains(copy.to_str().unwrap())),
+        "{cases}"
+    );
+    // The same scene again: accepted. Another version of it: refused, naming both.
+    assert!(emit(&user).status.success());
+    std::fs::write(&user, yaml.replace("advance_mps: 0.5", "advance_mps: 0.6")).unwrap();
+    let o = emit(&user);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("another version of") && err.contains("user.yaml"),
+        "{err}"
+    );
+}
