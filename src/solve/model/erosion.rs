@@ -57,6 +57,8 @@ impl Model {
             return;
         }
         let before = (self.eroded_energy, self.counters.eroded_hexes);
+        // The hex's step factor while it was alive (its cut below makes its corners empty).
+        let loose_factor = self.hex_const[e].detached;
         let stored = hex_elastic_energy(&self.material, &h, self.gauss.get(e));
         self.eroded_energy += stored;
         let mut speed: Real = 0.0;
@@ -115,7 +117,7 @@ impl Model {
                 },
                 taken / mean.max(1e-300),
                 h.eps_p,
-                self.hex_const[e].detached,
+                loose_factor,
             ));
         }
     }
