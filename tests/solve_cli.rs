@@ -275,6 +275,8 @@ fn a_run_directory_has_one_writer_and_one_scene() {
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("holds the run of another scene"), "{err}");
+    // A frame of the earlier run (it may have been killed before its first).
+    std::fs::create_dir_all(dir.join("frames")).unwrap();
     std::fs::write(dir.join("frames").join("ice_00099.vtu"), "earlier").unwrap();
     let o = solve(&dir, &["--force"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
