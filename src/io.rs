@@ -103,7 +103,8 @@ pub struct DirLock {
 pub const LOCK_FILE: &str = "icemill.lock";
 
 impl DirLock {
-    /// Take `dir`'s lock; `Err(Some(pid))` when another live process holds it.
+    /// Take `dir`'s lock; [`LockError::Busy`] with its PID when another live icemill holds
+    /// it.
     pub fn acquire(dir: &Path) -> Result<DirLock, LockError> {
         let path = dir.join(LOCK_FILE);
         for _ in 0..2 {
