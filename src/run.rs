@@ -130,6 +130,11 @@ pub struct RunSummary {
     /// `wall_s` plus the rows of `timing.csv` kept from before the checkpoint it resumed
     /// from (the work redone after the checkpoint is not counted twice).
     pub wall_s_whole_run: f64,
+    /// Sleeping ice (`numerics.sleep`): hexes asleep at the end, the most hexes awake at
+    /// once (this process's part of the run), and the checks made.
+    pub sleeping_hexes_at_end: u64,
+    pub most_awake_hexes: Option<u64>,
+    pub sleep_rebuilds: u64,
 }
 
 /// The model of a scene: the ice block with its lateral ends fixed, and the turning,
@@ -171,6 +176,9 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
             .friction
             .then_some(scene.contact.ice_ice_friction);
         m.add_ice_contact(mu);
+    }
+    if let Some(sleep) = scene.numerics.sleep {
+        m.enable_sleep(sleep.look_ahead);
     }
     Ok(m)
 }
@@ -529,7 +537,15 @@ pub fn run(
         }
         if model.step % 256 == 0 {
             bar.set_position((model.time * 1e6) as u64);
-            bar.set_message(format!("step {} dt {:.2e}", model.step, model.dt));
+            let awake = match &model.sleep {
+                Some(_) => format!(
+                    " awake {} of {} hexes",
+                    model.hex_count() - model.sleeping_hexes(),
+                    model.hex_count()
+                ),
+                None => String::new(),
+            };
+            bar.set_message(format!("step {} dt {:.2e}{awake}", model.step, model.dt));
         }
         if opts.abort_at_step == Some(model.step) {
             return Err(RunError::Aborted { step: model.step });
@@ -606,6 +622,13 @@ pub fn run(
         resumed_from_step: resumed_from.map(|r| r.0),
         resumed_from_time_s: resumed_from.map(|r| r.1),
         wall_s_whole_run: wall_before + wall_s,
+        sleeping_hexes_at_end: model.sleeping_hexes() as u64,
+        most_awake_hexes: model
+            .sleep
+            .as_ref()
+            .filter(|s| s.min_sleeping != usize::MAX)
+            .map(|s| (model.hex_count() - s.min_sleeping) as u64),
+        sleep_rebuilds: model.sleep.as_ref().map_or(0, |s| s.rebuilds),
     };
     // The log's; the terminal gets the command's own summary line.
     note(

@@ -62,9 +62,14 @@ fn a_killed_run_resumes_to_the_same_bits() {
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
-    assert!(last[11] > 0.0, "external work");
-    assert!(last[4] > 0.0, "plastic (crushing) energy");
-    assert!(last[13].abs() < 0.05, "balance error {}", last[13]);
+    let col = |name: &str| {
+        let i = rows[0].split(',').position(|c| c == name).expect(name);
+        last[i]
+    };
+    assert!(col("external_work_J") > 0.0, "external work");
+    assert!(col("plastic_J") > 0.0, "plastic (crushing) energy");
+    let balance = col("balance_error");
+    assert!(balance.abs() < 0.05, "balance error {balance}");
     // Loads: exactly zero before the first blade reaches the ice, then a blade carries load.
     let loads = std::fs::read_to_string(whole.join("loads.csv")).unwrap();
     let lrows: Vec<Vec<f64>> = loads

@@ -25,6 +25,7 @@ pub(super) fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, 
         "friction_J",
         "contact_J",
         "eroded_J",
+        "slept_J",
     ];
     // Everything the system holds or has dissipated, against what was supplied: the two
     // sides of the balance.

@@ -331,6 +331,15 @@ pub struct Numerics {
     pub bulk_viscosity_q2: Real,
     /// The most hexes a mesh may have (`numerics.max_elements`).
     pub max_elements: usize,
+    /// Sleeping ice (`numerics.sleep`): the look-ahead (m) when enabled.
+    pub sleep: Option<SleepSpec>,
+}
+
+/// Sleeping ice, see `solve::model::sleep`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SleepSpec {
+    /// Distance from the propeller's reach within which the ice stays awake (m).
+    pub look_ahead: Real,
 }
 
 #[derive(Debug, Clone, PartialEq)]

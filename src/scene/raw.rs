@@ -435,6 +435,34 @@ pub struct RawNumerics {
     /// The most hexes a mesh may have: a larger one is refused before it is built.
     /// Default 5,000,000 (a 600 mm sheet at S2 is about 450,000).
     pub max_elements: f64,
+    /// Sleeping ice: ice farther than `look_ahead_mm` from where the propeller can reach
+    /// before the next check is not stepped but held at rest, a fixed boundary to the
+    /// live ice; it wakes before a blade can touch it. For long sheets. Default off.
+    pub sleep: RawSleep,
+}
+
+/// `numerics.sleep`.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawSleep {
+    /// Let ice that the propeller cannot reach soon sleep. Needs `propeller_contact`.
+    /// Default false.
+    pub enabled: bool,
+    /// How far from the propeller's reach (its blades' and hub's cylinders, swept by the
+    /// advance until the next check) the ice stays awake, mm. Default 30.
+    pub look_ahead_mm: f64,
+}
+
+/// The default of `numerics.sleep.look_ahead_mm`.
+pub const LOOK_AHEAD_MM_DEFAULT: f64 = 30.0;
+
+impl Default for RawSleep {
+    fn default() -> Self {
+        RawSleep {
+            enabled: false,
+            look_ahead_mm: LOOK_AHEAD_MM_DEFAULT,
+        }
+    }
 }
 
 /// The default of `numerics.max_elements`.
@@ -455,6 +483,7 @@ impl Default for RawNumerics {
             bulk_viscosity_q1: BV_Q1_DEFAULT,
             bulk_viscosity_q2: BV_Q2_DEFAULT,
             max_elements: MAX_ELEMENTS_DEFAULT,
+            sleep: RawSleep::default(),
         }
     }
 }

@@ -681,6 +681,25 @@ pub fn resolve(
             }
             v.clamp(1.0, 1e9) as usize
         },
+        sleep: {
+            let sl = &nm.sleep;
+            let look_ahead = c.range(
+                "numerics.sleep.look_ahead_mm",
+                sl.look_ahead_mm,
+                0.0,
+                1e4,
+                true,
+                "mm",
+            ) * 1e-3;
+            if sl.enabled && !effects.propeller_contact {
+                c.fail(
+                    "numerics.sleep.enabled",
+                    "true",
+                    "true only with the `propeller_contact` effect (the propeller's reach decides what sleeps)",
+                );
+            }
+            sl.enabled.then_some(crate::scene::SleepSpec { look_ahead })
+        },
     };
 
     // --- post

@@ -1,7 +1,7 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! Format (little endian): the magic `ICEMILL-CKPT-10\n`, a fingerprint of the resolved
+//! Format (little endian): the magic `ICEMILL-CKPT-11\n`, a fingerprint of the resolved
 //! scene and mesh (so a checkpoint is never applied to another model), then every field
 //! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly), and
 //! last a checksum (FNV-1a, 64 bits) of everything before it, so that a checkpoint
@@ -15,7 +15,7 @@ use crate::solve::model::{CohState, HexState, Model};
 
 /// The format's name and version: `PREFIX`, the version, a newline.
 const PREFIX: &[u8] = b"ICEMILL-CKPT-";
-const MAGIC: &[u8] = b"ICEMILL-CKPT-10\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-11\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -114,7 +114,7 @@ fn hex_fields(h: &HexState) -> impl ExactSizeIterator<Item = f64> + '_ {
 }
 const HEX_FIELDS: usize = 6 + 6 + 12 + 5;
 /// The run's scalars (time, step, energies, counters).
-const SCALARS: usize = 29;
+const SCALARS: usize = 31;
 
 const COH_FIELDS: usize = 11;
 
@@ -248,7 +248,17 @@ pub fn write(
             }
         }
     }
+    // Sleeping ice: which hexes sleep (the held nodes follow from them).
+    o.arr(
+        model
+            .sleep
+            .iter()
+            .flat_map(|s| s.asleep.iter().map(|&a| a as u8 as f64))
+            .collect::<Vec<_>>()
+            .into_iter(),
+    );
     let ice = model.ice_contact.as_ref();
+    let sleep = model.sleep.as_ref();
     let scalars = [
         model.time,
         model.step as f64,
@@ -285,6 +295,8 @@ pub fn write(
             .as_ref()
             .map_or(0.0, |c| c.activated().0 as f64),
         model.cohesive.as_ref().map_or(0.0, |c| c.activated().1),
+        sleep.map_or(0.0, |s| s.next),
+        sleep.map_or(0.0, |s| s.slept),
     ];
     o.arr(scalars.into_iter());
     let sum = fingerprint(&o.0);
@@ -374,6 +386,10 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     let ice_faces = arr("ice contact faces", Some(ice_pairs.len() / 2))?;
     let ice_offsets = arr("ice contact offsets", Some(ice_pairs.len() / 2))?;
     let ice_depths = arr("ice contact depths", Some(ice_pairs.len() / 2))?;
+    let asleep = arr(
+        "sleeping hexes",
+        Some(model.sleep.as_ref().map_or(0, |_| ne)),
+    )?;
     let s = arr("scalars", Some(SCALARS))?;
     for i in 0..nn {
         model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
@@ -482,8 +498,14 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
     model.gravity_work_eroded = s[9];
     model.counters.eroded_hexes = s[10] as u64;
     model.counters.deleted_cohesive = s[11] as u64;
-    // The topology follows from the faces' states and the live hexes.
+    // The held nodes follow from the sleeping hexes, and the topology from the faces'
+    // states and the live hexes.
+    if model.sleep.is_some() {
+        let asleep: Vec<bool> = asleep.iter().map(|&a| a != 0.0).collect();
+        model.restore_sleep(&asleep, s[29], s[30]);
+    }
     model.rebuild_extrinsic();
+    model.refresh_sleep_skips();
     Ok(Schedule {
         next_output: s[12] as u64,
         next_field: s[13] as u64,

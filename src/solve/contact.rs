@@ -224,12 +224,15 @@ const ICE_SPEED_BOUND: Real = 50.0;
 
 /// Rebuild the candidate list: every ice node with mass whose position in the propeller
 /// frame lies in a blade's bounding box inflated by the search margin plus the largest
-/// relative travel until the next rebuild. Tangential state is carried over by node.
+/// relative travel until the next rebuild, unless `held` (empty, or one flag per node)
+/// says that sleeping ice holds it. Tangential state is carried over by node.
+#[allow(clippy::too_many_arguments)]
 pub fn rebuild_candidates(
     prop: &Propeller,
     state: &mut ContactState,
     x: &[Vec3],
     mass: &[Real],
+    held: &[bool],
     t: Real,
     dt: Real,
     step: u64,
@@ -243,7 +246,7 @@ pub fn rebuild_candidates(
     // Reused buffers: after the first rebuild nothing here allocates unless the list grows.
     state.near.resize(x.len(), false);
     state.near.par_iter_mut().enumerate().for_each(|(n, near)| {
-        *near = mass[n] > 0.0 && {
+        *near = mass[n] > 0.0 && held.get(n) != Some(&true) && {
             let l = rot_x(-theta, sub(x[n], c));
             boxes
                 .iter()

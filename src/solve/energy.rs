@@ -5,7 +5,8 @@
 //! and the propeller, $E_k$ kinetic, $E_{el}$ and $E_{coh}$ the elastic energy stored in the
 //! hexes and cohesive elements, $D_p$ plastic (crushing), $D_f$ fracture, $D_{hg}$
 //! hourglass, $D_{bv}$ bulk-viscosity and $D_\mu$ friction dissipation, and $E_{er}$ the
-//! energy that left with eroded elements. The balance error is the difference of the two
+//! energy that left with eroded elements, $E_{sl}$ the kinetic energy that nodes gave up
+//! as they fell asleep (`numerics.sleep`, see `solve::model::sleep`; 0 without). The balance error is the difference of the two
 //! sides over the larger of their magnitudes.
 
 use serde::Serialize;
@@ -25,6 +26,8 @@ pub struct Ledger {
     pub friction: Real,
     pub contact: Real,
     pub eroded: Real,
+    /// Kinetic energy taken from nodes as they fell asleep (0 without sleeping).
+    pub slept: Real,
     pub external_work: Real,
     pub initial: Real,
     /// Added mass of mass scaling, kg (0 without).
@@ -44,6 +47,7 @@ impl Ledger {
             + self.friction
             + self.contact
             + self.eroded
+            + self.slept
     }
 
     /// Internal energy: elastic + plastic + fracture (what hourglass energy is judged against).
@@ -65,11 +69,11 @@ impl Ledger {
         }
     }
 
-    pub const CSV_HEADER: &'static str = "time_s,kinetic_J,elastic_bulk_J,elastic_cohesive_J,plastic_J,fracture_J,hourglass_J,bulk_viscosity_J,friction_J,contact_J,eroded_J,external_work_J,initial_J,balance_error,added_mass_kg";
+    pub const CSV_HEADER: &'static str = "time_s,kinetic_J,elastic_bulk_J,elastic_cohesive_J,plastic_J,fracture_J,hourglass_J,bulk_viscosity_J,friction_J,contact_J,eroded_J,slept_J,external_work_J,initial_J,balance_error,added_mass_kg";
 
     pub fn csv_row(&self) -> String {
         format!(
-            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e}",
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e}",
             self.time,
             self.kinetic,
             self.elastic_bulk,
@@ -81,6 +85,7 @@ impl Ledger {
             self.friction,
             self.contact,
             self.eroded,
+            self.slept,
             self.external_work,
             self.initial,
             self.balance_error(),

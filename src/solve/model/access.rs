@@ -46,7 +46,8 @@ impl Model {
     }
 
     /// The nodal forces of the last step (N): internal, cohesive and contact, before the
-    /// node pass divides them by the masses.
+    /// node pass divides them by the masses (not kept for the nodes that sleeping ice
+    /// holds).
     pub fn forces(&self) -> &[Vec3] {
         &self.f
     }

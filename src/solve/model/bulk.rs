@@ -34,6 +34,9 @@ impl Model {
             erosion,
             simd,
         };
+        // Batches that sleep whole are skipped (see `model::sleep`): their nodes are held,
+        // so their forces are not read.
+        let skip = self.sleep.as_ref().map_or(&[][..], |s| &s.batch_skip[..]);
         let pass = if !self.gauss.is_empty() {
             self.full_update(&p)
         } else if self.disjoint {
@@ -44,6 +47,9 @@ impl Model {
                 .zip(self.hex_const.par_chunks(LANES))
                 .enumerate()
                 .map(|(k, ((f, h), c))| {
+                    if skip.get(k) == Some(&true) {
+                        return Pass::default();
+                    }
                     let base = 8 * LANES * k;
                     // SAFETY: lane l < h.len() holds hex LANES k + l, whose nodes are
                     // 8 (LANES k + l) + i < x.len() = v.len() (checked when the model is
@@ -64,6 +70,9 @@ impl Model {
                 .zip(self.conn.par_chunks(LANES))
                 .enumerate()
                 .map(|(k, (((f, h), c), conn))| {
+                    if skip.get(k) == Some(&true) {
+                        return Pass::default();
+                    }
                     // SAFETY: every node index is < x.len() = v.len() (checked when the
                     // model is built).
                     let node = |l: usize, i: usize| unsafe {
@@ -103,6 +112,7 @@ impl Model {
     /// Step 1 with the fully integrated element, [`LANES`] hexes per call.
     pub(super) fn full_update(&mut self, p: &BulkParams) -> Pass {
         let (x, v) = (&self.x, &self.v);
+        let skip = self.sleep.as_ref().map_or(&[][..], |s| &s.batch_skip[..]);
         let states = self
             .hex
             .par_chunks_mut(LANES)
@@ -115,6 +125,9 @@ impl Model {
                 .zip(states)
                 .enumerate()
                 .map(|(k, (f, ((h, c), g)))| {
+                    if skip.get(k) == Some(&true) {
+                        return Pass::default();
+                    }
                     let base = 8 * LANES * k;
                     // SAFETY: as in bulk_update's disjoint path.
                     let node = |l: usize, i: usize| unsafe {
@@ -132,6 +145,9 @@ impl Model {
                 .zip(states)
                 .enumerate()
                 .map(|(k, (f, ((h, c), g)))| {
+                    if skip.get(k) == Some(&true) {
+                        return Pass::default();
+                    }
                     let conn = &conn[LANES * k..];
                     // SAFETY: as in bulk_update's shared-node path.
                     let node = |l: usize, i: usize| unsafe {

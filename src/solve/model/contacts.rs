@@ -17,8 +17,10 @@ impl Model {
             self.dt
         };
         if self.step >= state.next_rebuild {
+            // Nodes held by sleeping ice are out of reach (see `model::sleep`).
+            let held = self.sleep.as_ref().map_or(&[][..], |s| &s.held_mask[..]);
             crate::solve::contact::rebuild_candidates(
-                prop, state, &self.x, &self.mass, self.time, dt, self.step,
+                prop, state, &self.x, &self.mass, held, self.time, dt, self.step,
             );
         }
         let active = crate::solve::contact::propeller_contact(

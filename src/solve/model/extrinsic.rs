@@ -287,20 +287,26 @@ struct Parts<'a> {
     x: &'a [Vec3],
     mass: &'a [Real],
     bc: &'a [NodeBc],
+    /// Per hex, sleeping (empty without sleeping ice): a sleeping hex is not stepped, so
+    /// it does not judge its faces either.
+    asleep: &'a [bool],
 }
 
 /// See [`Model::activate_faces`].
 fn activate(ext: &mut Extrinsic, coh: &mut CohesiveModel, m: Parts, pass: &mut Pass) {
     let quiet2 = ext.quiet2();
-    let hex = m.hex;
+    let (hex, asleep) = (m.hex, m.asleep);
     let hot_count: usize = ext
         .hot
         .par_chunks_mut(CHUNK_HEX)
         .zip(hex.par_chunks(CHUNK_HEX))
-        .map(|(hot, h)| {
+        .enumerate()
+        .map(|(c, (hot, h))| {
             let mut n = 0;
-            for (o, h) in hot.iter_mut().zip(h) {
-                let is = h.alive && frobenius2(&h.stress) >= quiet2;
+            for (i, (o, h)) in hot.iter_mut().zip(h).enumerate() {
+                let is = h.alive
+                    && asleep.get(c * CHUNK_HEX + i) != Some(&true)
+                    && frobenius2(&h.stress) >= quiet2;
                 *o = is as u8;
                 n += is as usize;
             }
@@ -468,6 +474,7 @@ impl Model {
             x: &self.x,
             mass: &self.mass,
             bc: &self.bc,
+            asleep: self.sleep.as_ref().map_or(&[][..], |s| &s.asleep[..]),
         };
         activate(&mut ext, coh, parts, pass);
         coh.ext = Some(ext);

@@ -28,6 +28,7 @@ impl Model {
             contact_nodes: self.counters.contact_active,
             ice_contact_pairs: self.counters.ice_contact_active,
             activated_cohesive: self.cohesive.as_ref().map_or(0, |c| c.activated().0),
+            sleeping_hexes: self.sleeping_hexes() as u64,
         }
     }
 
@@ -125,6 +126,7 @@ impl Model {
             friction: self.friction_energy,
             contact: self.contact_energy + self.ice_contact.as_ref().map_or(0.0, |c| c.stored),
             eroded: self.eroded_energy + released,
+            slept: self.sleep.as_ref().map_or(0.0, |s| s.slept),
             // With extrinsic fracture, the energy booked at the cuts (`model::extrinsic`).
             external_work: self.external_work
                 + gravity_work
@@ -148,22 +150,24 @@ pub struct Health {
     /// Extrinsic fracture: faces activated so far (the intact ones are the live cohesive
     /// faces less the activated ones still alive).
     pub activated_cohesive: u64,
+    /// Hexes asleep (`numerics.sleep`; 0 without).
+    pub sleeping_hexes: u64,
 }
 
 impl Health {
-    pub const CSV_HEADER: &'static str =
-        "dt_s,steps,live_hexes,live_cohesive,contact_nodes,ice_contact_pairs,activated_cohesive";
+    pub const CSV_HEADER: &'static str = "dt_s,steps,live_hexes,live_cohesive,contact_nodes,ice_contact_pairs,activated_cohesive,sleeping_hexes";
 
     pub fn csv_row(&self) -> String {
         format!(
-            "{:.6e},{},{},{},{},{},{}",
+            "{:.6e},{},{},{},{},{},{},{}",
             self.dt,
             self.steps,
             self.live_hexes,
             self.live_cohesive,
             self.contact_nodes,
             self.ice_contact_pairs,
-            self.activated_cohesive
+            self.activated_cohesive,
+            self.sleeping_hexes
         )
     }
 }

@@ -13,6 +13,7 @@
 //! | 3. cohesive pass (layer units, the raw-pointer scatter) | `model/cohesive_pass.rs` |
 //! | 3b, 3c. propeller and ice-ice contact glue | `model/contacts.rs` |
 //! | 4. node pass | `model/nodes.rs` |
+//! | sleeping ice (rebuilt before step 1 when due) | `model/sleep.rs` |
 //! | the energy ledger and the run's health | `model/ledger.rs` |
 //!
 //! The element laws they call are in `solve/` (`hex8`, `hourglass`, `full`, `crushing`,
@@ -84,6 +85,7 @@ mod erosion;
 mod extrinsic;
 mod ledger;
 mod nodes;
+mod sleep;
 mod ties;
 
 pub use bulk::StepTimes;
@@ -94,6 +96,7 @@ use bulk_reduced::*;
 pub use cohesive_pass::{CohState, CohesiveModel};
 pub use erosion::{FLAG_DT, FLAG_FAILED, FLAG_INVERTED, FLAG_NONE, FLAG_NONFINITE};
 pub use ledger::Health;
+pub use sleep::rebuild_interval;
 
 /// Chunk size of deterministic reductions.
 const CHUNK: usize = 4096;
@@ -333,6 +336,8 @@ pub struct Model {
     /// Largest mass added to one hex by mass scaling (kg).
     pub(crate) max_added_mass: Real,
     pub(crate) counters: Counters,
+    /// Sleeping ice (`numerics.sleep`, see `model::sleep`).
+    pub(crate) sleep: Option<sleep::Sleep>,
     scratch: Vec<Real>,
     chunk_sums: Vec<Real>,
 }
@@ -601,6 +606,7 @@ impl Model {
             added_mass,
             max_added_mass: max_added,
             counters: Counters::default(),
+            sleep: None,
             scratch: vec![0.0; nn.max(ne)],
             chunk_sums: vec![0.0; nn.max(ne).div_ceil(CHUNK)],
         };
@@ -720,6 +726,9 @@ impl Model {
     fn advance(&mut self, want_ledger: bool) -> Result<Option<Ledger>, SolveError> {
         if self.step == 0 {
             self.initial_energy = self.kinetic_energy_plain();
+        }
+        if self.sleep_due() {
+            self.sleep_rebuild();
         }
         let t0 = Instant::now();
         let mut pass = self.bulk_update();

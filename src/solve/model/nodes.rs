@@ -1,6 +1,7 @@
 //! Step 4, the node pass: accelerations, velocities with boundary conditions, positions.
 #![allow(clippy::needless_range_loop)]
 
+use super::sleep::{NODE_CHUNK, SKIP_BLOCK};
 use super::*;
 
 impl Model {
@@ -24,27 +25,41 @@ impl Model {
         let (dt_n, dt, g) = self.node_terms();
         let scratch = &mut self.scratch[..self.x.len()];
         let simd = simd::isa();
-        const NODES: usize = 256;
+        let node_skip = self.sleep.as_ref().map_or(&[][..], |s| &s.node_skip[..]);
         self.x
-            .par_chunks_mut(NODES)
-            .zip(self.v.par_chunks_mut(NODES))
-            .zip(self.f.par_chunks(NODES))
-            .zip(self.mass.par_chunks(NODES))
-            .zip(self.bc.par_chunks(NODES))
-            .zip(scratch.par_chunks_mut(NODES))
-            .for_each(|(((((x, v), f), mass), bc), ke)| {
-                let k = NodeKernel {
-                    x,
-                    v,
-                    f,
-                    mass,
-                    bc,
-                    ke: energy.then_some(ke),
-                    dt_n,
-                    dt,
-                    g,
-                };
-                simd::dispatch(simd, k)
+            .par_chunks_mut(NODE_CHUNK)
+            .zip(self.v.par_chunks_mut(NODE_CHUNK))
+            .zip(self.f.par_chunks(NODE_CHUNK))
+            .zip(self.mass.par_chunks(NODE_CHUNK))
+            .zip(self.bc.par_chunks(NODE_CHUNK))
+            .zip(scratch.par_chunks_mut(NODE_CHUNK))
+            .enumerate()
+            .for_each(|(c, (((((x, v), f), mass), bc), ke))| {
+                // Without sleeping the chunk at once; with, block by block, skipping the
+                // blocks of held nodes (they keep their place at rest, see `model::sleep`).
+                let n = x.len();
+                let block = if node_skip.is_empty() { n } else { SKIP_BLOCK };
+                for start in (0..n).step_by(block.max(1)) {
+                    let r = start..(start + block).min(n);
+                    if node_skip.get((c * NODE_CHUNK + start) / SKIP_BLOCK) == Some(&true) {
+                        if energy {
+                            ke[r].fill(0.0);
+                        }
+                        continue;
+                    }
+                    let k = NodeKernel {
+                        x: &mut x[r.clone()],
+                        v: &mut v[r.clone()],
+                        f: &f[r.clone()],
+                        mass: &mass[r.clone()],
+                        bc: &bc[r.clone()],
+                        ke: energy.then_some(&mut ke[r]),
+                        dt_n,
+                        dt,
+                        g,
+                    };
+                    simd::dispatch(simd, k)
+                }
             });
         self.apply_prescribed(dt_n, dt);
     }

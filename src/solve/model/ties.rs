@@ -29,6 +29,7 @@
 //! groups rebuilt from the activated faces and the live hexes after a checkpoint step the
 //! same bits as the groups that grew cut by cut.
 
+use super::sleep::{NODE_CHUNK, SKIP_BLOCK};
 use super::*;
 
 /// No node, no group.
@@ -51,7 +52,14 @@ pub(crate) struct Ties {
     /// The step's new velocity and position per group (scratch of the node pass).
     gv: Vec<Vec3>,
     gx: Vec<Vec3>,
+    /// Per group: held at rest (by sleeping ice or a fixed boundary), so the node pass
+    /// skips it (set by `model::sleep`, cleared where a cut relabels a group; empty
+    /// without sleeping).
+    skip: Vec<bool>,
 }
+
+/// Groups per chunk of the node pass.
+const GROUP_CHUNK: usize = 256;
 
 /// What decides the cuts: whether hex `e` is alive, and the state of cohesive face `q`.
 pub(crate) struct Cut<'a> {
@@ -99,6 +107,7 @@ impl Ties {
             group_of: vec![NONE; mesh.node_count()],
             gv: Vec::new(),
             gx: Vec::new(),
+            skip: Vec::new(),
             point_nodes,
             node_point,
         };
@@ -178,6 +187,33 @@ impl Ties {
         self.node_point[n as usize]
     }
 
+    /// The boundary condition of node `n`'s group (None for a node of an eroded hex).
+    pub(crate) fn group_bc(&self, n: u32) -> Option<NodeBc> {
+        let g = self.group_of[n as usize];
+        (g != NONE).then(|| self.bc[g as usize])
+    }
+
+    /// Mark each held group for the node pass to skip, its velocity zero and its
+    /// position its members' (see `model::sleep`).
+    pub(crate) fn refresh_skip(&mut self, x: &[Vec3]) {
+        let n = self.members.len();
+        self.skip.resize(n, false);
+        for g in 0..n {
+            self.skip[g] = self.len[g] > 0 && self.bc[g] == NodeBc::Fixed;
+            if self.skip[g] {
+                self.gv[g] = [0.0; 3];
+                self.gx[g] = x[self.members[g][0] as usize];
+            }
+        }
+    }
+
+    /// A cut relabelled group `g`: it is stepped again until the next rebuild.
+    fn touch(&mut self, g: usize) {
+        if let Some(s) = self.skip.get_mut(g) {
+            *s = false;
+        }
+    }
+
     /// The boundary condition of every group from its members' (after they changed).
     pub(crate) fn refresh_bc(&mut self, bc: &[NodeBc]) {
         for g in 0..self.members.len() {
@@ -244,6 +280,7 @@ impl Ties {
             };
             used += 1;
             let gi = g as usize;
+            self.touch(gi);
             self.members[gi] = m;
             self.len[gi] = len as u8;
             self.mass[gi] = m[..len].iter().map(|&n| mass[n as usize]).sum();
@@ -255,6 +292,7 @@ impl Ties {
         // Labels left over (their copies eroded) are empty.
         for &g in &labels[used.min(n_labels)..n_labels] {
             let gi = g as usize;
+            self.touch(gi);
             self.members[gi] = [NONE; 8];
             self.len[gi] = 0;
             self.mass[gi] = 0.0;
@@ -301,17 +339,18 @@ impl Model {
             .and_then(|c| c.ties.as_mut())
             .expect("tied copies");
         let (x, v, f) = (&self.x, &self.v, &self.f);
-        const GROUPS: usize = 256;
+        let skip = &ties.skip;
         ties.gv
-            .par_chunks_mut(GROUPS)
-            .zip(ties.gx.par_chunks_mut(GROUPS))
+            .par_chunks_mut(GROUP_CHUNK)
+            .zip(ties.gx.par_chunks_mut(GROUP_CHUNK))
             .enumerate()
             .for_each(|(c, (gv, gx))| {
-                let g0 = c * GROUPS;
+                let g0 = c * GROUP_CHUNK;
                 for (i, (gv, gx)) in gv.iter_mut().zip(gx.iter_mut()).enumerate() {
                     let gi = g0 + i;
                     let len = ties.len[gi] as usize;
-                    if len == 0 {
+                    // Held groups keep their place at rest (see `model::sleep`).
+                    if len == 0 || skip.get(gi) == Some(&true) {
                         continue;
                     }
                     let m = &ties.members[gi][..len];
@@ -340,26 +379,39 @@ impl Model {
             .and_then(|c| c.ties.as_ref())
             .expect("tied copies");
         let scratch = &mut self.scratch[..self.x.len()];
-        const NODES: usize = 256;
+        let node_skip = self.sleep.as_ref().map_or(&[][..], |s| &s.node_skip[..]);
         self.x
-            .par_chunks_mut(NODES)
-            .zip(self.v.par_chunks_mut(NODES))
-            .zip(self.mass.par_chunks(NODES))
-            .zip(ties.group_of.par_chunks(NODES))
-            .zip(scratch.par_chunks_mut(NODES))
-            .for_each(|((((x, v), mass), group), ke)| {
-                for i in 0..x.len() {
-                    let old = v[i];
-                    let gi = group[i];
-                    let vn = if gi == NONE {
-                        [0.0; 3]
-                    } else {
-                        x[i] = ties.gx[gi as usize];
-                        ties.gv[gi as usize]
-                    };
-                    v[i] = vn;
-                    if energy {
-                        ke[i] = 0.5 * mass[i] * (old[0] * vn[0] + old[1] * vn[1] + old[2] * vn[2]);
+            .par_chunks_mut(NODE_CHUNK)
+            .zip(self.v.par_chunks_mut(NODE_CHUNK))
+            .zip(self.mass.par_chunks(NODE_CHUNK))
+            .zip(ties.group_of.par_chunks(NODE_CHUNK))
+            .zip(scratch.par_chunks_mut(NODE_CHUNK))
+            .enumerate()
+            .for_each(|(c, ((((x, v), mass), group), ke))| {
+                let n = x.len();
+                for start in (0..n).step_by(SKIP_BLOCK) {
+                    let r = start..(start + SKIP_BLOCK).min(n);
+                    // Held nodes keep their place at rest (see `model::sleep`).
+                    if node_skip.get((c * NODE_CHUNK + start) / SKIP_BLOCK) == Some(&true) {
+                        if energy {
+                            ke[r].fill(0.0);
+                        }
+                        continue;
+                    }
+                    for i in r {
+                        let old = v[i];
+                        let gi = group[i];
+                        let vn = if gi == NONE {
+                            [0.0; 3]
+                        } else {
+                            x[i] = ties.gx[gi as usize];
+                            ties.gv[gi as usize]
+                        };
+                        v[i] = vn;
+                        if energy {
+                            ke[i] =
+                                0.5 * mass[i] * (old[0] * vn[0] + old[1] * vn[1] + old[2] * vn[2]);
+                        }
                     }
                 }
             });

@@ -1,0 +1,249 @@
+//! Sleeping ice (`numerics.sleep`, `src/solve/model/sleep.rs`): ice that the propeller
+//! cannot reach before the next check is held at rest, and wakes before a blade can
+//! touch it.
+
+mod common;
+
+use std::path::Path;
+
+use common::{icemill, text};
+use icemill::scene::Scene;
+
+/// The baseline on a d/40 mesh, a 120 mm wide block, with `extra` settings.
+fn scene(extra: &[&str]) -> Scene {
+    let mut sets: Vec<String> = ["mesh.size=d/40", "ice.length_y_mm=120"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    Scene::load(Path::new("assets/scenes/baseline.yaml"), &sets).unwrap()
+}
+
+/// The propeller's surface points at time `t` (rotated about x through its centre, which
+/// advances along -x).
+fn propeller_points(set: &icemill::mesh::MeshSet, s: &Scene, t: f64) -> Vec<[f64; 3]> {
+    let w = icemill::solve::contact::angular_velocity(s.propeller.hand, s.motion.rotation_rps);
+    let (sn, cs) = (w * t).sin_cos();
+    let cx = -s.motion.advance_mps * t;
+    set.propeller
+        .surface
+        .vertices
+        .iter()
+        .map(|v| [v[0] + cx, cs * v[1] - sn * v[2], sn * v[1] + cs * v[2]])
+        .collect()
+}
+
+/// A 200 mm sheet, the propeller advancing at 2 m/s for 12 ms (24 mm into the ice): at
+/// every check no held node is nearer to the propeller's surface than the look-ahead
+/// (the rule's bound: a blade cannot reach a sleeping node before the ice wakes), held
+/// nodes are at rest, and the far ice, asleep all along, has not moved a bit.
+#[test]
+fn sleeping_ice_is_never_within_reach_and_is_held_at_rest() {
+    let look_ahead = 0.010;
+    let s = scene(&[
+        "ice.thickness_x_mm=200",
+        "motion.advance_mps=2",
+        "time.end_s=0.012",
+        "post.window_s=[0, 0.012]",
+        "numerics.sleep.enabled=true",
+        "numerics.sleep.look_ahead_mm=10",
+    ]);
+    let set = icemill::mesh::build(&s).unwrap();
+    let mut m = icemill::run::build_model(&s, &set).unwrap();
+    m.step().unwrap();
+    let ne = m.hex_count();
+    let first = m.sleeping_hexes();
+    assert!(
+        first > ne / 2,
+        "most of a 200 mm sheet sleeps at the start: {first} of {ne}"
+    );
+    let held_at_start: Vec<bool> = (0..m.node_count()).map(|n| m.is_held(n)).collect();
+    let mut woke = 0;
+    let mut checks = 0;
+    while m.time() < s.time.end {
+        for _ in 0..200 {
+            m.step().unwrap();
+        }
+        checks += 1;
+        let points = propeller_points(&set, &s, m.time());
+        // One copy per grid point is enough: copies at a point share their position.
+        let mut held: Vec<[f64; 3]> = (0..m.node_count())
+            .filter(|&n| m.is_held(n))
+            .map(|n| {
+                assert_eq!(m.v()[n], [0.0; 3], "held node {n} moves");
+                m.x()[n]
+            })
+            .collect();
+        held.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        held.dedup();
+        for p in &held {
+            let d2 = points
+                .iter()
+                .map(|q| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                d2.sqrt() >= look_ahead,
+                "a held node at {p:?} is {:.2} mm from the propeller at t = {:.4} s",
+                1e3 * d2.sqrt(),
+                m.time()
+            );
+        }
+        woke = (0..m.node_count())
+            .filter(|&n| held_at_start[n] && !m.is_held(n))
+            .count();
+    }
+    assert!(checks >= 10);
+    assert!(woke > 0, "the ice ahead of the advancing disc woke");
+    let far: Vec<usize> = (0..m.node_count())
+        .filter(|&n| held_at_start[n] && m.is_held(n))
+        .collect();
+    assert!(!far.is_empty());
+    for &n in &far {
+        assert_eq!(m.x()[n], m.x0()[n], "far node {n} moved");
+    }
+}
+
+/// The blade 0 force statistics of `loads.csv` rows: mean, standard deviation, peak.
+fn stats(dir: &Path, column: &str) -> [f64; 3] {
+    let t = std::fs::read_to_string(dir.join("loads.csv")).unwrap();
+    let mut lines = t.lines();
+    let i = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == column)
+        .unwrap();
+    let v: Vec<f64> = lines
+        .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
+        .collect();
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let std = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+    [mean, std, v.iter().cloned().fold(0.0, f64::max)]
+}
+
+fn solve(dir: &Path, sets: &[&str], extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "solve",
+        "assets/scenes/baseline.yaml",
+        "-o",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ];
+    for s in sets {
+        args.push("--set");
+        args.push(s);
+    }
+    args.extend_from_slice(extra);
+    icemill(&args)
+}
+
+const SHORT: [&str; 6] = [
+    "mesh.size=d/40",
+    "ice.length_y_mm=120",
+    "time.end_s=0.008",
+    "time.output_interval_s=1.0e-4",
+    "time.field_interval_s=0.004",
+    "post.window_s=[0, 0.008]",
+];
+
+/// The short block with sleeping on: the back of the block sleeps until the disc comes
+/// near, and the loads are those of the run without, within 0.5% (measured: 0.01% on the
+/// mean and 0.02% on the peak at d/40 over 10 ms; a scatter study's spread at d/40 is
+/// 0.01-0.9%, docs/validation.md).
+#[test]
+fn sleeping_changes_nothing_for_the_short_block() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (plain, slept) = (tmp.path().join("plain"), tmp.path().join("slept"));
+    let o = solve(&plain, &SHORT, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let mut sets = SHORT.to_vec();
+    sets.push("numerics.sleep.enabled=true");
+    let o = solve(&slept, &sets, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let energy = std::fs::read_to_string(slept.join("energy.csv")).unwrap();
+    let head: Vec<&str> = energy.lines().next().unwrap().split(',').collect();
+    let at = |name: &str| head.iter().position(|c| *c == name).unwrap();
+    let first: Vec<f64> = energy
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(first[at("sleeping_hexes")] > 0.0, "nothing slept");
+    for column in ["blade0_F_N", "blade0_M_Nm"] {
+        let (a, b) = (stats(&plain, column), stats(&slept, column));
+        if column == "blade0_F_N" {
+            assert!(a[0] > 1.0, "the blade milled ({a:?})");
+        }
+        for k in 0..3 {
+            assert!(
+                (a[k] - b[k]).abs() <= 5e-3 * a[k],
+                "{column} statistic {k}: {} without sleeping, {} with",
+                a[k],
+                b[k]
+            );
+        }
+    }
+}
+
+/// A 200 mm sheet with sleeping ice: the same bits on 1 and 2 threads and through a
+/// checkpoint written between checks, and a ledger closed to 2% with the slept energy in
+/// it (as `milling.rs`: the blade's first touch at 2.3 ms costs 1.5% with or without
+/// sleeping, measured).
+#[test]
+fn a_sleeping_sheet_is_the_same_on_any_thread_count_and_through_a_checkpoint() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut sets = SHORT.to_vec();
+    sets.extend([
+        "ice.thickness_x_mm=200",
+        "numerics.sleep.enabled=true",
+        "numerics.sleep.look_ahead_mm=10",
+        "time.checkpoint_interval_s=0.0025",
+    ]);
+    let one = tmp.path().join("one");
+    let two = tmp.path().join("two");
+    let cut = tmp.path().join("cut");
+    let o = solve(&one, &sets, &["--threads", "1"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = solve(&two, &sets, &["--threads", "2"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let steps: u64 = {
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(one.join("run.json")).unwrap()).unwrap();
+        j["steps"].as_u64().unwrap()
+    };
+    let abort = (steps * 7 / 10).to_string();
+    let o = solve(&cut, &sets, &["--abort-at-step", &abort]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    let o = icemill(&["solve", "--resume", cut.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in ["energy.csv", "loads.csv"] {
+        let a = std::fs::read(one.join(f)).unwrap();
+        assert!(
+            a == std::fs::read(two.join(f)).unwrap(),
+            "{f}: 1 and 2 threads differ"
+        );
+        assert!(
+            a == std::fs::read(cut.join(f)).unwrap(),
+            "{f}: resumed run differs"
+        );
+    }
+    let energy = std::fs::read_to_string(one.join("energy.csv")).unwrap();
+    let head: Vec<&str> = energy.lines().next().unwrap().split(',').collect();
+    let at = |name: &str| head.iter().position(|c| *c == name).unwrap();
+    let rows: Vec<Vec<f64>> = energy
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let last = rows.last().unwrap();
+    assert!(last[at("plastic_J")] > 0.0, "the blade crushed ice");
+    assert!(last[at("sleeping_hexes")] > 0.0);
+    let worst = rows
+        .iter()
+        .filter(|r| r[at("external_work_J")] > 1e-4)
+        .map(|r| r[at("balance_error")].abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.02, "balance error {worst}");
+}
