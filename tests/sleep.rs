@@ -247,3 +247,59 @@ fn a_sleeping_sheet_is_the_same_on_any_thread_count_and_through_a_checkpoint() {
         .fold(0.0, f64::max);
     assert!(worst < 0.02, "balance error {worst}");
 }
+
+/// Ice that falls asleep moving gives its kinetic energy to the ledger's `slept` term:
+/// a 200 mm sheet thrown at 0.1 m/s, its far part asleep at the first check, books
+/// exactly the stopped nodes' 1/2 m v^2 (the held ones and the copies tied to them),
+/// and the ledger stays closed.
+#[test]
+fn ice_that_falls_asleep_moving_books_its_kinetic_energy() {
+    let s = scene(&[
+        "ice.thickness_x_mm=200",
+        "effects=[crushing, erosion, fracture, propeller_contact]",
+        "numerics.sleep.enabled=true",
+    ]);
+    let set = icemill::mesh::build(&s).unwrap();
+    let mut m = icemill::run::build_model(&s, &set).unwrap();
+    // Every node but the fixed lateral ends (y = +-60 mm).
+    let free: Vec<u32> = (0..m.node_count() as u32)
+        .filter(|&n| m.x0()[n as usize][1].abs() < 0.06 - 1e-6)
+        .collect();
+    m.set_velocity(&free, [0.0, 0.0, 0.1]);
+    let before = m.ledger();
+    let kinetic0 = before.kinetic;
+    assert!(kinetic0 > 0.0);
+    let l = m.step_with_ledger().unwrap();
+    // The nodes that stopped: those held, and the copies tied to them.
+    let held_mass: f64 = (0..m.node_count())
+        .filter(|&n| m.x0()[n][1].abs() < 0.06 - 1e-6 && m.v()[n] == [0.0; 3])
+        .map(|n| m.mass()[n])
+        .sum();
+    assert!(m.sleeping_hexes() > 0);
+    let expected = 0.5 * held_mass * 0.1 * 0.1;
+    assert!(
+        (l.slept - expected).abs() <= 1e-9 * expected,
+        "slept {} J, held nodes' kinetic energy {} J",
+        l.slept,
+        expected
+    );
+    assert!(
+        l.slept < kinetic0,
+        "the ice near the propeller stays awake and moving"
+    );
+    for n in (0..m.node_count()).filter(|&n| m.is_held(n)) {
+        assert_eq!(m.v()[n], [0.0; 3]);
+    }
+    // The moving ice strikes the held boundary. A sudden stop at fixed nodes costs the
+    // ledger a little by itself (measured after 200 steps: 0.39% here, 0.62% for the
+    // same sheet without sleeping, which strikes only its fixed lateral ends).
+    for _ in 0..200 {
+        m.step().unwrap();
+    }
+    let l = m.step_with_ledger().unwrap();
+    assert!(
+        l.balance_error().abs() < 1e-2,
+        "balance {}",
+        l.balance_error()
+    );
+}
