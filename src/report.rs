@@ -140,6 +140,7 @@ pub fn size_table(scene: &Path, set: &[String]) -> Result<Vec<String>, Error> {
         "MB",
         "wall [h]"
     ));
+    let mut notes = Vec::new();
     for label in ["S1", "S2", "S3", "S4"] {
         let mut set = set.to_vec();
         set.push(format!("mesh.size={label}"));
@@ -147,7 +148,27 @@ pub fn size_table(scene: &Path, set: &[String]) -> Result<Vec<String>, Error> {
         let prop = mesh::build_propeller(&s)?;
         let block = mesh::place_block(&s, &prop);
         let ice = mesh::ice::mesh_block(block, s.mesh.size, s.effects.fracture);
-        let (e, wall) = calibrate::predict_run(&cal, &s, &ice, threads);
+        let (mut e, mut wall) = calibrate::predict_run(&cal, &s, &ice, threads);
+        // Sleeping ice: only the awake hexes are stepped.
+        if let Some(sleep) = s.numerics.sleep {
+            let cp = crate::solve::contact::Propeller::new(
+                &prop.surface,
+                prop.phase,
+                s.propeller.blades,
+                s.propeller.hand,
+                s.motion.rotation_rps,
+                s.motion.advance_mps,
+            )
+            .map_err(|e| Error::Run(e.into()))?;
+            let share =
+                crate::solve::model::mean_awake_share(&cp, &ice, sleep.look_ahead, s.time.end);
+            e.element_updates *= share;
+            wall *= share;
+            notes.push(format!(
+                "note: {label} with sleeping ice: {:.1}% of the hexes awake on average (elem-updates and wall scaled to them; the memory is the whole sheet's)",
+                100.0 * share
+            ));
+        }
         let [nx, ny, nz] = ice.dims;
         out.push(format!(
             "{:<5} {:>8.3} {:>18} {:>9} {:>9} {:>10.3e} {:>10} {:>11.3e} {:>10} {:>13.3e} {:>8.0} {:>11.2}",
@@ -166,5 +187,6 @@ pub fn size_table(scene: &Path, set: &[String]) -> Result<Vec<String>, Error> {
             wall / 3600.0
         ));
     }
+    out.extend(notes);
     Ok(out)
 }

@@ -281,3 +281,41 @@ fn completions_and_manual_pages_cover_every_command() {
     let run = std::fs::read_to_string(dir.path().join("icemill-run.1")).unwrap();
     assert!(run.contains("resume"), "icemill-run.1 documents --resume");
 }
+
+/// With sleeping ice (the model test's 600 mm sheet), `--sizes` costs only the awake
+/// hexes: each size's element updates are its steps x hexes x the awake share it notes,
+/// a small part of the sheet (the disc and its look-ahead of a 600 mm sheet).
+#[test]
+fn sizes_table_costs_only_the_awake_ice_when_it_sleeps() {
+    let o = icemill(&["mesh", "assets/scenes/model_test.yaml", "--sizes"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    for label in ["S1", "S2", "S3", "S4"] {
+        let row: Vec<&str> = out
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(label))
+            .expect(label)
+            .split_whitespace()
+            .collect();
+        let hexes: f64 = row[2].parse().unwrap();
+        let steps: f64 = row[row.len() - 4].parse().unwrap();
+        let updates: f64 = row[row.len() - 3].parse().unwrap();
+        let note = out
+            .lines()
+            .find(|l| l.starts_with(&format!("note: {label} with sleeping ice")))
+            .expect("a note of the awake share");
+        let share: f64 = note
+            .split(": ")
+            .nth(2)
+            .and_then(|s| s.split('%').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!((2.0..50.0).contains(&share), "{label}: {share}% awake");
+        let measured = 100.0 * updates / (steps * hexes);
+        assert!(
+            (measured - share).abs() < 0.06 + 1e-3 * share,
+            "{label}: elem-updates say {measured}% awake, the note {share}%"
+        );
+    }
+}

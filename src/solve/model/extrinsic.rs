@@ -304,8 +304,9 @@ fn activate(ext: &mut Extrinsic, coh: &mut CohesiveModel, m: Parts, pass: &mut P
         .map(|(c, (hot, h))| {
             let mut n = 0;
             for (i, (o, h)) in hot.iter_mut().zip(h).enumerate() {
-                let is = h.alive
-                    && asleep.get(c * CHUNK_HEX + i) != Some(&true)
+                // The sleeping flag first: a sleeping hex's state is not read.
+                let is = asleep.get(c * CHUNK_HEX + i) != Some(&true)
+                    && h.alive
                     && frobenius2(&h.stress) >= quiet2;
                 *o = is as u8;
                 n += is as usize;

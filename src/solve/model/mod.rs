@@ -96,7 +96,7 @@ use bulk_reduced::*;
 pub use cohesive_pass::{CohState, CohesiveModel};
 pub use erosion::{FLAG_DT, FLAG_FAILED, FLAG_INVERTED, FLAG_NONE, FLAG_NONFINITE};
 pub use ledger::Health;
-pub use sleep::rebuild_interval;
+pub use sleep::{mean_awake_share, rebuild_interval};
 
 /// Chunk size of deterministic reductions.
 const CHUNK: usize = 4096;

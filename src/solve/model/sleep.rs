@@ -117,6 +117,70 @@ pub fn rebuild_interval(look_ahead: Real, advance: Real) -> Real {
     (look_ahead / (20.0 * advance.abs().max(1e-3))).clamp(1e-5, 1e-2)
 }
 
+/// The propeller's reach over [t, t + span] into `out`: per part (each blade, the hub),
+/// [axial lo, axial hi, radius] about the x axis, the part's axial extent in its own
+/// frame swept by the advance (the centre moves along x only) and its largest radius.
+pub(crate) fn reach_cylinders(
+    prop: &crate::solve::contact::Propeller,
+    t: Real,
+    span: Real,
+    out: &mut Vec<[Real; 3]>,
+) {
+    let (_, c0) = prop.pose(t);
+    let (_, c1) = prop.pose(t + span);
+    let (lo, hi) = (c0[0].min(c1[0]), c0[0].max(c1[0]));
+    out.clear();
+    for b in &prop.part_boxes {
+        let mut r: Real = 0.0;
+        for y in [b[0][1], b[1][1]] {
+            for z in [b[0][2], b[1][2]] {
+                r = r.max((y * y + z * z).sqrt());
+            }
+        }
+        out.push([b[0][0] + lo, b[1][0] + hi, r.min(prop.radius)]);
+    }
+}
+
+/// The mean share of `ice`'s hexes that are awake over [0, `end`] with the propeller
+/// `prop` and a look-ahead `look_ahead` (m), for the cost estimate: at 32 times, the hexes
+/// whose centre lies within the look-ahead plus half the hex's diagonal of the reach (the
+/// rule's test on the hex's nodes, at rest; erosion and deformation left out).
+pub fn mean_awake_share(
+    prop: &crate::solve::contact::Propeller,
+    ice: &crate::mesh::ice::IceMesh,
+    look_ahead: Real,
+    end: Real,
+) -> Real {
+    const SAMPLES: usize = 32;
+    let span = 2.0 * rebuild_interval(look_ahead, prop.advance);
+    let h = ice.h;
+    let reach = look_ahead + 0.5 * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+    let centres: Vec<Vec3> = ice
+        .hexes
+        .iter()
+        .map(|c| {
+            let mut m = [0.0; 3];
+            for &n in c {
+                for k in 0..3 {
+                    m[k] += 0.125 * ice.nodes[n as usize][k];
+                }
+            }
+            m
+        })
+        .collect();
+    let mut cylinders = Vec::new();
+    let mut awake = 0usize;
+    for i in 0..SAMPLES {
+        let t = end * (i as Real + 0.5) / SAMPLES as Real;
+        reach_cylinders(prop, t, span, &mut cylinders);
+        awake += centres
+            .par_iter()
+            .filter(|&&p| distance2(p, &cylinders) <= reach * reach)
+            .count();
+    }
+    awake as Real / (SAMPLES * centres.len().max(1)) as Real
+}
+
 /// Distance squared from `p` to the nearest of `cylinders` ([axial lo, axial hi, radius]
 /// about the x axis).
 #[inline]
@@ -188,21 +252,7 @@ impl Model {
             .propeller
             .as_ref()
             .expect("sleeping needs the propeller");
-        // The reach over [t, t + 2 T]: the centre moves along x only.
-        let (_, c0) = prop.pose(self.time);
-        let (_, c1) = prop.pose(self.time + 2.0 * s.interval);
-        let (lo, hi) = (c0[0].min(c1[0]), c0[0].max(c1[0]));
-        s.cylinders.clear();
-        for b in &prop.part_boxes {
-            let mut r: Real = 0.0;
-            for y in [b[0][1], b[1][1]] {
-                for z in [b[0][2], b[1][2]] {
-                    r = r.max((y * y + z * z).sqrt());
-                }
-            }
-            s.cylinders
-                .push([b[0][0] + lo, b[1][0] + hi, r.min(prop.radius)]);
-        }
+        reach_cylinders(prop, self.time, 2.0 * s.interval, &mut s.cylinders);
         let l2 = s.look_ahead * s.look_ahead;
         {
             let (x, cyl) = (&self.x, &s.cylinders);
