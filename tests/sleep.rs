@@ -146,43 +146,52 @@ const SHORT: [&str; 6] = [
     "post.window_s=[0, 0.008]",
 ];
 
-/// The short block with sleeping on: the back of the block sleeps until the disc comes
-/// near, and the loads are those of the run without, within 0.5% (measured: 0.01% on the
-/// mean and 0.02% on the peak at d/40 over 10 ms; a scatter study's spread at d/40 is
-/// 0.01-0.9%, docs/validation.md).
+/// Sleeping on, against the same scene without: on the short block the back of the
+/// block sleeps until the disc comes near, and on a 200 mm sheet most of it sleeps; the
+/// blade's loads stay within 0.5% over the first 8 ms (measured: at most 0.02%). Over a
+/// whole revolution at d/40 (docs/validation.md) the 300 mm sheet stays within the
+/// scatter of chance (0.06% in the worst 50 ms window at the default look-ahead), while
+/// the short block moves by 1.2% on the key blade's mean: what sleeps there is its
+/// corners towards the fixed ends, which stiffens its load path to them.
 #[test]
-fn sleeping_changes_nothing_for_the_short_block() {
+fn sleeping_keeps_the_loads_of_the_run_without() {
     let tmp = tempfile::tempdir().unwrap();
-    let (plain, slept) = (tmp.path().join("plain"), tmp.path().join("slept"));
-    let o = solve(&plain, &SHORT, &[]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let mut sets = SHORT.to_vec();
-    sets.push("numerics.sleep.enabled=true");
-    let o = solve(&slept, &sets, &[]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let energy = std::fs::read_to_string(slept.join("energy.csv")).unwrap();
-    let head: Vec<&str> = energy.lines().next().unwrap().split(',').collect();
-    let at = |name: &str| head.iter().position(|c| *c == name).unwrap();
-    let first: Vec<f64> = energy
-        .lines()
-        .nth(1)
-        .unwrap()
-        .split(',')
-        .map(|v| v.parse().unwrap())
-        .collect();
-    assert!(first[at("sleeping_hexes")] > 0.0, "nothing slept");
-    for column in ["blade0_F_N", "blade0_M_Nm"] {
-        let (a, b) = (stats(&plain, column), stats(&slept, column));
-        if column == "blade0_F_N" {
-            assert!(a[0] > 1.0, "the blade milled ({a:?})");
-        }
-        for k in 0..3 {
-            assert!(
-                (a[k] - b[k]).abs() <= 5e-3 * a[k],
-                "{column} statistic {k}: {} without sleeping, {} with",
-                a[k],
-                b[k]
-            );
+    for (name, extra) in [("block", None), ("sheet", Some("ice.thickness_x_mm=200"))] {
+        let (plain, slept) = (
+            tmp.path().join(format!("{name}-plain")),
+            tmp.path().join(format!("{name}-slept")),
+        );
+        let mut sets = SHORT.to_vec();
+        sets.extend(extra);
+        let o = solve(&plain, &sets, &[]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        sets.push("numerics.sleep.enabled=true");
+        let o = solve(&slept, &sets, &[]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let energy = std::fs::read_to_string(slept.join("energy.csv")).unwrap();
+        let head: Vec<&str> = energy.lines().next().unwrap().split(',').collect();
+        let at = |name: &str| head.iter().position(|c| *c == name).unwrap();
+        let first: Vec<f64> = energy
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert!(first[at("sleeping_hexes")] > 0.0, "{name}: nothing slept");
+        for column in ["blade0_F_N", "blade0_M_Nm"] {
+            let (a, b) = (stats(&plain, column), stats(&slept, column));
+            if column == "blade0_F_N" {
+                assert!(a[0] > 1.0, "{name}: the blade milled ({a:?})");
+            }
+            for k in 0..3 {
+                assert!(
+                    (a[k] - b[k]).abs() <= 5e-3 * a[k],
+                    "{name}, {column} statistic {k}: {} without sleeping, {} with",
+                    a[k],
+                    b[k]
+                );
+            }
         }
     }
 }
