@@ -101,6 +101,44 @@ fn sleeping_ice_is_never_within_reach_and_is_held_at_rest() {
     for &n in &far {
         assert_eq!(m.x()[n], m.x0()[n], "far node {n} moved");
     }
+    // The frame shows which hexes sleep: every live hex that sleeps, each with its nodes
+    // at rest, and no other.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ice.vtu");
+    icemill::post::frames::ice_frame(&m, 0.35)
+        .write_vtu(&path)
+        .unwrap();
+    let g = common::read_grid(&path);
+    let (ids, asleep) = (
+        common::cell_i32(&g, "element_id"),
+        common::cell_i32(&g, "asleep"),
+    );
+    let sleeping = m.asleep().unwrap();
+    assert_eq!(ids.len(), asleep.len());
+    let mut shown = 0;
+    for (&e, &a) in ids.iter().zip(&asleep) {
+        assert_eq!(
+            a == 1,
+            sleeping[e as usize],
+            "hex {e}: asleep {a} in the frame"
+        );
+        if a == 1 {
+            shown += 1;
+            for &n in &m.conn()[e as usize] {
+                // Held, or fixed by the scene (the lateral ends): at rest either way.
+                assert_eq!(
+                    m.v()[n as usize],
+                    [0.0; 3],
+                    "hex {e} sleeps, its node {n} moves"
+                );
+            }
+        }
+    }
+    assert_eq!(
+        shown,
+        m.sleeping_hexes(),
+        "the frame shows every sleeping hex"
+    );
 }
 
 /// The blade 0 force statistics of `loads.csv` rows: mean, standard deviation, peak.

@@ -9,7 +9,8 @@
 //!   components, VTK's symmetric-tensor order xx, yy, zz, xy, yz, xz), `plastic_strain`,
 //!   `state` (0 elastic, 1 softening, 2 crushed: plastic strain at the crushed strain),
 //!   `hourglass_energy` (J, the work the element's hourglass control has taken so far:
-//!   where the ledger's hourglass energy goes), `element_id`. Point data: `displacement` and `velocity` (m, m/s).
+//!   where the ledger's hourglass energy goes), `element_id`, and with sleeping ice
+//!   (`numerics.sleep`) `asleep` (1 where the hex sleeps, held at rest; 0 awake). Point data: `displacement` and `velocity` (m, m/s).
 //! - `frames/cohesive_NNNNN.vtu` (with fracture): the live cohesive elements as quads on
 //!   their side-a nodes, with `damage` (the largest of the four node pairs), `active`
 //!   (extrinsic fracture: 1 where the stress has activated the face, a crack; threshold it
@@ -271,6 +272,14 @@ pub fn ice_frame(m: &Model, eps_c: f64) -> Grid {
         "element_id",
         live.iter().map(|&e| e as i32).collect::<Vec<i32>>(),
     );
+    if let Some(asleep) = m.asleep() {
+        g.cell_scalar(
+            "asleep",
+            live.iter()
+                .map(|&e| i32::from(asleep[e]))
+                .collect::<Vec<i32>>(),
+        );
+    }
     let disp: Vec<f64> =
         m.x.iter()
             .zip(&m.x0)

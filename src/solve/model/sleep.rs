@@ -229,6 +229,11 @@ impl Model {
         self.sleep.as_ref().map_or(0, |s| s.sleeping)
     }
 
+    /// Per hex, whether it sleeps (after the last rebuild); `None` without sleeping.
+    pub fn asleep(&self) -> Option<&[bool]> {
+        self.sleep.as_ref().map(|s| s.asleep.as_slice())
+    }
+
     /// Whether node `n` is held at rest by sleeping ice.
     pub fn is_held(&self, n: usize) -> bool {
         self.sleep
