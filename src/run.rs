@@ -318,7 +318,25 @@ pub fn claim(
 
 /// Run a scene into `dir` (fresh), or resume the run in `dir`. The caller holds `dir`
 /// ([`claim`]).
+///
+/// The time loop runs on a thread of rayon's pool: called from outside it, each of the
+/// step's parallel passes would be handed to the pool and waited for, two thread switches
+/// per pass (about twenty passes a step); inside it, the loop's thread takes part in every
+/// pass and a one-thread pool runs them inline. The passes split their work the same way
+/// either way, so the results are the same bits.
 pub fn run(
+    scene: &Scene,
+    dir: &Path,
+    opts: &RunOptions,
+    resume: bool,
+) -> Result<RunSummary, RunError> {
+    if rayon::current_thread_index().is_none() {
+        return rayon::scope(|_| run_in_pool(scene, dir, opts, resume));
+    }
+    run_in_pool(scene, dir, opts, resume)
+}
+
+fn run_in_pool(
     scene: &Scene,
     dir: &Path,
     opts: &RunOptions,
