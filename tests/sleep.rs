@@ -160,19 +160,7 @@ fn stats(dir: &Path, column: &str) -> [f64; 3] {
 }
 
 fn solve(dir: &Path, sets: &[&str], extra: &[&str]) -> std::process::Output {
-    let mut args = vec![
-        "solve",
-        "assets/scenes/baseline.yaml",
-        "-o",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ];
-    for s in sets {
-        args.push("--set");
-        args.push(s);
-    }
-    args.extend_from_slice(extra);
-    icemill(&args)
+    common::solve_baseline(dir, sets, extra)
 }
 
 const SHORT: [&str; 6] = [

@@ -19,19 +19,7 @@ const SETS: [&str; 8] = [
 ];
 
 fn solve(dir: &std::path::Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "solve",
-        "assets/scenes/baseline.yaml",
-        "-o",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ];
-    for s in SETS {
-        args.push("--set");
-        args.push(s);
-    }
-    args.extend_from_slice(extra);
-    icemill(&args)
+    common::solve_baseline(dir, &SETS, extra)
 }
 
 #[test]

@@ -91,6 +91,28 @@ pub fn nodes_at(m: &Model, axis: usize, value: f64) -> Vec<u32> {
         .collect()
 }
 
+/// `icemill solve` of the baseline scene into `dir`, quiet, with `--set` for each of
+/// `sets`, then the arguments `extra`.
+pub fn solve_baseline(
+    dir: &std::path::Path,
+    sets: &[&str],
+    extra: &[&str],
+) -> std::process::Output {
+    let mut args = vec![
+        "solve",
+        "assets/scenes/baseline.yaml",
+        "-o",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ];
+    for s in sets {
+        args.push("--set");
+        args.push(s);
+    }
+    args.extend_from_slice(extra);
+    icemill(&args)
+}
+
 /// Run the real `icemill` binary from the crate root.
 pub fn icemill(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_icemill"))
