@@ -75,6 +75,15 @@
 //! free node at the rebuild and the propeller's surface speed; the list is rebuilt before
 //! the summed $2 v_b \Delta t$ exceeds the margin, so no pair can be missed in between.
 //! The pair list is sorted and summed in its order: deterministic for any thread count.
+//!
+//! With sleeping ice (`model::sleep`) the broad phase leaves out the pairs of held ice
+//! (a held node and a hex whose nodes are all held) that did not touch at the last
+//! evaluation: held nodes keep their place until the next sleep rebuild, so such a pair
+//! stays apart, and the evaluation is the same bits without it. A held hex enters the
+//! grid only near a free node that moves (or where it touches), a held node looks up
+//! its cell only inside the boxes of the hexes that move (or where it touches); the first
+//! broad phase after a sleep rebuild leaves nothing out (docs/performance.md measures
+//! what it saves on the 600 mm sheet).
 
 use rayon::prelude::*;
 
@@ -135,6 +144,10 @@ pub struct IceView<'a> {
     /// the face of a cohesive element between them), if any.
     pub shared_face: &'a (dyn Fn(usize, usize) -> Option<usize> + Sync),
     pub disjoint: bool,
+    /// With sleeping ice: is node n held at rest (a fixed node) until the next sleep
+    /// rebuild? A pair whose node and whose hex's nodes are all held cannot change, so
+    /// the broad phase leaves it out unless it is in contact (see [`IceContact::rebuild`]).
+    pub held: Option<&'a (dyn Fn(usize) -> bool + Sync)>,
 }
 
 /// Ice-ice contact state, kept between steps.
@@ -162,8 +175,16 @@ pub struct IceContact {
     /// Penalty energy stored now and friction dissipated in the last evaluation.
     pub stored: Real,
     pub active: usize,
+    /// Set at a sleep rebuild: the next broad phase leaves no held pair out (the last
+    /// evaluation was made before those nodes were held).
+    pub after_sleep: bool,
     // Scratch of the rebuild, kept so that rebuilding allocates only when lists grow.
     free_mask: Vec<u8>,
+    /// With sleeping ice, per hex: all its nodes held; per hex and per node: in a pair in
+    /// contact at the last evaluation.
+    hex_held: Vec<bool>,
+    hex_touching: Vec<bool>,
+    node_touching: Vec<bool>,
     node_free: Vec<bool>,
     cells: Vec<(u64, u32)>,
     /// Contact load per node during an evaluation (zero outside it).
@@ -205,7 +226,11 @@ impl IceContact {
             topology: 0,
             stored: 0.0,
             active: 0,
+            after_sleep: false,
             free_mask: Vec::new(),
+            hex_held: Vec::new(),
+            hex_touching: Vec::new(),
+            node_touching: Vec::new(),
             node_free: Vec::new(),
             cells: Vec::new(),
             load: Vec::new(),
@@ -257,6 +282,27 @@ impl IceContact {
                 b[1][k] += self.margin;
             }
             self.boxes[e] = b;
+        }
+        // With sleeping ice, what held ice can still touch: a held hex only near a free
+        // node that moves, a held node only near a hex that moves, and any pair in contact.
+        let held = if self.after_sleep { None } else { m.held };
+        self.after_sleep = false;
+        let (moving_nodes, moving_hexes) = match held {
+            Some(held) => self.held_reach(m, held),
+            None => (EVERYWHERE, EVERYWHERE),
+        };
+        for e in 0..ne {
+            if self.free_mask[e] == 0 {
+                continue;
+            }
+            let b = self.boxes[e];
+            if held.is_some()
+                && self.hex_held[e]
+                && !self.hex_touching[e]
+                && !overlap(&b, &moving_nodes)
+            {
+                continue;
+            }
             let lo = b[0].map(|c| (c * inv).floor() as i64);
             let hi = b[1].map(|c| (c * inv).floor() as i64);
             for i in lo[0]..=hi[0] {
@@ -283,6 +329,12 @@ impl IceContact {
                 continue;
             }
             let p = m.x[n];
+            // A held node outside every moving hex's box can touch only held hexes, and
+            // those only if it touched one already.
+            let frozen = held.is_some_and(|h| h(n));
+            if frozen && !self.node_touching[n] && !inside(p, &moving_hexes) {
+                continue;
+            }
             let key = cell_key(p.map(|c| (c * inv).floor() as i64));
             let start = self.cells.partition_point(|&(k, _)| k < key);
             for &(k, e) in &self.cells[start..] {
@@ -305,7 +357,7 @@ impl IceContact {
                     m.conn[e as usize].contains(&(n as u32))
                 };
                 let b = &self.boxes[e as usize];
-                if own || !(0..3).all(|d| p[d] >= b[0][d] && p[d] <= b[1][d]) {
+                if own || !inside(p, b) {
                     continue;
                 }
                 let pair = [n as u32, e];
@@ -330,6 +382,52 @@ impl IceContact {
         self.travel = 0.0;
         self.stale = false;
         self.rebuilds += 1;
+    }
+
+    /// With sleeping ice, before the broad phase: which free hexes are held whole, which
+    /// hexes and nodes touch at the last evaluation, and the boxes of the free nodes that
+    /// move and of the (inflated) boxes of the free hexes that move.
+    ///
+    /// A pair of a held node and a hex of held nodes keeps its geometry until the next
+    /// sleep rebuild: if it did not touch at the last evaluation (made with the held
+    /// positions: the first broad phase after a sleep rebuild leaves nothing out, see
+    /// [`IceContact::after_sleep`]), it does not touch before the next. So the pairs left
+    /// out are pairs that stay apart, and the evaluation (the active pairs, in their
+    /// order) is the same bits as with them.
+    fn held_reach(
+        &mut self,
+        m: &IceView,
+        held: &(dyn Fn(usize) -> bool + Sync),
+    ) -> ([Vec3; 2], [Vec3; 2]) {
+        let ne = m.conn.len();
+        let free_mask = &self.free_mask;
+        self.hex_held.resize(ne, false);
+        self.hex_held.par_iter_mut().enumerate().for_each(|(e, h)| {
+            *h = free_mask[e] != 0 && m.conn[e].iter().all(|&n| held(n as usize));
+        });
+        self.hex_touching.clear();
+        self.hex_touching.resize(ne, false);
+        self.node_touching.clear();
+        self.node_touching.resize(m.x.len(), false);
+        for (h, &[n, e]) in self.hits.iter().zip(&self.pairs) {
+            if h.active {
+                self.hex_touching[e as usize] = true;
+                self.node_touching[n as usize] = true;
+            }
+        }
+        let mut nodes = NOWHERE;
+        for (n, &free) in self.node_free.iter().enumerate() {
+            if free && m.mass[n] > 0.0 && !held(n) {
+                grow(&mut nodes, &[m.x[n], m.x[n]]);
+            }
+        }
+        let mut hexes = NOWHERE;
+        for ((&mask, &held), b) in free_mask.iter().zip(&self.hex_held).zip(&self.boxes) {
+            if mask != 0 && !held {
+                grow(&mut hexes, b);
+            }
+        }
+        (nodes, hexes)
     }
 
     /// Note that a step of `dt` was taken; the list goes stale before the margin is used up
@@ -476,6 +574,25 @@ const EDGE_TOLERANCE: Real = 1e-3;
 const CRACK_DEPTH: Real = 0.25;
 /// Ratio by which dt may grow over a step, allowed for in the stale test: the model's.
 use crate::solve::timestep::DT_GROWTH as DT_GROWTH_BOUND;
+
+/// A box that holds every point, and one that holds none.
+const EVERYWHERE: [Vec3; 2] = [[Real::NEG_INFINITY; 3], [Real::INFINITY; 3]];
+const NOWHERE: [Vec3; 2] = [[Real::INFINITY; 3], [Real::NEG_INFINITY; 3]];
+
+fn inside(p: Vec3, b: &[Vec3; 2]) -> bool {
+    (0..3).all(|d| p[d] >= b[0][d] && p[d] <= b[1][d])
+}
+
+fn overlap(a: &[Vec3; 2], b: &[Vec3; 2]) -> bool {
+    (0..3).all(|d| a[0][d] <= b[1][d] && b[0][d] <= a[1][d])
+}
+
+fn grow(a: &mut [Vec3; 2], b: &[Vec3; 2]) {
+    for d in 0..3 {
+        a[0][d] = a[0][d].min(b[0][d]);
+        a[1][d] = a[1][d].max(b[1][d]);
+    }
+}
 
 fn cell_key(c: [i64; 3]) -> u64 {
     const B: i64 = 1 << 20;
@@ -626,6 +743,119 @@ fn pair_force(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A pair, and whether it touched.
+    type Touching = ([u32; 2], bool);
+
+    /// The pairs of the broad phase after one evaluation, and which of them touched at
+    /// it; then the pairs of a second broad phase with nodes `0..held` held (or none
+    /// held), as the first after a sleep rebuild or not.
+    fn broad_phase(
+        x: &[Vec3],
+        conn: &[[u32; 8]],
+        held: Option<usize>,
+        after_sleep: bool,
+    ) -> (Vec<Touching>, Vec<[u32; 2]>) {
+        let v = vec![[0.0; 3]; x.len()];
+        let mass = vec![1e-6; x.len()];
+        let (alive, free) = (|_: usize| true, |_: usize, _: usize| true);
+        let shared = |_: usize, _: usize| None;
+        let held_fn = |n: usize| held.is_some_and(|h| n < h);
+        let view = |held: bool| IceView {
+            x,
+            x0: x,
+            v: &v,
+            mass: &mass,
+            conn,
+            alive: &alive,
+            free: &free,
+            shared_face: &shared,
+            disjoint: false,
+            held: held.then_some(&held_fn as &(dyn Fn(usize) -> bool + Sync)),
+        };
+        let mut ic = IceContact::new(x, conn, None);
+        ic.rebuild(&view(false), 1.0);
+        let mut f = vec![[0.0; 3]; x.len()];
+        ic.evaluate(&view(false), &mut f, 1e-7);
+        let first = ic
+            .pairs
+            .iter()
+            .zip(&ic.hits)
+            .map(|(&p, h)| (p, h.active))
+            .collect();
+        ic.after_sleep = after_sleep;
+        ic.rebuild(&view(held.is_some()), 1.0);
+        (first, ic.pairs.clone())
+    }
+
+    /// Three 1 mm cubes: A at the origin, B above A by `gap` (m; negative: into it), C
+    /// along x at `xc`. Nodes 0-7 are A's, 8-15 B's, 16-23 C's.
+    fn three_cubes(gap: Real, xc: Real) -> (Vec<Vec3>, Vec<[u32; 8]>) {
+        let h = 1e-3;
+        let mut x = Vec::new();
+        let mut conn = Vec::new();
+        for o in [[0.0, 0.0, 0.0], [0.0, 0.0, h + gap], [xc, 0.0, 0.0]] {
+            let first = x.len() as u32;
+            x.extend(
+                crate::mesh::ice::HEX_CORNERS
+                    .iter()
+                    .map(|c| [0, 1, 2].map(|a| o[a] + h * c[a] as Real)),
+            );
+            conn.push(std::array::from_fn(|c| first + c as u32));
+        }
+        (x, conn)
+    }
+
+    /// With sleeping ice the broad phase leaves out the pairs of held ice that are apart,
+    /// and nothing else: held ice apart has no pair (it cannot meet before the next sleep
+    /// rebuild), held ice in contact keeps its pairs, moving ice near held ice finds it,
+    /// and the first broad phase after a sleep rebuild leaves nothing out.
+    #[test]
+    fn the_broad_phase_leaves_out_only_held_ice_apart() {
+        let held_pair = |p: &[u32; 2]| p[0] < 16 && p[1] < 2;
+        // A and B held, 0.1 mm apart (inside the 0.5 mm margin); C moving, far.
+        let (x, conn) = three_cubes(1e-4, 10e-3);
+        let (all, kept) = broad_phase(&x, &conn, Some(16), false);
+        assert!(all.iter().any(|(p, _)| held_pair(p)), "{all:?}");
+        assert!(all.iter().all(|&(_, touching)| !touching));
+        assert!(kept.is_empty(), "{kept:?}");
+        // The same, just after a sleep rebuild, and with nothing held: every pair.
+        let (all, kept) = broad_phase(&x, &conn, Some(16), true);
+        assert_eq!(kept, all.iter().map(|&(p, _)| p).collect::<Vec<_>>());
+        let (all, kept) = broad_phase(&x, &conn, None, false);
+        assert_eq!(kept, all.iter().map(|&(p, _)| p).collect::<Vec<_>>());
+        // B held 0.1 mm into A: the pairs that touch stay.
+        let (all, kept) = broad_phase(&x_into(), &conn, Some(16), false);
+        let touching: Vec<[u32; 2]> = all.iter().filter(|(_, t)| *t).map(|&(p, _)| p).collect();
+        assert!(!touching.is_empty(), "{all:?}");
+        assert!(
+            touching.iter().all(|p| kept.contains(p)),
+            "{touching:?} not in {kept:?}"
+        );
+        // C moving 0.1 mm beside A (held): every pair with C stays.
+        let (x, conn) = three_cubes(1e-4, 1.1e-3);
+        let (all, kept) = broad_phase(&x, &conn, Some(16), false);
+        let moving: Vec<[u32; 2]> = all
+            .iter()
+            .map(|&(p, _)| p)
+            .filter(|p| !held_pair(p))
+            .collect();
+        assert!(
+            moving.iter().any(|p| p[0] >= 16) && moving.iter().any(|p| p[1] == 2),
+            "{all:?}"
+        );
+        // (held pairs near moving ice may stay in the list: apart, they are evaluated and
+        // touch nothing)
+        assert!(
+            moving.iter().all(|p| kept.contains(p)),
+            "{moving:?} not in {kept:?}"
+        );
+        assert!(kept.iter().all(|p| all.iter().any(|(q, _)| q == p)));
+    }
+
+    fn x_into() -> Vec<Vec3> {
+        three_cubes(-1e-4, 10e-3).0
+    }
 
     #[test]
     fn bilinear_weights_recover_a_point_of_a_skewed_quad() {

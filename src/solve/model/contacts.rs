@@ -94,6 +94,14 @@ impl Model {
                 }
             })
         };
+        // With sleeping ice, the nodes at rest until the next sleep rebuild: a held group
+        // (or node) is a fixed one, stepped at velocity zero.
+        let ties = coh.and_then(|c| c.ties.as_ref());
+        let bc = &self.bc;
+        let held = |n: usize| match ties {
+            Some(t) => t.group_bc(n as u32).is_none_or(|b| b == NodeBc::Fixed),
+            None => bc[n] == NodeBc::Fixed,
+        };
         let view = crate::solve::ice_contact::IceView {
             x: &self.x,
             x0: &self.x0,
@@ -104,6 +112,10 @@ impl Model {
             free: &free,
             shared_face: &shared_face,
             disjoint: self.disjoint,
+            held: self
+                .sleep
+                .is_some()
+                .then_some(&held as &(dyn Fn(usize) -> bool + Sync)),
         };
         let topology = self.counters.eroded_hexes + self.counters.deleted_cohesive;
         if ic.stale || topology != ic.topology {

@@ -32,8 +32,9 @@
 //! The bulk pass skips each batch of [`LANES`] hexes that sleep (or are eroded) whole,
 //! the node pass each chunk of nodes that are all held (with tied copies, each chunk of
 //! groups that are all held; a cut at a grid point marks its groups' chunk live again
-//! until the next rebuild); the contacts and the extrinsic activation check see held
-//! nodes and sleeping hexes as before. With intrinsic fracture the cohesive pass still
+//! until the next rebuild); the ice-ice contact's broad phase leaves out the pairs of
+//! held ice that do not touch (`ice_contact`); the propeller contact and the extrinsic
+//! activation check see held nodes and sleeping hexes as before. With intrinsic fracture the cohesive pass still
 //! runs over the faces between sleeping hexes (they do not open: nothing changes).
 //!
 //! # The ledger
@@ -315,6 +316,12 @@ impl Model {
         s.next = self.time + s.interval;
         self.sleep = Some(s);
         self.refresh_sleep_skips();
+        // The ice-ice contact's broad phase again, with every held pair once (its last
+        // evaluation was made before these nodes were held).
+        if let Some(ic) = &mut self.ice_contact {
+            ic.stale = true;
+            ic.after_sleep = true;
+        }
     }
 
     /// After a checkpoint is read: the sleeping hexes, the next rebuild and the slept
