@@ -102,3 +102,62 @@ fn committed_study_tables_match_their_cases() {
     }
     assert!(studies > 0, "no study in validation/");
 }
+
+/// The model test (`validation/model-test/`, the baseline on a 600 mm sheet for 1 s): its
+/// committed peaks are its committed loads' (post, run again on the committed files, finds
+/// the same peaks), and the key blade peaks once per revolution of the propeller, five
+/// times in the second.
+#[test]
+fn committed_model_test_peaks_are_its_loads_once_per_revolution() {
+    let case = Path::new("validation/model-test");
+    let dir = tempfile::tempdir().unwrap();
+    for f in [
+        "scene.yaml",
+        "loads.csv",
+        "energy.csv",
+        "run.json",
+        "mesh.json",
+    ] {
+        std::fs::copy(case.join(f), dir.path().join(f))
+            .unwrap_or_else(|e| panic!("{}: {e}", case.join(f).display()));
+    }
+    icemill::post::post(dir.path(), &icemill::post::PostOptions::default()).unwrap();
+    let (committed, again) = (
+        table(&case.join("post/peaks.csv")),
+        table(&dir.path().join("post/peaks.csv")),
+    );
+    assert_eq!(committed.0, again.0);
+    assert_eq!(committed.1.len(), again.1.len(), "peaks found");
+    for (a, b) in committed.1.iter().zip(&again.1) {
+        assert_eq!(a[0], b[0]);
+        for (x, y) in a[1..].iter().zip(&b[1..]) {
+            let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+            assert!(close(x, y, 1e-9), "{a:?} committed, {b:?} from loads.csv");
+        }
+    }
+    let post = json(&case.join("post/post.json"));
+    let key = post["key_blade"].as_u64().unwrap();
+    let scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[]).unwrap();
+    let revolution = 1.0 / scene.motion.rotation_rps;
+    for dof in ["F_N", "M_Nm"] {
+        let name = format!("blade{key}_{dof}");
+        let times: Vec<f64> = committed
+            .1
+            .iter()
+            .filter(|r| r[0] == name)
+            .map(|r| r[2].parse().unwrap())
+            .collect();
+        let end = scene.time.end;
+        assert_eq!(
+            times.len(),
+            (end / revolution).round() as usize,
+            "{name}: one peak per revolution, at {times:?} s"
+        );
+        for w in times.windows(2) {
+            assert!(
+                ((w[1] - w[0]) / revolution - 1.0).abs() < 0.2,
+                "{name}: peaks at {times:?} s, a revolution is {revolution} s"
+            );
+        }
+    }
+}
