@@ -825,7 +825,8 @@ mod tests {
         let (all, kept) = broad_phase(&x, &conn, None, false);
         assert_eq!(kept, all.iter().map(|&(p, _)| p).collect::<Vec<_>>());
         // B held 0.1 mm into A: the pairs that touch stay.
-        let (all, kept) = broad_phase(&x_into(), &conn, Some(16), false);
+        let (x, conn) = three_cubes(-1e-4, 10e-3);
+        let (all, kept) = broad_phase(&x, &conn, Some(16), false);
         let touching: Vec<[u32; 2]> = all.iter().filter(|(_, t)| *t).map(|&(p, _)| p).collect();
         assert!(!touching.is_empty(), "{all:?}");
         assert!(
@@ -851,10 +852,6 @@ mod tests {
             "{moving:?} not in {kept:?}"
         );
         assert!(kept.iter().all(|p| all.iter().any(|(q, _)| q == p)));
-    }
-
-    fn x_into() -> Vec<Vec3> {
-        three_cubes(-1e-4, 10e-3).0
     }
 
     #[test]
