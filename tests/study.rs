@@ -465,9 +465,9 @@ fn a_window_in_revolutions_follows_each_cases_rotation() {
         "--set",
         "ice.length_y_mm=120",
         "--set",
-        "motion.rotation_rps=4,8",
+        "motion.rotation_rps=4,5,8",
         "--window-revolutions",
-        "0.5,1",
+        "0.75,1",
         "--emit",
         "slurm",
     ];
@@ -475,14 +475,17 @@ fn a_window_in_revolutions_follows_each_cases_rotation() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let cases = std::fs::read_to_string(dir.join("cases.txt")).unwrap();
     let lines: Vec<&str> = cases.lines().collect();
-    assert_eq!(lines.len(), 2);
-    // 4 rps: a revolution is 0.25 s; 8 rps: 0.125 s.
+    assert_eq!(lines.len(), 3);
+    // 4 rps: a revolution is 0.25 s; 8 rps: 0.125 s. At 5 rps the window is exactly
+    // SPEC's [0.15, 0.2] (0.75 / 5, not 0.75 x 0.2 = 0.15000000000000002), so a run of
+    // the baseline itself is the study's base case.
     for (line, end, window) in [
-        (lines[0], "time.end_s=0.25", "post.window_s=[0.125, 0.25]"),
+        (lines[0], "time.end_s=0.25", "post.window_s=[0.1875, 0.25]"),
+        (lines[1], "time.end_s=0.2", "post.window_s=[0.15, 0.2]"),
         (
-            lines[1],
+            lines[2],
             "time.end_s=0.125",
-            "post.window_s=[0.0625, 0.125]",
+            "post.window_s=[0.09375, 0.125]",
         ),
     ] {
         let args = shlex::split(line).unwrap();

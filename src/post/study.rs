@@ -73,6 +73,12 @@ pub struct Case {
     /// The period of one revolution in this case, s (with a window in revolutions).
     #[serde(default)]
     pub revolution_s: Option<f64>,
+    /// The case's rotation rate, rps (with a window in revolutions): its window and end
+    /// are A/n and B/n, one correctly rounded division each, so that SPEC's 0.75,1 at
+    /// 5 rps is exactly the baseline's own [0.15, 0.2] and a run of the baseline is the
+    /// study's base case (A times the period 1/n would be 0.15000000000000002).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_rps: Option<f64>,
 }
 
 /// Whether an override's value is a comma list of values to sweep (not a bracketed YAML
@@ -123,6 +129,7 @@ impl Study {
             name: String::new(),
             values: Vec::new(),
             revolution_s: None,
+            rotation_rps: None,
         }];
         for (path, values) in &swept {
             let short = path.rsplit('.').next().unwrap_or(path);
@@ -183,6 +190,7 @@ impl Study {
             let s = Scene::load(&study.scene, &study.overrides(&study.cases[i]))?;
             if window_revolutions.is_some() {
                 study.cases[i].revolution_s = Some(1.0 / s.motion.rotation_rps);
+                study.cases[i].rotation_rps = Some(s.motion.rotation_rps);
                 Scene::load(&study.scene, &study.overrides(&study.cases[i]))?;
             }
         }
@@ -196,13 +204,17 @@ impl Study {
         for ((path, _), v) in self.swept.iter().zip(&c.values) {
             o.push(format!("{path}={v}"));
         }
-        if let (Some([a, b]), Some(period)) = (self.window_revolutions, c.revolution_s) {
-            o.push(format!("time.end_s={:?}", b * period));
-            o.push(format!(
-                "post.window_s=[{:?}, {:?}]",
-                a * period,
-                b * period
-            ));
+        if let Some([a, b]) = self.window_revolutions {
+            // A study written before `rotation_rps` was kept has only the period.
+            let at = |r: f64| match (c.rotation_rps, c.revolution_s) {
+                (Some(n), _) => Some(r / n),
+                (None, Some(period)) => Some(r * period),
+                (None, None) => None,
+            };
+            if let (Some(end), Some(start)) = (at(b), at(a)) {
+                o.push(format!("time.end_s={end:?}"));
+                o.push(format!("post.window_s=[{start:?}, {end:?}]"));
+            }
         }
         o
     }
