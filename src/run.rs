@@ -351,7 +351,9 @@ fn run_in_pool(
     let scene_yaml = scene.resolved_yaml();
     let set = mesh::build(scene)?;
     let mut model = build_model(scene, &set)?;
-    let print = fingerprint(&scene_yaml, &model);
+    // A checkpoint belongs to the scene's physics: not to its end or its analysis, so a
+    // run can be resumed to a later end.
+    let print = fingerprint(&scene.physics_yaml(), &model);
     let energy_path = dir.join("energy.csv");
     let timing_path = dir.join("timing.csv");
     let loads_path = dir.join("loads.csv");
@@ -364,6 +366,8 @@ fn run_in_pool(
     };
     let mut resumed_from = None;
     let mut wall_before = 0.0;
+    // With a resume to another end: the earlier end, s.
+    let mut earlier_end = None;
     if resume {
         if !ckpt_path.exists() {
             return Err(RunError::Resume {
@@ -378,7 +382,42 @@ fn run_in_pool(
                 ),
             });
         }
-        schedule = checkpoint::read(&ckpt_path, &mut model, print)?;
+        // The scene the checkpoint was written with, as the run directory holds it.
+        let scene_path = dir.join("scene.yaml");
+        let earlier = std::fs::read_to_string(&scene_path).ok();
+        let earlier_scene = earlier
+            .as_deref()
+            .and_then(|y| Scene::from_str(y, &scene_path, &[]).ok());
+        let mut accept = vec![print];
+        // A checkpoint of an icemill that fingerprinted the whole scene (end and analysis
+        // too: checkpoints before 2026-12-19) is taken when the run directory's scene has
+        // the same physics as this one.
+        if let (Some(y), Some(e)) = (&earlier, &earlier_scene)
+            && e.physics_yaml() == scene.physics_yaml()
+        {
+            accept.push(fingerprint(y, &model));
+        }
+        schedule = checkpoint::read(&ckpt_path, &mut model, &accept)?;
+        let end_moved = earlier_scene
+            .as_ref()
+            .is_some_and(|e| e.time.end != scene.time.end);
+        if end_moved {
+            earlier_end = earlier_scene.as_ref().map(|e| e.time.end);
+        }
+        if end_moved && model.time >= scene.time.end {
+            return Err(RunError::Resume {
+                dir: dir.display().to_string(),
+                message: format!(
+                    "its last checkpoint is at t = {:.6e} s, past the new `time.end_s` = {} s: \
+                     give a later end, or start afresh",
+                    model.time, scene.time.end
+                ),
+            });
+        }
+        if earlier.as_deref() != Some(scene_yaml.as_str()) {
+            // Resumed to another end or analysis window: the directory's scene says so.
+            io::write_atomic(&scene_path, |w| w.write_all(scene_yaml.as_bytes()))?;
+        }
         resumed_from = Some((model.step, model.time));
         for p in [&energy_path, &loads_path, &timing_path] {
             if p.exists() {
@@ -441,7 +480,15 @@ fn run_in_pool(
         note(
             &mut log,
             opts.quiet,
-            &format!("resumed at step {} (t = {:.6e} s)", model.step, model.time),
+            &format!(
+                "resumed at step {} (t = {:.6e} s){}",
+                model.step,
+                model.time,
+                earlier_end.map_or(String::new(), |e| format!(
+                    ", to time.end_s = {} s (was {e} s)",
+                    scene.time.end
+                ))
+            ),
         )?;
     } else {
         note(

@@ -303,3 +303,87 @@ fn a_run_directory_has_one_writer_and_one_scene() {
     let o = solve(&dir, &[]);
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
+
+/// `run --resume` with a later `time.end_s` goes on from the last checkpoint: a run to
+/// 2 ms extended to 4 ms is bitwise the run straight to 4 ms (ledger, loads, steps), its
+/// directory's scene and post say 4 ms, and its log says what was extended. An end before
+/// the last checkpoint, or another physics, is refused (exit 2) and leaves the run as it
+/// was.
+#[test]
+fn a_finished_run_resumed_to_a_later_end_is_the_longer_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |dir: &std::path::Path, end: &str, extra: &[&str]| {
+        let mut a = vec![
+            "run".to_string(),
+            "assets/scenes/baseline.yaml".into(),
+            "-o".into(),
+            dir.display().to_string(),
+            "--quiet".into(),
+        ];
+        for s in &SETS[..SETS.len() - 1] {
+            a.extend(["--set".into(), s.to_string()]);
+        }
+        a.extend([
+            "--set".into(),
+            format!("time.end_s={end}"),
+            "--set".into(),
+            format!("post.window_s=[0, {end}]"),
+        ]);
+        a.extend(extra.iter().map(|s| s.to_string()));
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        icemill(&a)
+    };
+    let whole = tmp.path().join("whole");
+    let o = run(&whole, "4.0e-3", &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let longer = tmp.path().join("longer");
+    let o = run(&longer, "2.0e-3", &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let short_energy = std::fs::read_to_string(longer.join("energy.csv")).unwrap();
+    assert_eq!(short_energy.lines().count(), 1 + 20);
+    // Refused: an end before the last checkpoint (at 2 ms), and another rotation.
+    for (end, extra, want) in [
+        ("1.0e-3", &[][..], "past the new `time.end_s`"),
+        (
+            "2.0e-3",
+            &["--set", "motion.rotation_rps=6"][..],
+            "another scene",
+        ),
+    ] {
+        let mut a = vec!["--resume"];
+        a.extend_from_slice(extra);
+        let o = run(&longer, end, &a);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{end} {extra:?}: {err}");
+        assert!(err.contains(want), "{end} {extra:?}: {err}");
+        assert_eq!(
+            std::fs::read_to_string(longer.join("energy.csv")).unwrap(),
+            short_energy,
+            "{end} {extra:?}: a refused resume changed the run"
+        );
+    }
+    let o = run(&longer, "4.0e-3", &["--resume"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in ["energy.csv", "loads.csv", "scene.yaml"] {
+        assert_eq!(
+            std::fs::read_to_string(whole.join(f)).unwrap(),
+            std::fs::read_to_string(longer.join(f)).unwrap(),
+            "{f}: the extended run differs from the run straight to 4 ms"
+        );
+    }
+    let json = |d: &std::path::Path, f: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(d.join(f)).unwrap()).unwrap()
+    };
+    let (a, b) = (json(&whole, "run.json"), json(&longer, "run.json"));
+    assert_eq!(a["steps"], b["steps"]);
+    assert_eq!(a["final_ledger"], b["final_ledger"]);
+    assert_eq!(
+        json(&longer, "post/post.json")["window_s"],
+        serde_json::json!([0.0, 0.004])
+    );
+    let log = std::fs::read_to_string(longer.join("run.log")).unwrap();
+    assert!(
+        log.contains("to time.end_s = 0.004 s (was 0.002 s)"),
+        "{log}"
+    );
+}

@@ -407,6 +407,16 @@ impl Scene {
         yaml_serde::to_string(&raw).expect("a scene serialises")
     }
 
+    /// The resolved scene without what only says how long to run and what to analyse
+    /// (`time.end_s`, `post`): the part a checkpoint belongs to, so that a run resumed with
+    /// another end (`run --resume --set time.end_s=...`) goes on from its checkpoint.
+    pub fn physics_yaml(&self) -> String {
+        let mut s = self.clone();
+        s.raw.time.end_s = None;
+        s.raw.post = raw::RawPost::default();
+        s.resolved_yaml()
+    }
+
     /// Read, override and validate a scene file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {

@@ -305,7 +305,8 @@ pub fn write(
 }
 
 /// Read a checkpoint into `model` (built from the same scene). Returns the schedule.
-pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, CheckpointError> {
+/// `accept`: the fingerprints this run takes, its own first (named in the error).
+pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, CheckpointError> {
     let p = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| CheckpointError::Read {
         path: p.clone(),
@@ -343,11 +344,11 @@ pub fn read(path: &Path, model: &mut Model, print: u64) -> Result<Schedule, Chec
         Some(u64::from_le_bytes(b.try_into().ok()?))
     };
     let found = u64_at(&mut at).ok_or_else(|| corrupt("fingerprint"))?;
-    if found != print {
+    if !accept.contains(&found) {
         return Err(CheckpointError::Mismatch {
             path: p.clone(),
             found,
-            expected: print,
+            expected: accept.first().copied().unwrap_or_default(),
         });
     }
     // `n`: the expected length, or None for a list of any length.
