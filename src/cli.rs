@@ -243,6 +243,15 @@ pub(crate) struct StudyArgs {
     /// 0.15 to 0.2 s at 5 rps is `0.75,1`.
     #[arg(long, value_delimiter = ',', value_name = "START,END")]
     pub(crate) window_revolutions: Option<Vec<f64>>,
+    /// The analysis window as one blade pass where the propeller has advanced MM: each case
+    /// runs to and is analysed over the blade pass (1/(Z n) s, at the blades' phase of t = 0)
+    /// centred nearest MM / V, so that cases at other rotations and advances are seen over
+    /// one pass, at the same blade angles and the same place in the ice (within half a
+    /// chip). SPEC's 0.15 to 0.2 s of the baseline is `87.5`. For a block, whose loads
+    /// change with the propeller's place in it; on a long sheet in steady milling,
+    /// --window-revolutions.
+    #[arg(long, value_name = "MM", conflicts_with = "window_revolutions")]
+    pub(crate) window_advance: Option<f64>,
     /// Write the cases and a job script for this scheduler instead of running them.
     #[arg(long, value_parser = ["slurm"])]
     pub(crate) emit: Option<String>,

@@ -297,6 +297,7 @@ fn study(what: StudyCommand) -> Result<(), Error> {
     let req = StudyRequest {
         kind,
         window_revolutions,
+        window_advance_mm: common.window_advance,
         scene,
         set: common.set,
         output: common.output,

@@ -62,6 +62,8 @@ pub struct StudyRequest {
     pub exe: PathBuf,
     /// The window in revolutions (see `post::study::Study::window_revolutions`).
     pub window_revolutions: Option<[f64; 2]>,
+    /// The window as one blade pass at an advance (see `post::study::Study::window_advance_mm`).
+    pub window_advance_mm: Option<f64>,
 }
 
 /// Plan, predict, run and aggregate a study. Results go to `lines.result`, progress to
@@ -110,6 +112,7 @@ pub fn study(req: StudyRequest, lines: &mut Lines) -> Result<(), Error> {
         req.key_blade,
         post_args,
         req.window_revolutions,
+        req.window_advance_mm,
     )?;
     if let Some(threads) = req.emit_slurm {
         emit_slurm(&dir, &st, threads, &req.exe)?;

@@ -505,3 +505,99 @@ fn a_window_in_revolutions_follows_each_cases_rotation() {
     );
     assert!(!other.join("cases.txt").exists());
 }
+
+/// `--window-advance MM`: each case's window is one blade pass, 1/(Z n) s long, at the
+/// blades' phase of t = 0 (its start a whole number of passes), centred within half a
+/// pass of the time the propeller has advanced MM, and the case runs to its end. The
+/// baseline's is exactly SPEC's [0.15, 0.2] at 87.5 mm. Both window rules at once, or an
+/// advance of 0, are refused before anything is written.
+#[test]
+fn a_window_at_an_advance_is_the_blade_pass_there() {
+    let tmp = tempfile::tempdir().unwrap();
+    let emit = |dir: &Path, sets: &[&str], extra: &[&str]| {
+        let mut a = vec![
+            "study",
+            "sweep",
+            "assets/scenes/baseline.yaml",
+            "-o",
+            dir.to_str().unwrap(),
+        ];
+        for s in sets {
+            a.extend(["--set", s]);
+        }
+        a.extend(extra);
+        a.extend(["--emit", "slurm"]);
+        icemill(&a)
+    };
+    let mut seen_base = false;
+    for (sweep, key) in [
+        ("motion.rotation_rps=3,4,5,6,7", "rotation"),
+        ("motion.advance_mps=0.2,0.35,0.5,0.65,0.8", "advance"),
+    ] {
+        let dir = tmp.path().join(key);
+        let o = emit(&dir, &[sweep], &["--window-advance", "87.5"]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let values: Vec<f64> = sweep
+            .split_once('=')
+            .unwrap()
+            .1
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let cases = std::fs::read_to_string(dir.join("cases.txt")).unwrap();
+        for (line, v) in cases.lines().zip(&values) {
+            let (n, speed) = if key == "rotation" {
+                (*v, 0.5)
+            } else {
+                (5.0, *v)
+            };
+            let args = shlex::split(line).unwrap();
+            let get = |p: &str| {
+                args.iter()
+                    .find_map(|a| a.strip_prefix(p))
+                    .unwrap_or_else(|| panic!("{p} in {line}"))
+                    .to_string()
+            };
+            let end: f64 = get("time.end_s=").parse().unwrap();
+            let w: Vec<f64> = get("post.window_s=")
+                .trim_matches(['[', ']'])
+                .split(',')
+                .map(|x| x.trim().parse().unwrap())
+                .collect();
+            let pass = 1.0 / (4.0 * n);
+            assert_eq!(end, w[1], "{line}");
+            assert!((w[1] - w[0] - pass).abs() < 1e-12, "one blade pass: {line}");
+            let j = w[0] / pass;
+            assert!((j - j.round()).abs() < 1e-9, "blade phase of t = 0: {line}");
+            let centre = 0.5 * (w[0] + w[1]);
+            let at = 0.0875 / speed;
+            assert!(
+                (centre - at).abs() <= 0.5 * pass + 1e-12,
+                "{line}: centre {centre} s, advanced 87.5 mm at {at} s"
+            );
+            if n == 5.0 && speed == 0.5 {
+                assert_eq!(get("post.window_s="), "[0.15, 0.2]");
+                seen_base = true;
+            }
+        }
+    }
+    assert!(seen_base);
+    // Both rules, or no advance: refused, nothing written.
+    for (what, sets, extra) in [
+        (
+            "both rules",
+            &["motion.rotation_rps=4,5"][..],
+            &["--window-advance", "87.5", "--window-revolutions", "0.75,1"][..],
+        ),
+        (
+            "no advance",
+            &["motion.advance_mps=0,0.5"][..],
+            &["--window-advance", "87.5"][..],
+        ),
+    ] {
+        let dir = tmp.path().join(what.replace(' ', "_"));
+        let o = emit(&dir, sets, extra);
+        assert_eq!(o.status.code(), Some(2), "{what}: {}", text(&o.stderr));
+        assert!(!dir.join("cases.txt").exists(), "{what}");
+    }
+}

@@ -63,6 +63,14 @@ pub struct Study {
     /// seen over the same blade angles (the same passes).
     #[serde(default)]
     pub window_revolutions: Option<[f64; 2]>,
+    /// The analysis window as one blade pass at an advance (`--window-advance MM`): in
+    /// each case the blade-pass period 1/(Z n) on the blade-phase grid of t = 0 (the
+    /// blades stand as they do at t = 0, rotated by whole blade pitches) whose centre is
+    /// nearest the time the propeller has advanced MM. So every case is seen over one
+    /// pass, at the same blade angles, with the propeller at the same place in the ice
+    /// within half a chip (V / (2 Z n)). SPEC's 0.15 to 0.2 s of the baseline is 87.5 mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_advance_mm: Option<f64>,
 }
 
 /// One case: its directory name under `cases/` and its values of the swept fields.
@@ -79,6 +87,21 @@ pub struct Case {
     /// study's base case (A times the period 1/n would be 0.15000000000000002).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotation_rps: Option<f64>,
+    /// The case's window, s (with a window at an advance: `Study::window_advance_mm`);
+    /// the case runs to its end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_s: Option<[f64; 2]>,
+}
+
+/// The blade pass nearest an advance (see `Study::window_advance_mm`): the window
+/// [j, j + 1] / (Z n), j the whole number nearest t Z n - 1/2 (at least 0), t = mm / V.
+/// Each end is one correctly rounded division, so the baseline's (Z = 4, n = 5, V = 0.5,
+/// 87.5 mm) is exactly [0.15, 0.2].
+pub fn pass_window(advance_mm: f64, blades: u32, rotation_rps: f64, advance_mps: f64) -> [f64; 2] {
+    let zn = f64::from(blades) * rotation_rps;
+    let t = advance_mm / 1000.0 / advance_mps;
+    let j = (t * zn - 0.5).round().max(0.0);
+    [j / zn, (j + 1.0) / zn]
 }
 
 /// Whether an override's value is a comma list of values to sweep (not a bracketed YAML
@@ -100,6 +123,7 @@ impl Study {
         key_blade: Option<u32>,
         post_args: Vec<String>,
         window_revolutions: Option<[f64; 2]>,
+        window_advance_mm: Option<f64>,
     ) -> Result<Study, PostError> {
         let mut fixed = Vec::new();
         let mut swept: Vec<(String, Vec<String>)> = Vec::new();
@@ -130,6 +154,7 @@ impl Study {
             values: Vec::new(),
             revolution_s: None,
             rotation_rps: None,
+            window_s: None,
         }];
         for (path, values) in &swept {
             let short = path.rsplit('.').next().unwrap_or(path);
@@ -154,12 +179,33 @@ impl Study {
             path: scene.display().to_string(),
             source,
         })?;
-        if let Some([a, b]) = window_revolutions {
-            if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b) {
-                return Err(PostError::Option(format!(
-                    "--window-revolutions {a},{b}: give START,END with 0 <= START < END (revolutions of the propeller)"
-                )));
-            }
+        if window_revolutions.is_some() && window_advance_mm.is_some() {
+            return Err(PostError::Option(
+                "--window-revolutions and --window-advance are two rules for the same window: give one".into(),
+            ));
+        }
+        if let Some(mm) = window_advance_mm
+            && !(mm.is_finite() && mm >= 0.0)
+        {
+            return Err(PostError::Option(format!(
+                "--window-advance {mm}: give the propeller's advance in mm, 0 or more"
+            )));
+        }
+        let rule = if window_revolutions.is_some() {
+            Some("--window-revolutions")
+        } else if window_advance_mm.is_some() {
+            Some("--window-advance")
+        } else {
+            None
+        };
+        if let Some([a, b]) = window_revolutions
+            && !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b)
+        {
+            return Err(PostError::Option(format!(
+                "--window-revolutions {a},{b}: give START,END with 0 <= START < END (revolutions of the propeller)"
+            )));
+        }
+        if let Some(rule) = rule {
             let named = |p: &str| {
                 fixed
                     .iter()
@@ -169,7 +215,7 @@ impl Study {
             for p in ["time.end_s", "post.window_s"] {
                 if named(p) {
                     return Err(PostError::Option(format!(
-                        "--window-revolutions sets each case's `time.end_s` and `post.window_s` from its rotation; do not also --set `{p}`"
+                        "{rule} sets each case's `time.end_s` and `post.window_s` from its motion; do not also --set `{p}`"
                     )));
                 }
             }
@@ -185,12 +231,31 @@ impl Study {
             key_blade,
             post_args,
             window_revolutions,
+            window_advance_mm,
         };
         for i in 0..study.cases.len() {
             let s = Scene::load(&study.scene, &study.overrides(&study.cases[i]))?;
+            let c = &mut study.cases[i];
             if window_revolutions.is_some() {
-                study.cases[i].revolution_s = Some(1.0 / s.motion.rotation_rps);
-                study.cases[i].rotation_rps = Some(s.motion.rotation_rps);
+                c.revolution_s = Some(1.0 / s.motion.rotation_rps);
+                c.rotation_rps = Some(s.motion.rotation_rps);
+            }
+            if let Some(mm) = window_advance_mm {
+                let m = &s.motion;
+                if !(m.advance_mps > 0.0 && m.rotation_rps > 0.0) {
+                    return Err(PostError::Option(format!(
+                        "--window-advance: case {} has motion.advance_mps = {} and motion.rotation_rps = {}; the rule needs both above 0",
+                        c.name, m.advance_mps, m.rotation_rps
+                    )));
+                }
+                c.window_s = Some(pass_window(
+                    mm,
+                    s.propeller.blades,
+                    m.rotation_rps,
+                    m.advance_mps,
+                ));
+            }
+            if rule.is_some() {
                 Scene::load(&study.scene, &study.overrides(&study.cases[i]))?;
             }
         }
@@ -204,7 +269,10 @@ impl Study {
         for ((path, _), v) in self.swept.iter().zip(&c.values) {
             o.push(format!("{path}={v}"));
         }
-        if let Some([a, b]) = self.window_revolutions {
+        if let Some([start, end]) = c.window_s {
+            o.push(format!("time.end_s={end:?}"));
+            o.push(format!("post.window_s=[{start:?}, {end:?}]"));
+        } else if let Some([a, b]) = self.window_revolutions {
             // A study written before `rotation_rps` was kept has only the period.
             let at = |r: f64| match (c.rotation_rps, c.revolution_s) {
                 (Some(n), _) => Some(r / n),
@@ -567,11 +635,18 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             format!(" (missing: {})", missing.join(", "))
         },
         study.key_label(),
-        study.window_revolutions.map_or(String::new(), |[a, b]| format!(
-            ": revolutions {} to {} of the propeller, {a}/n to {b}/n s at n rps, so every case is seen over the same blade angles",
-            num(a),
-            num(b)
-        ))
+        match (study.window_revolutions, study.window_advance_mm) {
+            (Some([a, b]), _) => format!(
+                ": revolutions {} to {} of the propeller, {a}/n to {b}/n s at n rps, so every case is seen over the same blade angles",
+                num(a),
+                num(b)
+            ),
+            (None, Some(mm)) => format!(
+                ": one blade pass, 1/(Z n) s at the blades' phase of t = 0, the one centred nearest the time the propeller has advanced {} mm (so every case is seen over one pass, at the same blade angles, with the propeller at the same place in the ice within half a chip, V/(2 Z n))",
+                num(mm)
+            ),
+            (None, None) => String::new(),
+        }
     );
     let _ = writeln!(
         md,
