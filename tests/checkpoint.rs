@@ -19,7 +19,7 @@ fn through_a_checkpoint(
         next_checkpoint: 0,
     };
     write(&path, a, &schedule, 0).unwrap();
-    read(&path, &mut b, 0).unwrap();
+    read(&path, &mut b, &[0]).unwrap();
     b
 }
 

@@ -310,7 +310,7 @@ fn a_checkpoint_after_the_first_activations_resumes_to_the_same_bits() {
     let path = dir.path().join("checkpoint.bin");
     write(&path, &a, &Schedule::default(), 7).unwrap();
     let (mut b, _) = fragment(0, Element::Full);
-    read(&path, &mut b, 7).unwrap();
+    read(&path, &mut b, &[7]).unwrap();
     for _ in 0..800 {
         a.step().unwrap();
         b.step().unwrap();
