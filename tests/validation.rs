@@ -36,6 +36,40 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * b.abs().max(1e-12)
 }
 
+/// The row a study compares with: in a mesh study the finest mesh; in a sweep the base
+/// case, the one whose swept values are the study's scene's own.
+fn reference_row(dir: &Path, t: &(Vec<String>, Vec<Vec<String>>)) -> usize {
+    let size = column(t, "element_size_mm");
+    if t.0.iter().any(|n| n.ends_with("_vs_finest")) {
+        return (0..size.len())
+            .min_by(|&a, &b| size[a].total_cmp(&size[b]))
+            .unwrap();
+    }
+    let scene: yaml_serde::Value =
+        yaml_serde::from_str(&std::fs::read_to_string(dir.join("scene.yaml")).unwrap()).unwrap();
+    // The swept fields are the columns between `case` and `element_size_mm`.
+    let end = t.0.iter().position(|n| n == "element_size_mm").unwrap();
+    let own: Vec<f64> = t.0[1..end]
+        .iter()
+        .map(|path| {
+            let mut v = &scene;
+            for k in path.split('.') {
+                v = &v[k];
+            }
+            v.as_f64()
+                .unwrap_or_else(|| panic!("{}: {path} in scene.yaml", dir.display()))
+        })
+        .collect();
+    t.1.iter()
+        .position(|r| {
+            r[1..end]
+                .iter()
+                .zip(&own)
+                .all(|(v, o)| v.parse::<f64>().unwrap() == *o)
+        })
+        .unwrap_or_else(|| panic!("{}: no base case in study.csv", dir.display()))
+}
+
 #[test]
 fn committed_study_tables_match_their_cases() {
     let root = Path::new("validation");
@@ -48,6 +82,14 @@ fn committed_study_tables_match_their_cases() {
         studies += 1;
         let t = table(&dir.join("study.csv"));
         let k_case = t.0.iter().position(|n| n == "case").unwrap();
+        // The loads' DOFs: `F_N` and `M_Nm` in a mesh study, `Fx_N` and `My_Nm` in a sweep.
+        let dofs: Vec<String> =
+            t.0.iter()
+                .filter_map(|n| n.strip_suffix("_mean"))
+                .map(String::from)
+                .collect();
+        assert!(!dofs.is_empty(), "{}: no loads in study.csv", dir.display());
+        let reference = reference_row(&dir, &t);
         for (i, row) in t.1.iter().enumerate() {
             let case = dir.join("cases").join(&row[k_case]);
             let post = json(&case.join("post/post.json"));
@@ -58,11 +100,7 @@ fn committed_study_tables_match_their_cases() {
             let key = post["key_blade"].as_u64().unwrap();
             let loads = table(&case.join("loads.csv"));
             let time = column(&loads, "time_s");
-            for dof in ["F_N", "M_Nm"] {
-                let name = format!("{dof}_mean");
-                if !t.0.contains(&name) {
-                    continue;
-                }
+            for dof in &dofs {
                 let y = column(&loads, &format!("blade{key}_{dof}"));
                 let w: Vec<f64> = (0..y.len())
                     .filter(|&j| time[j] >= window[0] && time[j] <= window[1])
@@ -71,10 +109,34 @@ fn committed_study_tables_match_their_cases() {
                 let n = w.len() as f64;
                 let mean = w.iter().sum::<f64>() / n;
                 let std = (w.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
-                let (m, s) = (column(&t, &name)[i], column(&t, &format!("{dof}_std"))[i]);
+                let (m, s) = (
+                    column(&t, &format!("{dof}_mean"))[i],
+                    column(&t, &format!("{dof}_std"))[i],
+                );
                 assert!(
                     close(m, mean, 1e-5) && close(s, std, 1e-5),
                     "{}: {dof} mean/std {m}/{s} in study.csv, {mean}/{std} from loads.csv",
+                    case.display()
+                );
+                // Against the reference row: the finest mesh (a fraction off it) or the
+                // sweep's base case (percent of it).
+                let (rm, rs) = (
+                    column(&t, &format!("{dof}_mean"))[reference],
+                    column(&t, &format!("{dof}_std"))[reference],
+                );
+                let (label, a, b) = if t.0.contains(&format!("{dof}_mean_vs_finest")) {
+                    ("vs_finest", m / rm - 1.0, s / rs - 1.0)
+                } else {
+                    ("pct_of_base", 100.0 * m / rm, 100.0 * s / rs)
+                };
+                let (ta, tb) = (
+                    column(&t, &format!("{dof}_mean_{label}"))[i],
+                    column(&t, &format!("{dof}_std_{label}"))[i],
+                );
+                assert!(
+                    (ta - a).abs() <= 1e-5 * a.abs().max(1.0)
+                        && (tb - b).abs() <= 1e-5 * b.abs().max(1.0),
+                    "{}: {dof} {label} {ta}/{tb} in study.csv, {a}/{b} from its rows",
                     case.display()
                 );
             }
