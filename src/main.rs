@@ -14,6 +14,7 @@ use clap::Parser;
 use cli::*;
 use icemill::error::Error;
 use icemill::mesh;
+use icemill::post::study::WindowRule;
 use icemill::report;
 use icemill::scene::Scene;
 
@@ -296,8 +297,11 @@ fn study(what: StudyCommand) -> Result<(), Error> {
     };
     let req = StudyRequest {
         kind,
-        window_revolutions,
-        window_advance_mm: common.window_advance,
+        window: match (window_revolutions, common.window_advance) {
+            (Some(r), _) => Some(WindowRule::Revolutions(r)),
+            (None, Some(mm)) => Some(WindowRule::Advance(mm)),
+            (None, None) => None,
+        },
         scene,
         set: common.set,
         output: common.output,

@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::io::{self, Lines, OutputError};
 use crate::mesh;
 use crate::post::PostError;
-use crate::post::study::{self, Case, Study, finished};
+use crate::post::study::{self, Case, Study, WindowRule, finished};
 use crate::scene::Scene;
 use crate::solve::{calibrate, estimate};
 
@@ -60,10 +60,8 @@ pub struct StudyRequest {
     pub quiet: bool,
     /// The `icemill` executable that runs each case.
     pub exe: PathBuf,
-    /// The window in revolutions (see `post::study::Study::window_revolutions`).
-    pub window_revolutions: Option<[f64; 2]>,
-    /// The window as one blade pass at an advance (see `post::study::Study::window_advance_mm`).
-    pub window_advance_mm: Option<f64>,
+    /// How each case's window follows its motion, if it does.
+    pub window: Option<WindowRule>,
 }
 
 /// Plan, predict, run and aggregate a study. Results go to `lines.result`, progress to
@@ -111,8 +109,7 @@ pub fn study(req: StudyRequest, lines: &mut Lines) -> Result<(), Error> {
         dofs,
         req.key_blade,
         post_args,
-        req.window_revolutions,
-        req.window_advance_mm,
+        req.window,
     )?;
     if let Some(threads) = req.emit_slurm {
         emit_slurm(&dir, &st, threads, &req.exe)?;

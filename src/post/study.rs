@@ -93,6 +93,15 @@ pub struct Case {
     pub window_s: Option<[f64; 2]>,
 }
 
+/// How a study sets each case's end and analysis window from its motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WindowRule {
+    /// `--window-revolutions START,END` (see `Study::window_revolutions`).
+    Revolutions([f64; 2]),
+    /// `--window-advance MM` (see `Study::window_advance_mm`).
+    Advance(f64),
+}
+
 /// The blade pass nearest an advance (see `Study::window_advance_mm`): the window
 /// [j, j + 1] / (Z n), j the whole number nearest t Z n - 1/2 (at least 0), t = mm / V.
 /// Each end is one correctly rounded division, so the baseline's (Z = 4, n = 5, V = 0.5,
@@ -122,9 +131,13 @@ impl Study {
         dofs: Vec<String>,
         key_blade: Option<u32>,
         post_args: Vec<String>,
-        window_revolutions: Option<[f64; 2]>,
-        window_advance_mm: Option<f64>,
+        window: Option<WindowRule>,
     ) -> Result<Study, PostError> {
+        let (window_revolutions, window_advance_mm) = match window {
+            None => (None, None),
+            Some(WindowRule::Revolutions(r)) => (Some(r), None),
+            Some(WindowRule::Advance(mm)) => (None, Some(mm)),
+        };
         let mut fixed = Vec::new();
         let mut swept: Vec<(String, Vec<String>)> = Vec::new();
         for s in sets {
@@ -179,11 +192,6 @@ impl Study {
             path: scene.display().to_string(),
             source,
         })?;
-        if window_revolutions.is_some() && window_advance_mm.is_some() {
-            return Err(PostError::Option(
-                "--window-revolutions and --window-advance are two rules for the same window: give one".into(),
-            ));
-        }
         if let Some(mm) = window_advance_mm
             && !(mm.is_finite() && mm >= 0.0)
         {
