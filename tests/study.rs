@@ -601,3 +601,44 @@ fn a_window_at_an_advance_is_the_blade_pass_there() {
         assert!(!dir.join("cases.txt").exists(), "{what}");
     }
 }
+
+#[test]
+fn a_window_whose_window_before_is_the_entry_is_flagged_not_steady() {
+    // Windows of 1.5 ms from 1.5 ms: the window before, 0 to 1.5 ms, is before blade 0
+    // enters the ice (2.3 ms), so no blade carries there what the key blade carries in
+    // the window: the check finds the transient.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sweep");
+    let o = study(
+        "sweep",
+        &dir,
+        &[
+            "--set",
+            "ice.cutting_depth_mm=28,35",
+            "--set",
+            "post.window_s=[1.5e-3, 3e-3]",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let t = table(&dir.join("study.csv"));
+    assert_eq!(t.1.len(), 2);
+    for r in 0..2 {
+        let num = |n: &str| field(&t, r, n).parse::<f64>().unwrap();
+        assert!(
+            num("F_N_mean") > 0.0,
+            "row {r}: the key blade never reached the ice"
+        );
+        for c in ["previous_window_F_pct", "previous_window_M_pct"] {
+            assert!(num(c) < 85.0, "row {r}: {c} = {}", num(c));
+        }
+        let case = dir.join("cases").join(field(&t, r, "case"));
+        let report = std::fs::read_to_string(case.join("report.md")).unwrap();
+        assert!(
+            report.contains("The window before, t = 0 to 0.001500 s")
+                && report.contains("not those of steady milling"),
+            "{report}"
+        );
+    }
+    let md = std::fs::read_to_string(dir.join("study.md")).unwrap();
+    assert!(md.contains("**Not steady (more than 15% apart)"), "{md}");
+}

@@ -140,6 +140,41 @@ fn committed_study_tables_match_their_cases() {
                     case.display()
                 );
             }
+            // The steady-milling check, where the study made it: over the window before
+            // (the same length), the busiest blade's mean F and M, % of the key blade's
+            // over the window.
+            if t.0.iter().any(|n| n == "previous_window_F_pct") {
+                let mean_over = |name: &str, w: [f64; 2]| {
+                    let y = column(&loads, name);
+                    let v: Vec<f64> = (0..y.len())
+                        .filter(|&j| time[j] >= w[0] && time[j] <= w[1])
+                        .map(|j| y[j])
+                        .collect();
+                    v.iter().sum::<f64>() / v.len() as f64
+                };
+                let before = [window[0] - (window[1] - window[0]), window[0]];
+                let blades = (0..)
+                    .take_while(|b| loads.0.contains(&format!("blade{b}_F_N")))
+                    .count();
+                let f_before: Vec<f64> = (0..blades)
+                    .map(|b| mean_over(&format!("blade{b}_F_N"), before))
+                    .collect();
+                let busiest =
+                    (0..blades).fold(0, |a, b| if f_before[b] > f_before[a] { b } else { a });
+                for (dof, col) in [
+                    ("F_N", "previous_window_F_pct"),
+                    ("M_Nm", "previous_window_M_pct"),
+                ] {
+                    let want = 100.0 * mean_over(&format!("blade{busiest}_{dof}"), before)
+                        / mean_over(&format!("blade{key}_{dof}"), window);
+                    let got = column(&t, col)[i];
+                    assert!(
+                        close(got, want, 1e-3),
+                        "{}: {col} {got} in study.csv, {want} from loads.csv",
+                        case.display()
+                    );
+                }
+            }
             let run = json(&case.join("run.json"));
             let wall = run["wall_s_whole_run"]
                 .as_f64()

@@ -314,7 +314,73 @@ pub struct PostSummary {
     pub peaks: Vec<PeakSet>,
     pub comparison: Vec<Compared>,
     pub peak_means: Vec<PeakMeans>,
+    /// The window of the same length just before this one, where the loads reach back that
+    /// far: whether the window is in steady milling ([`previous_window`]).
+    pub previous_window: Option<PreviousWindow>,
     pub plots: Vec<String>,
+}
+
+/// How far apart (relative) the window's and the window before's means may be for the
+/// report to call the window steady milling. On the model test's sheet at d/40 two
+/// consecutive passes differ by up to 10% from the mesh alone (where each cuts against the
+/// element boundaries; `validation/README.md`); the first pass against the second, by 7x;
+/// the block's passes against its back face, by 2x.
+pub const STEADY_TOLERANCE: f64 = 0.15;
+
+/// The window of the same length just before the analysis window: its busiest blade's mean
+/// resultant force and moment (raw), and their ratios to the key blade's over the window.
+/// In steady milling a window of whole blade passes repeats the one before it, with another
+/// blade in the ice, so both ratios are near 1; far from 1, one of the two windows holds a
+/// transient: the blades' entry into the ice, or the propeller leaving it.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PreviousWindow {
+    pub window_s: [f64; 2],
+    pub blade: u32,
+    pub f_mean: f64,
+    pub m_mean: f64,
+    /// `f_mean` over the key blade's mean resultant force over the window.
+    pub f_ratio: f64,
+    /// `m_mean` over the key blade's mean resultant moment over the window.
+    pub m_ratio: f64,
+}
+
+/// [`PreviousWindow`] from the loads' times `t`, each blade's resultant force `f[b]` and
+/// moment `m[b]`, and the key blade's means over `window`: `None` when the loads do not
+/// reach back a whole window before it, or it holds fewer than two rows. The busiest blade
+/// is the one with the largest mean force, the lowest id among equals (as
+/// [`busiest_blade`]). Rows are taken as the window takes them: `start <= t <= end`.
+pub fn previous_window(
+    t: &[f64],
+    window: [f64; 2],
+    f: &[&[f64]],
+    m: &[&[f64]],
+    key_means: (f64, f64),
+) -> Option<PreviousWindow> {
+    let len = window[1] - window[0];
+    let w = [window[0] - len, window[0]];
+    // A start a rounding below the first row is the first row.
+    if t.is_empty() || w[0] < t[0] - 1e-9 * len {
+        return None;
+    }
+    let rows: Vec<usize> = (0..t.len())
+        .filter(|&i| t[i] >= w[0] && t[i] <= w[1])
+        .collect();
+    if rows.len() < 2 {
+        return None;
+    }
+    let mean = |c: &[f64]| rows.iter().map(|&i| c[i]).sum::<f64>() / rows.len() as f64;
+    let fm: Vec<f64> = f.iter().map(|c| mean(c)).collect();
+    let blade = (0..fm.len()).fold(0, |best, b| if fm[b] > fm[best] { b } else { best });
+    let (f_mean, m_mean) = (fm[blade], mean(m[blade]));
+    let ratio = |a: f64, b: f64| if b != 0.0 { a / b } else { f64::NAN };
+    Some(PreviousWindow {
+        window_s: w,
+        blade: blade as u32,
+        f_mean,
+        m_mean,
+        f_ratio: ratio(f_mean, key_means.0),
+        m_ratio: ratio(m_mean, key_means.1),
+    })
 }
 
 /// Post-process run directory `dir`.
@@ -474,6 +540,24 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         Some(k) => k,
         None => busiest_blade(&stats, blades),
     };
+    let resultants = |dof: &str| -> Result<Vec<&[f64]>, PostError> {
+        (0..blades)
+            .map(|b| Ok(&loads.cols[column(&format!("blade{b}_{dof}"))?][..]))
+            .collect()
+    };
+    let key_mean = |dof: &str| {
+        stats
+            .iter()
+            .find(|r| r.group == format!("blade{key}") && r.dof == dof)
+            .map_or(f64::NAN, |r| r.raw.mean)
+    };
+    let previous_window = previous_window(
+        &t,
+        window,
+        &resultants("F_N")?,
+        &resultants("M_Nm")?,
+        (key_mean("F_N"), key_mean("M_Nm")),
+    );
     let min_gap = 0.25 / scene.motion.rotation_rps;
     let mut peaks = Vec::new();
     // A pass is a blade's load above a fraction of the largest on any blade: a blade that
@@ -633,6 +717,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         peaks,
         comparison,
         peak_means,
+        previous_window,
         plots,
     };
     write_tables(&out, &loads, &filtered, &summary)?;
@@ -676,6 +761,7 @@ fn post_without_loads(
         peaks: Vec::new(),
         comparison: Vec::new(),
         peak_means: Vec::new(),
+        previous_window: None,
         plots,
     };
     let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");
@@ -897,6 +983,76 @@ mod tests {
         let path = dir.path().join("loads.csv");
         std::fs::write(&path, text).unwrap();
         Table::read(&path)
+    }
+
+    /// Four blades in the ice in turn, pass k of length `pass` on blade k mod 4, a half sine
+    /// of amplitude `amp(k)` (force; the moment is a tenth of it).
+    fn passes(amp: impl Fn(usize) -> f64, pass: f64, n: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+        let rows = 2001;
+        let t: Vec<f64> = (0..rows)
+            .map(|i| i as f64 * n as f64 * pass / (rows - 1) as f64)
+            .collect();
+        let mut f = vec![vec![0.0; rows]; 4];
+        for (i, &ti) in t.iter().enumerate() {
+            let k = ((ti / pass) as usize).min(n - 1);
+            let phase = (ti - k as f64 * pass) / pass;
+            f[k % 4][i] = amp(k) * (std::f64::consts::PI * phase).sin();
+        }
+        (t, f)
+    }
+
+    fn previous_of(amp: impl Fn(usize) -> f64, window: [f64; 2]) -> Option<PreviousWindow> {
+        let (t, f) = passes(amp, 0.05, 8);
+        let m: Vec<Vec<f64>> = f
+            .iter()
+            .map(|c| c.iter().map(|v| 0.1 * v).collect())
+            .collect();
+        let keep = |w: [f64; 2], c: &[f64]| {
+            let r: Vec<f64> = (0..t.len())
+                .filter(|&i| t[i] >= w[0] && t[i] <= w[1])
+                .map(|i| c[i])
+                .collect();
+            r.iter().sum::<f64>() / r.len() as f64
+        };
+        let key = (0..4)
+            .max_by(|&a, &b| keep(window, &f[a]).total_cmp(&keep(window, &f[b])))
+            .unwrap();
+        let fs: Vec<&[f64]> = f.iter().map(Vec::as_slice).collect();
+        let ms: Vec<&[f64]> = m.iter().map(Vec::as_slice).collect();
+        previous_window(
+            &t,
+            window,
+            &fs,
+            &ms,
+            (keep(window, &f[key]), keep(window, &m[key])),
+        )
+    }
+
+    #[test]
+    fn the_window_before_repeats_in_steady_milling_and_not_in_a_transient() {
+        // Steady: every pass alike, so pass 3 (blade 3) repeats pass 2 (blade 2).
+        let p = previous_of(|_| 100.0, [0.15, 0.2]).unwrap();
+        assert_eq!(p.blade, 2);
+        assert!((p.window_s[0] - 0.1).abs() < 1e-12 && (p.window_s[1] - 0.15).abs() < 1e-12);
+        assert!((p.f_ratio - 1.0).abs() < 1e-3, "{p:?}");
+        assert!((p.m_ratio - 1.0).abs() < 1e-3, "{p:?}");
+        // Half a sine's mean over its pass is 2/pi of its amplitude (less its sampled ends).
+        assert!(
+            (p.f_mean / (200.0 / std::f64::consts::PI) - 1.0).abs() < 1e-2,
+            "{p:?}"
+        );
+        // Each pass 30% weaker than the one before (a propeller leaving the ice): the pass
+        // before is 1/0.7 of the window's, beyond the report's tolerance.
+        let p = previous_of(|k| 100.0 * 0.7f64.powi(k as i32), [0.15, 0.2]).unwrap();
+        assert!((p.f_ratio - 1.0 / 0.7).abs() < 1e-2, "{p:?}");
+        assert!(p.f_ratio - 1.0 > STEADY_TOLERANCE);
+        // Two passes at once: the window before is two passes long too.
+        let p = previous_of(|k| 100.0 * 0.7f64.powi(k as i32), [0.2, 0.3]).unwrap();
+        assert_eq!(p.blade, 2);
+        assert!((p.window_s[0] - 0.1).abs() < 1e-12);
+        // The loads start at t = 0: no whole window before one starting at 0.03 s.
+        assert_eq!(previous_of(|_| 100.0, [0.03, 0.08]), None);
+        assert!(previous_of(|_| 100.0, [0.05, 0.1]).is_some());
     }
 
     #[test]

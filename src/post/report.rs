@@ -161,6 +161,33 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             }
         );
     }
+    if let Some(p) = &s.previous_window {
+        let apart = (p.f_ratio - 1.0).abs().max((p.m_ratio - 1.0).abs());
+        let _ = writeln!(
+            r,
+            "The window before, t = {} to {} s (the same length): its busiest blade, blade {}, carried a mean force of {} N and moment of {} N m, {:.0}% and {:.0}% of the key blade's over the window. {}\n",
+            num(p.window_s[0]),
+            num(p.window_s[1]),
+            p.blade,
+            num(p.f_mean),
+            num(p.m_mean),
+            100.0 * p.f_ratio,
+            100.0 * p.m_ratio,
+            if apart.is_nan() {
+                "No blade carried load in one of the two windows.".to_string()
+            } else if apart > STEADY_TOLERANCE {
+                format!(
+                    "They differ by more than {:.0}%: one of the two windows holds a transient (the blades' entry into the ice, or the propeller leaving it), so this window's loads are not those of steady milling.",
+                    100.0 * STEADY_TOLERANCE
+                )
+            } else {
+                format!(
+                    "They agree within {:.0}%, as two windows of whole blade passes in steady milling do.",
+                    100.0 * STEADY_TOLERANCE
+                )
+            }
+        );
+    }
     let _ = writeln!(
         r,
         "The zero-phase filter runs forwards and backwards, so it smears a sudden change both ways in time: a filtered load starts to rise before the contact that causes it, by up to about half a period of the cutoff (1/(2 x {} Hz) = {} ms). Read times from the raw signal.\n",

@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::io::{self, OutputError};
 use crate::post::plot::{Chart, Curve, PALETTE};
-use crate::post::{PostError, num};
+use crate::post::{PostError, STEADY_TOLERANCE, num};
 use crate::scene::Scene;
 
 /// A study, as written to `study.json`.
@@ -370,6 +370,11 @@ pub struct Row {
     pub detail: Vec<(String, [f64; 6])>,
     /// The final ledger's propeller work, plastic, fracture and friction energy, J.
     pub energies: Vec<(String, f64)>,
+    /// The window before the case's (the same length): its busiest blade's mean resultant
+    /// force and moment over the key blade's in the window (`post.json` →
+    /// `previous_window`); near 1 in steady milling. `None` where the loads do not reach
+    /// back that far, or the case's post is older than the check.
+    pub previous: Option<[f64; 2]>,
 }
 
 /// The statistics a scatter study gives the spread of, in [`Row::detail`]'s order.
@@ -484,6 +489,11 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             .iter()
             .map(|(k, label)| (label.to_string(), ledger[k].as_f64().unwrap_or(f64::NAN)))
             .collect();
+        let p = &post["previous_window"];
+        let previous = match (p["f_ratio"].as_f64(), p["m_ratio"].as_f64()) {
+            (Some(f), Some(m)) => Some([f, m]),
+            _ => None,
+        };
         let size = &mesh["ice"]["element_size_m"];
         let h = (0..3).filter_map(|k| size[k].as_f64()).fold(0.0, f64::max);
         rows.push(Row {
@@ -506,6 +516,7 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             loads,
             detail,
             energies,
+            previous,
         });
     }
     Ok((rows, missing))
@@ -589,6 +600,11 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             format!("{d}_std_{ref_label}"),
         ]);
     }
+    // The steady-milling check, where every case's post made it.
+    let steady_check = rows.iter().all(|r| r.previous.is_some());
+    if steady_check {
+        header.extend(["previous_window_F_pct", "previous_window_M_pct"].map(String::from));
+    }
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     io::write_csv(&dir.join("study.csv"), &header, |c| {
         for r in &rows {
@@ -617,6 +633,9 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
                     format!("{a:.6}"),
                     format!("{b:.6}"),
                 ]);
+            }
+            if let (true, Some([f, m])) = (steady_check, r.previous) {
+                row.extend([format!("{:.4}", 100.0 * f), format!("{:.4}", 100.0 * m)]);
             }
             c.write_record(&row)?;
         }
@@ -724,6 +743,43 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             "\nResumed from a checkpoint: {}. Their wall times are the whole run's: the \
              time before the checkpoint plus the time after it.",
             resumed.join(", ")
+        );
+    }
+    if steady_check {
+        let of = |r: &Row| {
+            let [f, m] = r.previous.expect("checked");
+            let apart = (f - 1.0).abs().max((m - 1.0).abs());
+            (
+                format!("{} {:.0}% / {:.0}%", r.case, 100.0 * f, 100.0 * m),
+                !(apart <= STEADY_TOLERANCE),
+            )
+        };
+        let all: Vec<(String, bool)> = rows.iter().map(of).collect();
+        let unsteady: Vec<&str> = rows
+            .iter()
+            .zip(&all)
+            .filter(|(_, (_, u))| *u)
+            .map(|(r, _)| r.case.as_str())
+            .collect();
+        let _ = writeln!(
+            md,
+            "\nSteady milling, the window before each case's (the same length): its busiest blade's mean F / M, % of the key blade's over the window: {}. {}",
+            all.iter()
+                .map(|(s, _)| s.as_str())
+                .collect::<Vec<_>>()
+                .join("; "),
+            if unsteady.is_empty() {
+                format!(
+                    "Every case within {:.0}%: each window repeats the one before, as steady milling does.",
+                    100.0 * STEADY_TOLERANCE
+                )
+            } else {
+                format!(
+                    "**Not steady (more than {:.0}% apart): {}**: a transient (the blades' entry, or the propeller leaving the ice) is in the window or the one before, so these cases compare the transient, not the swept field.",
+                    100.0 * STEADY_TOLERANCE,
+                    unsteady.join(", ")
+                )
+            }
         );
     }
     let _ = writeln!(
