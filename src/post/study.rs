@@ -751,7 +751,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             let apart = (f - 1.0).abs().max((m - 1.0).abs());
             (
                 format!("{} {:.0}% / {:.0}%", r.case, 100.0 * f, 100.0 * m),
-                !(apart <= STEADY_TOLERANCE),
+                apart.is_nan() || apart > STEADY_TOLERANCE,
             )
         };
         let all: Vec<(String, bool)> = rows.iter().map(of).collect();
