@@ -641,4 +641,33 @@ fn a_window_whose_window_before_is_the_entry_is_flagged_not_steady() {
     }
     let md = std::fs::read_to_string(dir.join("study.md")).unwrap();
     assert!(md.contains("**Not steady (more than 15% apart)"), "{md}");
+    // The study directory moved (as into a repository): `collect` reads the study's own
+    // copy of the scene, so the base case is still the scene's own depth, 35 mm.
+    let moved = tmp.path().join("moved");
+    std::fs::rename(&dir, &moved).unwrap();
+    let o = icemill(&["study", "collect", moved.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let t = table(&moved.join("study.csv"));
+    let base = (0..2)
+        .find(|&r| field(&t, r, "ice.cutting_depth_mm") == "35")
+        .unwrap();
+    let pct = field(&t, base, "Fx_N_mean_pct_of_base")
+        .parse::<f64>()
+        .unwrap();
+    assert!(
+        (pct - 100.0).abs() < 1e-9,
+        "the base row is at {pct}% of the base"
+    );
+    let other = field(&t, 1 - base, "Fx_N_mean_pct_of_base")
+        .parse::<f64>()
+        .unwrap();
+    assert!(
+        (other - 100.0).abs() > 1e-6,
+        "the 28 mm case is the base: {other}%"
+    );
+    let md = std::fs::read_to_string(moved.join("study.md")).unwrap();
+    assert!(
+        md.contains("of the base case (cutting_depth_mm=35)"),
+        "{md}"
+    );
 }

@@ -336,8 +336,16 @@ impl Study {
         }
     }
 
+    /// The study of directory `dir`. Its scene is the study's own copy beside
+    /// `study.json`, where the study wrote it: a study directory moved or copied (into a
+    /// repository, to another machine) reads its own copy, not the path it was made at.
     pub fn read(dir: &Path) -> Result<Study, PostError> {
-        read_json(&dir.join("study.json"))
+        let mut st: Study = read_json(&dir.join("study.json"))?;
+        let own = dir.join("scene.yaml");
+        if own.is_file() {
+            st.scene = own;
+        }
+        Ok(st)
     }
 }
 
