@@ -71,6 +71,7 @@ pub fn mesh_lines(s: &Scene, m: &MeshSet) -> Vec<String> {
         s.name,
         sum.effects.join(", ")
     ));
+    out.extend(s.materials.ice.crushed_layer_note());
     out.push(format!(
         "propeller: {} ({} blades, D = {:.1} mm), {} triangles; measured EAR {:.4}, P(0.7R) {:.2} mm, PAR {:.3}, max radius {:.2} mm",
         p.source,

@@ -509,6 +509,9 @@ fn run_in_pool(
                 scene.effects.names().join(", ")
             ),
         )?;
+        if let Some(line) = scene.materials.ice.crushed_layer_note() {
+            note(&mut log, opts.quiet, &line)?;
+        }
         if model.added_mass > 0.0 {
             note(
                 &mut log,

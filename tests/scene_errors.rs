@@ -321,7 +321,16 @@ fn twenty_odd_bad_scenes_each_name_file_field_value_and_range() {
             &["`numerics.element` = \"fully\"", "\"reduced\" or \"full\""],
             Some("element: fully"),
         ),
-        // 32 YAML syntax
+        // 32 a crush band of no thickness
+        c(
+            edit(
+                "    residual_yield_ratio: 0.05\n",
+                "    residual_yield_ratio: 0.05\n    crushed_layer_mm: 0\n",
+            ),
+            &["`materials.ice.crushed_layer_mm` = 0", "(0, 1000] mm"],
+            Some("crushed_layer_mm"),
+        ),
+        // 33 YAML syntax
         c(
             edit("motion:\n", "motion: [\n"),
             &["bad.yaml:", "YAML syntax error"],

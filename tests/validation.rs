@@ -258,3 +258,72 @@ fn committed_model_test_peaks_are_its_loads_once_per_revolution() {
         }
     }
 }
+
+/// The crush band at d/40 (`validation/crush-band/`): the run used the law scaled to its
+/// hexes (the strains its log states are the scene's times L / h, h from its mesh), its
+/// committed statistics are its committed loads', and over the window its plastic work
+/// per eroded volume is the scaled law's area to erosion (1 to 1.5 times: the eroded hexes
+/// take the area, the layer they leave crushed the rest). With SPEC's unscaled strains
+/// the ratio would be 2.3.
+#[test]
+fn committed_crush_band_case_ran_the_scaled_law() {
+    let case = Path::new("validation/crush-band");
+    let scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[]).unwrap();
+    let ice = &scene.materials.ice;
+    let band = ice
+        .crushed_layer
+        .expect("the case sets materials.ice.crushed_layer_mm");
+    let mesh = json(&case.join("mesh.json"));
+    let h: Vec<f64> = mesh["ice"]["element_size_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let hex_volume = h[0] * h[1] * h[2];
+    assert!(close(band.element, hex_volume.cbrt(), 1e-12));
+    let log = std::fs::read_to_string(case.join("run.log")).unwrap();
+    let stated = format!(
+        "crushed strain {:.4}, failure strain {:.4}",
+        ice.crushed_strain, ice.failure_strain
+    );
+    assert!(log.contains(&stated), "run.log does not state `{stated}`");
+
+    let dir = tempfile::tempdir().unwrap();
+    for f in [
+        "scene.yaml",
+        "loads.csv",
+        "energy.csv",
+        "run.json",
+        "mesh.json",
+    ] {
+        std::fs::copy(case.join(f), dir.path().join(f)).unwrap();
+    }
+    icemill::post::post(dir.path(), &icemill::post::PostOptions::default()).unwrap();
+    let (committed, again) = (
+        table(&case.join("post/stats.csv")),
+        table(&dir.path().join("post/stats.csv")),
+    );
+    assert_eq!(committed, again, "post/stats.csv is not its loads.csv's");
+
+    let e = table(&case.join("energy.csv"));
+    let (t, live, plastic) = (
+        column(&e, "time_s"),
+        column(&e, "live_hexes"),
+        column(&e, "plastic_J"),
+    );
+    let [t0, t1] = [scene.post.window[0], scene.post.window[1]];
+    let at = |x: f64| t.iter().rposition(|&s| s <= x + 1e-12).unwrap();
+    let (a, b) = (at(t0), at(t1));
+    let eroded = (live[a] - live[b]) * hex_volume;
+    let sy = ice.yield_stress;
+    let sr = ice.residual_yield_ratio * sy;
+    let area =
+        0.5 * (sy + sr) * ice.crushed_strain + sr * (ice.failure_strain - ice.crushed_strain);
+    let ratio = (plastic[b] - plastic[a]) / eroded / area;
+    assert!(
+        eroded > 0.0 && (1.0..1.5).contains(&ratio),
+        "plastic work per eroded volume {ratio:.3} x the law's area ({:.1} cm3 eroded)",
+        eroded * 1e6
+    );
+}

@@ -671,3 +671,103 @@ fn the_hourglass_force_is_held_to_the_elements_strength() {
         );
     }
 }
+
+/// The crush band (`materials.ice.crushed_layer_mm`): one hex of side h crushed through
+/// the law to erosion dissipates the energy of a layer L thick over its face, the area
+/// under SPEC's softening curve times L, whatever h. Without the option the strains are
+/// SPEC's at every size (the scaling is off by default).
+#[test]
+fn a_crush_band_dissipates_the_same_energy_per_unit_area_at_every_hex_size() {
+    let layer_mm = 5.0;
+    // SPEC's area under the softening curve to erosion (J/m3): the ramp to eps_c, then
+    // the residual plateau to eps_f.
+    let spec = materials().ice;
+    let sy = spec.yield_stress;
+    let sr = spec.residual_yield_ratio * sy;
+    let area =
+        0.5 * (sy + sr) * spec.crushed_strain + sr * (spec.failure_strain - spec.crushed_strain);
+    let mut per_area = Vec::new();
+    for size in ["d/40", "6", "S4"] {
+        let set = |s: &str| s.to_string();
+        let scene = icemill::scene::Scene::load(
+            std::path::Path::new("assets/scenes/model_test.yaml"),
+            &[set(&format!("mesh.size={size}"))],
+        )
+        .unwrap();
+        assert_eq!(scene.materials.ice.crushed_layer, None, "off by default");
+        assert_eq!(scene.materials.ice.crushed_strain, spec.crushed_strain);
+        let scene = icemill::scene::Scene::load(
+            std::path::Path::new("assets/scenes/model_test.yaml"),
+            &[
+                set(&format!("mesh.size={size}")),
+                set(&format!("materials.ice.crushed_layer_mm={layer_mm}")),
+            ],
+        )
+        .unwrap();
+        let band = scene
+            .materials
+            .ice
+            .crushed_layer
+            .expect("the option is set");
+        // The band's h is the hexes' own: the mesher's first hex has volume h^3.
+        let i = &scene.ice;
+        let sheet = icemill::mesh::ice::Block {
+            min: [0.0; 3],
+            max: [i.thickness_x, i.length_y, i.height_z],
+        };
+        let mesh = icemill::mesh::ice::mesh_block(sheet, scene.mesh.size, false);
+        let x: [[f64; 3]; 8] = mesh.hexes[0].map(|n| mesh.nodes[n as usize]);
+        let v = icemill::mesh::ice::hex_volume(&x);
+        assert!(
+            (v.cbrt() / band.element - 1.0).abs() < 1e-12,
+            "{} against {}",
+            v.cbrt(),
+            band.element
+        );
+        let scale = layer_mm * 1e-3 / band.element;
+        assert!(
+            (scene.materials.ice.crushed_strain / (spec.crushed_strain * scale) - 1.0).abs()
+                < 1e-12
+        );
+        assert!(
+            (scene.materials.ice.failure_strain / (spec.failure_strain * scale) - 1.0).abs()
+                < 1e-12
+        );
+
+        // One cube of side h, sheared (simple shear: no change of volume, so the energy
+        // per unit volume is per unit volume of the hex as made) until it erodes.
+        let h = band.element;
+        let cube = block([1, 1, 1], h, false);
+        let mut m = icemill::solve::Model::new(
+            &cube,
+            &scene.materials,
+            effects(&["crushing", "erosion"]),
+            icemill::solve::SolverOptions::default(),
+        );
+        let top = nodes_at(&m, 2, h);
+        let bottom = nodes_at(&m, 2, 0.0);
+        m.prescribe_velocity(&top, [1.0, 0.0, 0.0], [true; 3]);
+        m.prescribe_velocity(&bottom, [0.0; 3], [true; 3]);
+        while m.hex()[0].alive {
+            assert!(m.time() < 3.0 * h, "no erosion by a shear of 3");
+            m.step().unwrap();
+        }
+        let led = m.ledger();
+        let plastic = led.plastic;
+        let want = area * scale;
+        // The last step overshoots eps_f by a little on the plateau (sigma_r, 5% of sigma_Y).
+        assert!(
+            plastic / (h * h * h) >= 0.999 * want && plastic / (h * h * h) < 1.02 * want,
+            "{size}: dissipated {:.1} J/m3, the scaled curve's area {want:.1}",
+            plastic / (h * h * h)
+        );
+        per_area.push(plastic / (h * h));
+    }
+    let want = area * layer_mm * 1e-3;
+    for p in &per_area {
+        assert!(
+            (p / want - 1.0).abs() < 0.02,
+            "{p:.2} J/m2 against {want:.2} (sizes {per_area:?})"
+        );
+    }
+}

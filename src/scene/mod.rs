@@ -153,12 +153,54 @@ pub struct IceMaterial {
     pub youngs_modulus: Real,
     pub poisson_ratio: Real,
     pub yield_stress: Real,
+    /// The crushed strain the law uses: the scene's, scaled by [`CrushedLayer::scale`]
+    /// when `crushed_layer_mm` is set.
     pub crushed_strain: Real,
+    /// The failure (erosion) strain the law uses, scaled as `crushed_strain`.
     pub failure_strain: Real,
     pub residual_yield_ratio: Real,
+    /// `materials.ice.crushed_layer_mm`: `None` is SPEC's unregularised law.
+    pub crushed_layer: Option<CrushedLayer>,
+}
+
+/// The crush band: the softening law's strains scaled to the mesh so that the energy
+/// per unit area of a crushed layer does not depend on the hex size (`docs/validation.md`,
+/// "The crushed layer against h").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrushedLayer {
+    /// The layer thickness L the scene's strains belong to (m).
+    pub length: Real,
+    /// The hexes' characteristic length h = (hx hy hz)^(1/3) of the scene's mesh (m).
+    pub element: Real,
+    /// The scene's crushed and failure strains, before the scaling.
+    pub crushed_strain: Real,
+    pub failure_strain: Real,
+}
+
+impl CrushedLayer {
+    /// L / h: the factor on both strains.
+    pub fn scale(&self) -> Real {
+        self.length / self.element
+    }
 }
 
 impl IceMaterial {
+    /// The crush band in one line, for the run log and `check`; `None` without it.
+    pub fn crushed_layer_note(&self) -> Option<String> {
+        self.crushed_layer.map(|l| {
+            format!(
+                "crushed layer {:.3} mm on hexes of {:.3} mm: crushed strain {:.4}, failure strain {:.4} ({:.4} x the scene's {}, {})",
+                l.length * 1e3,
+                l.element * 1e3,
+                self.crushed_strain,
+                self.failure_strain,
+                l.scale(),
+                l.crushed_strain,
+                l.failure_strain
+            )
+        })
+    }
+
     /// Dilatational wave speed $c_d = \sqrt{E(1-\nu)/(\rho(1+\nu)(1-2\nu))}$.
     pub fn dilatational_wave_speed(&self) -> Real {
         let (e, nu, rho) = (self.youngs_modulus, self.poisson_ratio, self.density);

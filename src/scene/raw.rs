@@ -262,6 +262,12 @@ pub struct RawIceMaterial {
     pub failure_strain: f64,
     /// Residual yield stress of crushed ice over sigma_Y, default 0.05.
     pub residual_yield_ratio: f64,
+    /// Off by default (SPEC's law, unregularised). A length L in mm: the thickness of the
+    /// crushed layer that `crushed_strain` and `failure_strain` belong to. On hexes of
+    /// characteristic length h both strains are scaled by L / h, so that the energy to
+    /// crush through a unit area of ice is the same at every mesh size (a crush band, as
+    /// the crack band of Bazant and Oh).
+    pub crushed_layer_mm: Option<f64>,
 }
 
 impl Default for RawIceMaterial {
@@ -274,6 +280,7 @@ impl Default for RawIceMaterial {
             crushed_strain: 0.35,
             failure_strain: 0.5,
             residual_yield_ratio: 0.05,
+            crushed_layer_mm: None,
         }
     }
 }

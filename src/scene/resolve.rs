@@ -304,7 +304,7 @@ pub fn resolve(
 
     // --- materials
     let m = &raw.materials;
-    let ice = IceMaterial {
+    let mut ice = IceMaterial {
         density: c.range(
             "materials.ice.density_kgpm3",
             m.ice.density_kgpm3,
@@ -347,6 +347,7 @@ pub fn resolve(
             false,
             "",
         ),
+        crushed_layer: None,
     };
     if !(m.ice.failure_strain.is_finite() && m.ice.failure_strain > m.ice.crushed_strain) {
         c.fail(
@@ -357,6 +358,32 @@ pub fn resolve(
                 m.ice.crushed_strain
             ),
         );
+    }
+    if let Some(mm) = m.ice.crushed_layer_mm {
+        let length = c.range(
+            "materials.ice.crushed_layer_mm",
+            mm,
+            0.0,
+            1000.0,
+            true,
+            "mm",
+        ) * 1e-3;
+        let dims = [thickness_x, length_y, height_z];
+        if let Some(ms) = &mesh
+            && length.is_finite()
+            && length > 0.0
+            && dims.iter().all(|d| d.is_finite() && *d > 0.0)
+        {
+            let layer = CrushedLayer {
+                length,
+                element: crate::mesh::ice::hex_length(dims, ms.size),
+                crushed_strain: ice.crushed_strain,
+                failure_strain: ice.failure_strain,
+            };
+            ice.crushed_strain *= layer.scale();
+            ice.failure_strain *= layer.scale();
+            ice.crushed_layer = Some(layer);
+        }
     }
     let k = &m.cohesive;
     let pre = "materials.cohesive";
