@@ -8,8 +8,9 @@ and fracture, and taken out with the eroded hexes (their kinetic and elastic ene
 the volume of the hexes eroded there against the volume the disc sweeps out of the ice
 (the advance times the section of the sheet inside the tip circle: cutting depth h under
 a circle of radius R); the plastic work per eroded volume against the area under the
-run's softening curve (the energy one hex takes to erode, `run.json` has the law's
-strains as the run used them).
+run's softening curve (the energy one hex takes to erode, with the strains scaled as the
+run scaled them); and from loads.csv the key blade's (the largest mean resultant over the
+window, as `icemill post` picks it) mean friction force against its mean resultant force.
 """
 
 import csv
@@ -70,8 +71,8 @@ def main(args):
     if len(args) < 3:
         sys.exit(__doc__)
     t0, t1 = float(args[0]), float(args[1])
-    print("| run | h [mm] | crush band scale | propeller work [J] | plastic | friction | fracture | eroded (energy out) | eroded volume [cm^3] | swept [cm^3] | eroded / swept | plastic per eroded volume [kJ/m^3] | curve's area [kJ/m^3] |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("| run | h [mm] | crush band scale | propeller work [J] | plastic | friction | fracture | eroded (energy out) | eroded volume [cm^3] | swept [cm^3] | eroded / swept | plastic per eroded volume [kJ/m^3] | curve's area [kJ/m^3] | key blade: friction / F, means [N] |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for run in args[2:]:
         e = rows(os.path.join(run, "energy.csv"))
         mesh = json.load(open(os.path.join(run, "mesh.json")))
@@ -93,9 +94,15 @@ def main(args):
         swept = v * (b["time_s"] - a["time_s"]) * segment_area(radius, depth)
         area, scale = law_area(os.path.join(run, "scene.yaml"), mesh)
         w = d["external_work_J"]
+        loads = [r for r in rows(os.path.join(run, "loads.csv")) if t0 < r["time_s"] <= t1 + 1e-12]
+        # the key blade: the one with the largest mean resultant over the window (post's rule)
+        blades = sum(1 for k in loads[0] if k.startswith("blade") and k.endswith("_F_N") and "friction" not in k)
+        key = max(range(blades), key=lambda b: sum(r["blade%d_F_N" % b] for r in loads))
+        fric = sum(r["blade%d_friction_F_N" % key] for r in loads) / len(loads)
+        force = sum(r["blade%d_F_N" % key] for r in loads) / len(loads)
         share = lambda k: "%.3f (%.0f%%)" % (d[k], 100 * d[k] / w)
         print(
-            "| %s | %.2f | %.4f | %.3f | %s | %s | %s | %s | %.1f | %.1f | %.2f | %.1f | %.1f |"
+            "| %s | %.2f | %.4f | %.3f | %s | %s | %s | %s | %.1f | %.1f | %.2f | %.1f | %.1f | %.2f / %.2f = %.0f%% |"
             % (
                 os.path.basename(os.path.normpath(run)),
                 1e3 * vol ** (1 / 3),
@@ -110,6 +117,9 @@ def main(args):
                 eroded / swept,
                 1e-3 * d["plastic_J"] / eroded if eroded > 0 else float("nan"),
                 1e-3 * area,
+                fric,
+                force,
+                100 * fric / force,
             )
         )
 
