@@ -200,13 +200,9 @@ fn committed_study_tables_match_their_cases() {
     assert!(studies > 0, "no study in validation/");
 }
 
-/// The model test (`validation/model-test/`, the baseline on a 600 mm sheet for 1 s): its
-/// committed peaks are its committed loads' (post, run again on the committed files, finds
-/// the same peaks), and the key blade peaks once per revolution of the propeller, five
-/// times in the second.
-#[test]
-fn committed_model_test_peaks_are_its_loads_once_per_revolution() {
-    let case = Path::new("validation/model-test");
+/// A committed case's run files copied into a temporary directory and post-processed
+/// there with this commit's `icemill post`.
+fn post_again(case: &Path) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     for f in [
         "scene.yaml",
@@ -219,6 +215,17 @@ fn committed_model_test_peaks_are_its_loads_once_per_revolution() {
             .unwrap_or_else(|e| panic!("{}: {e}", case.join(f).display()));
     }
     icemill::post::post(dir.path(), &icemill::post::PostOptions::default()).unwrap();
+    dir
+}
+
+/// The model test (`validation/model-test/`, the baseline on a 600 mm sheet for 1 s): its
+/// committed peaks are its committed loads' (post, run again on the committed files, finds
+/// the same peaks), and the key blade peaks once per revolution of the propeller, five
+/// times in the second.
+#[test]
+fn committed_model_test_peaks_are_its_loads_once_per_revolution() {
+    let case = Path::new("validation/model-test");
+    let dir = post_again(case);
     let (committed, again) = (
         table(&case.join("post/peaks.csv")),
         table(&dir.path().join("post/peaks.csv")),
@@ -289,17 +296,7 @@ fn committed_crush_band_case_ran_the_scaled_law() {
     );
     assert!(log.contains(&stated), "run.log does not state `{stated}`");
 
-    let dir = tempfile::tempdir().unwrap();
-    for f in [
-        "scene.yaml",
-        "loads.csv",
-        "energy.csv",
-        "run.json",
-        "mesh.json",
-    ] {
-        std::fs::copy(case.join(f), dir.path().join(f)).unwrap();
-    }
-    icemill::post::post(dir.path(), &icemill::post::PostOptions::default()).unwrap();
+    let dir = post_again(case);
     let (committed, again) = (
         table(&case.join("post/stats.csv")),
         table(&dir.path().join("post/stats.csv")),
