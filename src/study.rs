@@ -112,7 +112,7 @@ pub fn study(req: StudyRequest, lines: &mut Lines) -> Result<(), Error> {
         req.window,
     )?;
     if let Some(threads) = req.emit_slurm {
-        emit_slurm(&dir, &st, threads, &req.exe)?;
+        emit_slurm(&dir, &mut st, threads, &req.exe)?;
         (lines.result)(&format!(
             "{} cases in {}; submit with: bash {} (or sbatch {}, then icemill study collect {})",
             st.cases.len(),
@@ -361,8 +361,11 @@ fn resumed_at(case_dir: &Path) -> Option<f64> {
 /// (`--time`, `--mem`): predicted on this machine's calibration, so on a cluster whose
 /// nodes are slower than the one that emits, raise them. Tasks are requeue-safe: a task
 /// that is killed or requeued continues its case from the last checkpoint
-/// (`run --resume`), and a finished case is skipped.
-pub fn emit_slurm(dir: &Path, study: &Study, threads: usize, exe: &Path) -> Result<(), Error> {
+/// (`run --resume`), and a finished case is skipped. Each case's prediction on `threads`
+/// threads is kept in `study.json`, so that the collected table sets it against the
+/// measured wall time, as a study run here does.
+pub fn emit_slurm(dir: &Path, study: &mut Study, threads: usize, exe: &Path) -> Result<(), Error> {
+    let (wall_s, memory_mb) = predict_all(study, threads)?;
     study.write(dir)?;
     // The tasks write their logs there before any case has run.
     io::create_dir(&dir.join("cases"))?;
@@ -371,7 +374,6 @@ pub fn emit_slurm(dir: &Path, study: &Study, threads: usize, exe: &Path) -> Resu
         path: dir.to_path_buf(),
         source,
     })?;
-    let (wall_s, memory_mb) = largest_case(study, threads)?;
     let minutes = (SLURM_TIME_MARGIN * wall_s / 60.0).ceil() as u64 + SLURM_TIME_EXTRA_MIN;
     let mem = (SLURM_MEM_MARGIN * memory_mb).ceil() as u64;
     let mut lines = String::new();
@@ -463,13 +465,15 @@ const SLURM_TIME_MARGIN: f64 = 2.0;
 const SLURM_TIME_EXTRA_MIN: u64 = 10;
 const SLURM_MEM_MARGIN: f64 = 1.5;
 
-/// The largest predicted wall time (s) on `threads` threads and memory (MB) over the
-/// study's cases, from this machine's calibration and each case's mesh.
-fn largest_case(study: &Study, threads: usize) -> Result<(f64, f64), Error> {
+/// Each case's predicted wall time (s) on `threads` threads, from this machine's
+/// calibration and the case's mesh, kept in the study; returns the largest wall time and
+/// memory (MB) over the cases.
+fn predict_all(study: &mut Study, threads: usize) -> Result<(f64, f64), Error> {
     let cal = calibrate::calibrate();
     let mut worst = (0.0_f64, 0.0_f64);
-    for c in &study.cases {
-        let (_, _, e, wall) = predict_case(study, c, &cal, threads)?;
+    for i in 0..study.cases.len() {
+        let (_, _, e, wall) = predict_case(study, &study.cases[i], &cal, threads)?;
+        study.predicted_s[i] = Some(wall);
         worst = (worst.0.max(wall), worst.1.max(e.memory_mb));
     }
     Ok(worst)

@@ -310,6 +310,13 @@ fn an_emitted_slurm_study_is_valid_shell_runs_a_task_and_collects() {
     let t = table(&dir.join("study.csv"));
     assert_eq!(t.1.len(), 1);
     assert_eq!(field(&t, 0, "motion.advance_mps"), "0.5");
+    // The prediction made when the array was emitted is set against the measured time.
+    let predicted: f64 = field(&t, 0, "predicted_s").parse().unwrap();
+    let wall: f64 = field(&t, 0, "wall_s").parse().unwrap();
+    assert!(
+        predicted > 0.0 && wall > 0.0,
+        "predicted {predicted} s, took {wall} s"
+    );
     // The base case (0.5 m/s, the scene's own) is found by value: 100% of itself.
     assert_eq!(
         field(&t, 0, "Fx_N_mean_pct_of_base")
