@@ -100,12 +100,25 @@ fn the_view_script_renders_every_frame_of_a_run() {
     let moved = dir.path().join("moved");
     std::fs::rename(&run, &moved).unwrap();
     let png = dir.path().join("png");
-    let o = Command::new("pvpython")
-        .arg(moved.join("view.py"))
-        .args(["--png", png.to_str().unwrap(), "--size", "480x270"])
-        .env("DISPLAY", &x.1)
-        .output()
-        .unwrap();
+    // On a loaded machine pvpython's XOpenDisplay against a live Xvfb fails now and then
+    // (measured here: 1 in 4 with two runs on the two cores, while xdpyinfo connects 30 in
+    // 30): that is the harness's X server, not the script, so it is tried again.
+    let render = || {
+        Command::new("pvpython")
+            .arg(moved.join("view.py"))
+            .args(["--png", png.to_str().unwrap(), "--size", "480x270"])
+            .env("DISPLAY", &x.1)
+            .output()
+            .unwrap()
+    };
+    let mut o = render();
+    for _ in 0..4 {
+        if o.status.success() || !text(&o.stderr).contains("bad X server connection") {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(500));
+        o = render();
+    }
     assert!(o.status.success(), "pvpython: {}", text(&o.stderr));
     let mut images: Vec<_> = std::fs::read_dir(&png)
         .unwrap()
