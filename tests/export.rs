@@ -189,12 +189,7 @@ fn the_lsdyna_deck_holds_the_mesh_the_materials_and_the_motion_of_the_scene() {
         .map(|s| s.parse().unwrap())
         .collect();
     assert_eq!(es, vec![2e5, 1e4, 1e4]);
-    let h: Vec<f64> = mesh["ice"]["element_size_m"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let h: Vec<f64> = common::element_size_m(&mesh);
     for (axis, m) in blocks(&k, "MAT_COHESIVE_MIXED_MODE").iter().enumerate() {
         let f: Vec<f64> = fields(&m[0], 10, 8)
             .iter()

@@ -4,6 +4,8 @@
 //! `run.json`), and each case's ledger in `energy.csv` closes as its run.json says. So a
 //! table can never drift from the data it summarises.
 
+mod common;
+
 use std::path::Path;
 
 fn table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
@@ -281,12 +283,7 @@ fn committed_crush_band_case_ran_the_scaled_law() {
         .crushed_layer
         .expect("the case sets materials.ice.crushed_layer_mm");
     let mesh = json(&case.join("mesh.json"));
-    let h: Vec<f64> = mesh["ice"]["element_size_m"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let h: Vec<f64> = common::element_size_m(&mesh);
     let hex_volume = h[0] * h[1] * h[2];
     assert!(close(band.element, hex_volume.cbrt(), 1e-12));
     let log = std::fs::read_to_string(case.join("run.log")).unwrap();

@@ -207,3 +207,13 @@ pub fn cube_estimate(
         None,
     )
 }
+
+/// `mesh.json` → `ice.element_size_m`: the hex's edges along x, y and z (m).
+pub fn element_size_m(mesh: &serde_json::Value) -> Vec<f64> {
+    mesh["ice"]["element_size_m"]
+        .as_array()
+        .expect("mesh.json has ice.element_size_m")
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
