@@ -164,8 +164,8 @@ pub struct IceMaterial {
 }
 
 /// The crush band: the softening law's strains scaled to the mesh so that the energy
-/// per unit area of a crushed layer does not depend on the hex size (`docs/validation.md`,
-/// "The crushed layer against h").
+/// per unit area of a crushed layer does not depend on the hex size (derivation and the
+/// milling case it does not fit: `docs/validation.md`, 2026-12-20).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CrushedLayer {
     /// The layer thickness L the scene's strains belong to (m).

@@ -266,7 +266,8 @@ pub struct RawIceMaterial {
     /// crushed layer that `crushed_strain` and `failure_strain` belong to. On hexes of
     /// characteristic length h both strains are scaled by L / h, so that the energy to
     /// crush through a unit area of ice is the same at every mesh size (a crush band, as
-    /// the crack band of Bazant and Oh).
+    /// the crack band of Bazant and Oh). Not for milling, where the blade removes a volume
+    /// and the band makes the load go as 1/h (docs/validation.md, 2026-12-20).
     pub crushed_layer_mm: Option<f64>,
 }
 
