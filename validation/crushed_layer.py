@@ -39,11 +39,10 @@ def read_frame(run, index):
     disp = vtk_to_numpy(grid.GetPointData().GetArray("displacement"))
     conn = vtk_to_numpy(grid.GetCells().GetConnectivityArray()).reshape(-1, 8)
     eps = vtk_to_numpy(grid.GetCellData().GetArray("plastic_strain"))
-    ids = vtk_to_numpy(grid.GetCellData().GetArray("element_id"))
     ref = points - disp
     centroids = ref[conn].mean(axis=1)
     moved = np.linalg.norm(disp[conn].mean(axis=1), axis=1)
-    return path, centroids, eps, ids, ref[conn], moved
+    return path, centroids, eps, ref[conn], moved
 
 
 def frame_time(run, index):
@@ -55,7 +54,7 @@ def frame_time(run, index):
 
 
 def layer(run, index):
-    path, cen, eps, ids, corners, moved = read_frame(run, index)
+    path, cen, eps, corners, moved = read_frame(run, index)
     # the structured grid: spacing from one hex's edges
     ext = corners.max(axis=1) - corners.min(axis=1)
     hx, hy, hz = np.median(ext, axis=0)

@@ -17,6 +17,7 @@ import csv
 import json
 import math
 import os
+import re
 import sys
 
 
@@ -43,21 +44,19 @@ def segment_area(radius, depth):
     return radius * radius * math.acos(d / radius) - d * math.sqrt(radius * radius - d * d)
 
 
-def law_area(scene_path, mesh):
+def num(text, key, default=None):
+    # a number field of a scene.yaml, by its key (None or the default when absent or null)
+    m = re.search(r"^\s*%s:\s*([0-9.eE+-]+)\s*$" % key, text, re.M)
+    return float(m.group(1)) if m else default
+
+
+def law_area(text, mesh):
     # the area under the softening curve to erosion, with the run's strains (J/m3)
-    import re
-
-    text = open(scene_path).read()
-
-    def num(key, default):
-        m = re.search(r"^\s*%s:\s*([0-9.eE+-]+)\s*$" % key, text, re.M)
-        return float(m.group(1)) if m else default
-
-    sy = num("yield_stress_kpa", 200.0) * 1e3
-    r = num("residual_yield_ratio", 0.05)
-    ec = num("crushed_strain", 0.35)
-    ef = num("failure_strain", 0.5)
-    layer = num("crushed_layer_mm", None) if "crushed_layer_mm:" in text else None
+    sy = num(text, "yield_stress_kpa", 200.0) * 1e3
+    r = num(text, "residual_yield_ratio", 0.05)
+    ec = num(text, "crushed_strain", 0.35)
+    ef = num(text, "failure_strain", 0.5)
+    layer = num(text, "crushed_layer_mm")
     scale = 1.0
     if layer:
         h = mesh["ice"]["element_size_m"]
@@ -83,16 +82,11 @@ def main(args):
         eroded = -(d["live_hexes"]) * vol
         # the scene: advance speed, cutting depth, diameter
         scene = open(os.path.join(run, "scene.yaml")).read()
-        import re
-
-        def num(key):
-            return float(re.search(r"^\s*%s:\s*([0-9.eE+-]+)\s*$" % key, scene, re.M).group(1))
-
-        v = num("advance_mps")
-        depth = num("cutting_depth_mm") * 1e-3
-        radius = 0.5 * num("diameter_mm") * 1e-3
+        v = num(scene, "advance_mps")
+        depth = num(scene, "cutting_depth_mm") * 1e-3
+        radius = 0.5 * num(scene, "diameter_mm") * 1e-3
         swept = v * (b["time_s"] - a["time_s"]) * segment_area(radius, depth)
-        area, scale = law_area(os.path.join(run, "scene.yaml"), mesh)
+        area, scale = law_area(scene, mesh)
         w = d["external_work_J"]
         loads = [r for r in rows(os.path.join(run, "loads.csv")) if t0 < r["time_s"] <= t1 + 1e-12]
         # the key blade: the one with the largest mean resultant over the window (post's rule)
