@@ -149,25 +149,19 @@ pub fn size_table(scene: &Path, set: &[String]) -> Result<Vec<String>, Error> {
         let prop = mesh::build_propeller(&s)?;
         let block = mesh::place_block(&s, &prop);
         let ice = mesh::ice::mesh_block(block, s.mesh.size, s.effects.fracture);
-        let (mut e, mut wall) = calibrate::predict_run(&cal, &s, &ice, threads);
+        let set = mesh::MeshSet {
+            propeller: prop,
+            ice,
+        };
+        let p =
+            calibrate::predict_run(&cal, &s, &set, threads).map_err(|e| Error::Run(e.into()))?;
+        let (e, wall, ice) = (p.estimate, p.wall_s, &set.ice);
         // Sleeping ice: only the awake hexes are stepped.
-        if let Some(sleep) = s.numerics.sleep {
-            let cp = crate::solve::contact::Propeller::new(
-                &prop.surface,
-                prop.phase,
-                s.propeller.blades,
-                s.propeller.hand,
-                s.motion.rotation_rps,
-                s.motion.advance_mps,
-            )
-            .map_err(|e| Error::Run(e.into()))?;
-            let share =
-                crate::solve::model::mean_awake_share(&cp, &ice, sleep.look_ahead, s.time.end);
-            e.element_updates *= share;
-            wall *= share;
+        if let Some(share) = p.awake_share {
             notes.push(format!(
-                "note: {label} with sleeping ice: {:.1}% of the hexes awake on average (elem-updates and wall scaled to them; the memory is the whole sheet's)",
-                100.0 * share
+                "note: {label} with sleeping ice: {:.1}% of the hexes awake on average (elem-updates scaled to them, the wall charged {:.1}x the calibration per awake hex-step; the memory is the whole sheet's)",
+                100.0 * share,
+                calibrate::RATIO_SLEEPING_AWAKE
             ));
         }
         let [nx, ny, nz] = ice.dims;

@@ -14,7 +14,7 @@ use crate::mesh;
 use crate::post::PostError;
 use crate::post::study::{self, Case, Study, WindowRule, finished};
 use crate::scene::Scene;
-use crate::solve::{calibrate, estimate};
+use crate::solve::calibrate;
 
 /// What kind of study, with its own options.
 #[derive(Debug, Clone)]
@@ -227,16 +227,19 @@ fn predict_mesh_costs(st: &mut Study, quiet: bool, lines: &mut Lines) -> Result<
         ));
     }
     for i in 0..st.cases.len() {
-        let (s, set, e, p) = predict_case(st, &st.cases[i], &cal, threads)?;
-        st.predicted_s[i] = Some(p);
+        let (s, set, p) = predict_case(st, &st.cases[i], &cal, threads)?;
+        st.predicted_s[i] = Some(p.wall_s);
         if !quiet {
+            let awake = p.awake_share.map_or(String::new(), |a| {
+                format!(" ({:.1}% of them awake on average)", 100.0 * a)
+            });
             (lines.result)(&format!(
-                "{}: {} hexes, {} steps to {} s: predicted {:.1} s",
+                "{}: {} hexes{awake}, {} steps to {} s: predicted {:.1} s",
                 st.cases[i].name,
                 set.ice.hex_count(),
-                e.steps,
+                p.estimate.steps,
                 s.time.end,
-                p
+                p.wall_s
             ));
         }
     }
@@ -472,24 +475,24 @@ fn predict_all(study: &mut Study, threads: usize) -> Result<(f64, f64), Error> {
     let cal = calibrate::calibrate();
     let mut worst = (0.0_f64, 0.0_f64);
     for i in 0..study.cases.len() {
-        let (_, _, e, wall) = predict_case(study, &study.cases[i], &cal, threads)?;
-        study.predicted_s[i] = Some(wall);
-        worst = (worst.0.max(wall), worst.1.max(e.memory_mb));
+        let (_, _, p) = predict_case(study, &study.cases[i], &cal, threads)?;
+        study.predicted_s[i] = Some(p.wall_s);
+        worst = (worst.0.max(p.wall_s), worst.1.max(p.estimate.memory_mb));
     }
     Ok(worst)
 }
 
-/// A case's scene, mesh, estimate and predicted wall time (s) on `threads` threads.
+/// A case's scene, mesh and predicted cost on `threads` threads.
 fn predict_case(
     study: &Study,
     c: &Case,
     cal: &calibrate::Calibration,
     threads: usize,
-) -> Result<(Scene, mesh::MeshSet, estimate::Estimate, f64), Error> {
+) -> Result<(Scene, mesh::MeshSet, calibrate::Prediction), Error> {
     let s = Scene::load(&study.scene, &study.overrides(c))?;
     let set = mesh::build(&s)?;
-    let (e, wall) = calibrate::predict_run(cal, &s, &set.ice, threads);
-    Ok((s, set, e, wall))
+    let p = calibrate::predict_run(cal, &s, &set, threads).map_err(|e| Error::Run(e.into()))?;
+    Ok((s, set, p))
 }
 
 /// Quote for POSIX sh (shlex): bare when safe, else quoted. A nul byte, which no shell

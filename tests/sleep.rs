@@ -60,11 +60,13 @@ fn sleeping_ice_is_never_within_reach_and_is_held_at_rest() {
     let held_at_start: Vec<bool> = (0..m.node_count()).map(|n| m.is_held(n)).collect();
     let mut woke = 0;
     let mut checks = 0;
+    let mut awake = 0.0;
     while m.time() < s.time.end {
         for _ in 0..200 {
             m.step().unwrap();
         }
         checks += 1;
+        awake += (ne - m.sleeping_hexes()) as f64 / ne as f64;
         let points = propeller_points(&set, &s, m.time());
         // One copy per grid point is enough: copies at a point share their position.
         let mut held: Vec<[f64; 3]> = (0..m.node_count())
@@ -94,6 +96,24 @@ fn sleeping_ice_is_never_within_reach_and_is_held_at_rest() {
     }
     assert!(checks >= 10);
     assert!(woke > 0, "the ice ahead of the advancing disc woke");
+    // The cost prediction charges the awake share that it works out from the rule at
+    // rest (`mean_awake_share`); the run's own share is within a fifth of it.
+    let cal = icemill::solve::calibrate::Calibration {
+        cpu: "test".into(),
+        cpus: 1,
+        ns_per_hex_step: 1000.0,
+        kernels: "baseline".into(),
+    };
+    let predicted = icemill::solve::calibrate::predict_run(&cal, &s, &set, 1)
+        .unwrap()
+        .awake_share
+        .expect("the scene sleeps");
+    let measured = awake / checks as f64;
+    eprintln!("awake share: run {measured:.4}, predicted {predicted:.4}");
+    assert!(
+        (predicted / measured - 1.0).abs() < 0.2,
+        "awake share: the run {measured:.4}, the prediction {predicted:.4}"
+    );
     let far: Vec<usize> = (0..m.node_count())
         .filter(|&n| held_at_start[n] && m.is_held(n))
         .collect();

@@ -18,8 +18,10 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::math::Real;
 use crate::mesh::ice::{Block, mesh_block};
 use crate::scene::{Effects, Materials};
+use crate::solve::contact::ContactSetupError;
 use crate::solve::model::{Element, Model, SolverOptions};
 
 /// Timed windows (the fastest counts) and steps in each.
@@ -60,6 +62,12 @@ const RATIO_FULL_FRACTURE: f64 = 1.0;
 const RATIO_FULL: f64 = 1.0;
 const RATIO_REDUCED_FRACTURE: f64 = 1.0;
 const RATIO_REDUCED: f64 = 1.0;
+/// With sleeping ice, what an awake hex-step costs as a multiple of the calibration: the
+/// step's whole cost divided by the awake hexes, so the node pass over the held sheet,
+/// the propeller contact and the scattered gathers of a thin awake band are in it.
+/// Measured over whole runs of the model test's sheet, d/40 to S3 (docs/performance.md,
+/// 2026-12-20).
+pub const RATIO_SLEEPING_AWAKE: f64 = 1.75;
 /// Measured speedup of the step on two threads over one.
 const SPEEDUP_2: f64 = 1.7;
 
@@ -84,24 +92,63 @@ pub fn predict_wall(
         * 1e-9
 }
 
-/// A scene's step estimate over its ice mesh, and its predicted wall time (s) on
-/// `threads` threads of this machine.
+/// What a scene is predicted to cost on this machine ([`predict_run`]).
+#[derive(Debug, Clone)]
+pub struct Prediction {
+    /// The step, steps and memory over the whole ice mesh.
+    pub estimate: crate::solve::estimate::Estimate,
+    /// With sleeping ice, the mean share of the hexes awake over the run
+    /// ([`crate::solve::model::mean_awake_share`]); `None` without.
+    pub awake_share: Option<Real>,
+    /// Predicted wall time (s): the steps times the hexes a step updates (the awake ones
+    /// with sleeping ice) times the cost of a hex-step.
+    pub wall_s: f64,
+}
+
+/// A scene's step estimate over its meshes, and its predicted wall time (s) on `threads`
+/// threads of this machine. With sleeping ice (`numerics.sleep`) a step updates the awake
+/// hexes only, so the wall time is charged for their mean share over the run, each at
+/// [`RATIO_SLEEPING_AWAKE`] (the element updates are scaled to the share too); the memory
+/// is the whole sheet's.
 pub fn predict_run(
     cal: &Calibration,
     scene: &crate::scene::Scene,
-    ice: &crate::mesh::ice::IceMesh,
+    set: &crate::mesh::MeshSet,
     threads: usize,
-) -> (crate::solve::estimate::Estimate, f64) {
-    let e = crate::solve::estimate::for_scene(scene, ice);
-    let wall = predict_wall(
+) -> Result<Prediction, ContactSetupError> {
+    let ice = &set.ice;
+    let mut estimate = crate::solve::estimate::for_scene(scene, ice);
+    let mut wall_s = predict_wall(
         cal,
         scene.numerics.element,
         scene.effects.fracture,
         threads,
-        e.steps,
+        estimate.steps,
         ice.hex_count(),
     );
-    (e, wall)
+    let awake_share = match scene.numerics.sleep {
+        Some(sleep) => {
+            let prop = crate::solve::contact::Propeller::new(
+                &set.propeller.surface,
+                set.propeller.phase,
+                scene.propeller.blades,
+                scene.propeller.hand,
+                scene.motion.rotation_rps,
+                scene.motion.advance_mps,
+            )?;
+            let share =
+                crate::solve::model::mean_awake_share(&prop, ice, sleep.look_ahead, scene.time.end);
+            estimate.element_updates *= share;
+            wall_s *= share * RATIO_SLEEPING_AWAKE;
+            Some(share)
+        }
+        None => None,
+    };
+    Ok(Prediction {
+        estimate,
+        awake_share,
+        wall_s,
+    })
 }
 
 /// The CPU's model name, or "unknown".
