@@ -228,7 +228,12 @@ fn the_mesh_study_compares_every_size_with_the_finest() {
     assert!(num(finest, "hexes") > num(1 - finest, "hexes"));
     assert!(num(finest, "steps") >= num(1 - finest, "steps"));
     assert!(num(0, "wall_s") > 0.0 && num(0, "peak_rss_mb") > 0.0 && num(0, "predicted_s") > 0.0);
-    for p in ["mesh_F_N", "mesh_M_Nm", "mesh_error_vs_time"] {
+    for p in [
+        "mesh_F_N",
+        "mesh_M_Nm",
+        "mesh_error_vs_time",
+        "mesh_force_over_time",
+    ] {
         assert!(dir.join("plots").join(format!("{p}.svg")).is_file(), "{p}");
     }
 }

@@ -847,6 +847,48 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
         }
         .write(&plots.join("mesh_error_vs_time"))?;
         names.push("mesh_error_vs_time".into());
+        // The key blade's force over each case's window, raw (thin) and filtered (thick),
+        // every size overlaid in its own colour.
+        let mut series = Vec::new();
+        for r in &rows {
+            let cd = dir.join("cases").join(&r.case);
+            let [w0, w1] = Scene::load(&cd.join("scene.yaml"), &[])?.post.window;
+            let name = format!("blade{}_F_N", r.key_blade);
+            let mut pair = Vec::new();
+            for file in ["loads.csv", "post/loads_filtered.csv"] {
+                let t = crate::post::Table::read(&cd.join(file))?;
+                if let (Some(tt), Some(f)) = (t.col("time_s"), t.col(&name)) {
+                    let (x, y): (Vec<f64>, Vec<f64>) = tt
+                        .iter()
+                        .zip(f)
+                        .filter(|(t, _)| (w0..=w1).contains(*t))
+                        .map(|(&t, &f)| (t, f))
+                        .unzip();
+                    pair.push((x, y));
+                }
+            }
+            series.push((r.case.clone(), pair));
+        }
+        let mut curves = Vec::new();
+        for (j, (case, pair)) in series.iter().enumerate() {
+            for ((x, y), (what, width)) in pair.iter().zip([("raw", 1), ("filtered", 3)]) {
+                curves.push(Curve {
+                    width,
+                    ..curve(&format!("{case} {what}"), x, y, j)
+                });
+            }
+        }
+        Chart {
+            title: format!(
+                "{} resultant force over the window, raw and filtered",
+                study.key_label()
+            ),
+            x_label: crate::post::plot::TIME_AXIS.into(),
+            y_label: "F [N]".into(),
+            curves,
+        }
+        .write(&plots.join("mesh_force_over_time"))?;
+        names.push("mesh_force_over_time".into());
     } else {
         // Percent of the base case against the first swept field, one curve per
         // combination of the others.
