@@ -56,6 +56,8 @@ pub struct Chart<'a> {
 }
 
 const SIZE: (u32, u32) = (1000, 560);
+/// Curves of at most this many points are drawn with a marker at each.
+const MARKERS_UP_TO: usize = 20;
 
 impl Chart<'_> {
     /// Write `stem.png` and `stem.svg`, each atomically.
@@ -132,7 +134,7 @@ impl Chart<'_> {
             .map(|c| c.label.as_str())
             .collect();
         for c in self.curves.iter().filter(|c| !is_zero(c)) {
-            let color = c.color;
+            let (color, width) = (c.color, c.width.max(2));
             chart
                 .draw_series(LineSeries::new(
                     c.x.iter().zip(c.y).map(|(&x, &y)| (x * xs, y)),
@@ -141,8 +143,19 @@ impl Chart<'_> {
                 .map_err(e)?
                 .label(c.label.clone())
                 .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(width))
                 });
+            // A curve of a few points (a study's sizes or swept values) shows where they are.
+            if c.x.len() <= MARKERS_UP_TO {
+                chart
+                    .draw_series(
+                        c.x.iter()
+                            .zip(c.y)
+                            .filter(|(x, y)| x.is_finite() && y.is_finite())
+                            .map(|(&x, &y)| Circle::new((x * xs, y), 4, color.filled())),
+                    )
+                    .map_err(e)?;
+            }
         }
         if !zero.is_empty() {
             chart
@@ -271,5 +284,41 @@ mod tests {
         let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("a sine") && svg.contains("Fx [N]"));
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+        // A signal has no markers.
+        assert_eq!(svg.matches("<circle").count(), 0);
+    }
+
+    /// A curve of a study's few points carries a marker at each point, a signal none.
+    #[test]
+    fn a_curve_of_few_points_marks_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let t: Vec<f64> = (0..100).map(|i| i as f64).collect();
+        let (h, f) = ([7.5, 5.4, 4.3, 3.7], [93.0, 78.4, 75.9, f64::NAN]);
+        let chart = Chart {
+            title: "mean against size".into(),
+            x_label: "element size [mm]".into(),
+            y_label: "F [N]".into(),
+            curves: vec![
+                Curve {
+                    label: "signal".into(),
+                    x: &t,
+                    y: &t,
+                    color: PALETTE[0],
+                    width: 1,
+                },
+                Curve {
+                    label: "mean".into(),
+                    x: &h,
+                    y: &f,
+                    color: PALETTE[1],
+                    width: 2,
+                },
+            ],
+        };
+        let stem = dir.path().join("chart");
+        chart.write(&stem).unwrap();
+        let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+        // Three finite points of four: three markers.
+        assert_eq!(svg.matches("<circle").count(), 3, "{svg}");
     }
 }
