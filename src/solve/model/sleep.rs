@@ -367,6 +367,9 @@ impl Model {
             t.refresh_skip(&self.x);
         }
         if std::env::var("ICEMILL_DEBUG_SLEEP").is_ok() {
+            if let Some(t) = self.cohesive.as_ref().and_then(|c| c.ties.as_ref()) {
+                eprintln!("sleep: groups {}", t.skip_summary());
+            }
             eprintln!(
                 "sleep: batches {}/{} skipped, node blocks {}/{}, asleep {}",
                 s.batch_skip.iter().filter(|&&b| b).count(),

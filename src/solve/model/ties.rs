@@ -193,6 +193,21 @@ impl Ties {
         (g != NONE).then(|| self.bc[g as usize])
     }
 
+    /// Held groups skipped, of the groups with members, and their members (debugging).
+    pub(crate) fn skip_summary(&self) -> String {
+        let live = (0..self.members.len()).filter(|&g| self.len[g] > 0);
+        let (mut n, mut s, mut m, mut ms) = (0, 0, 0usize, 0usize);
+        for g in live {
+            n += 1;
+            m += self.len[g] as usize;
+            if self.skip[g] {
+                s += 1;
+                ms += self.len[g] as usize;
+            }
+        }
+        format!("{s}/{n} skipped, members {ms}/{m}")
+    }
+
     /// Mark each held group for the node pass to skip, its velocity zero and its
     /// position its members' (see `model::sleep`).
     pub(crate) fn refresh_skip(&mut self, x: &[Vec3]) {
