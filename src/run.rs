@@ -156,14 +156,7 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
     let mut m = Model::new(&set.ice, &scene.materials, scene.effects, options);
     m.fix_nodes(&set.ice.fixed_nodes);
     if scene.effects.propeller_contact {
-        let prop = crate::solve::contact::Propeller::new(
-            &set.propeller.surface,
-            set.propeller.phase,
-            scene.propeller.blades,
-            scene.propeller.hand,
-            scene.motion.rotation_rps,
-            scene.motion.advance_mps,
-        )?;
+        let prop = crate::solve::contact::Propeller::of_scene(scene, &set.propeller)?;
         let mu = scene
             .effects
             .friction

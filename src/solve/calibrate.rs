@@ -128,14 +128,7 @@ pub fn predict_run(
     );
     let awake_share = match scene.numerics.sleep {
         Some(sleep) => {
-            let prop = crate::solve::contact::Propeller::new(
-                &set.propeller.surface,
-                set.propeller.phase,
-                scene.propeller.blades,
-                scene.propeller.hand,
-                scene.motion.rotation_rps,
-                scene.motion.advance_mps,
-            )?;
+            let prop = crate::solve::contact::Propeller::of_scene(scene, &set.propeller)?;
             let share =
                 crate::solve::model::mean_awake_share(&prop, ice, sleep.look_ahead, scene.time.end);
             estimate.element_updates *= share;

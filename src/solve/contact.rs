@@ -90,6 +90,22 @@ impl std::fmt::Debug for Propeller {
 }
 
 impl Propeller {
+    /// The scene's propeller, `mesh` its meshed surface, turning and advancing as the
+    /// scene's motion says.
+    pub fn of_scene(
+        scene: &crate::scene::Scene,
+        mesh: &crate::mesh::Propeller,
+    ) -> Result<Self, ContactSetupError> {
+        Self::new(
+            &mesh.surface,
+            mesh.phase,
+            scene.propeller.blades,
+            scene.propeller.hand,
+            scene.motion.rotation_rps,
+            scene.motion.advance_mps,
+        )
+    }
+
     /// A rigid, kinematically driven surface: `surface` at its pose at t = 0 (global
     /// frame), `phase` the rotation from the frame its blade ids refer to (0 for a plain
     /// obstacle), turning at `rotation_rps` in the sense of `hand` and advancing along -x
