@@ -177,6 +177,41 @@ fn committed_study_tables_match_their_cases() {
                     );
                 }
             }
+            // The ice removed, where the study gives it: the hexes eroded over the window
+            // (energy.csv's `live_hexes`, each of mesh.json's size) over the circular
+            // segment beyond the cutting depth times the advance inside the block; the
+            // blades' reach is post.json's, a share.
+            if t.0.iter().any(|n| n == "eroded_share") {
+                let scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[]).unwrap();
+                let energy = table(&case.join("energy.csv"));
+                let (et, live) = (column(&energy, "time_s"), column(&energy, "live_hexes"));
+                let live_at = |x: f64| live[et.iter().rposition(|&v| v <= x + 1e-12).unwrap()];
+                let size = &json(&case.join("mesh.json"))["ice"]["element_size_m"];
+                let hex: f64 = (0..3).map(|k| size[k].as_f64().unwrap()).product();
+                let eroded = (live_at(window[0]) - live_at(window[1])) * hex;
+                let r = 0.5 * scene.propeller.diameter;
+                let d = r - scene.ice.cutting_depth;
+                let segment = r * r * (d / r).acos() - d * (r * r - d * d).sqrt();
+                let ice = &scene.ice;
+                let depth = |x: f64| {
+                    (scene.motion.advance_mps * x - ice.clearance).clamp(0.0, ice.thickness_x)
+                };
+                let swept = segment * (depth(window[1]) - depth(window[0]));
+                let got = column(&t, "eroded_share")[i];
+                assert!(
+                    close(got, eroded / swept, 5e-3),
+                    "{}: eroded_share {got} in study.csv, {} from energy.csv",
+                    case.display(),
+                    eroded / swept
+                );
+                let reach = post["removal"]["reach_share"].as_f64().unwrap();
+                assert!(close(column(&t, "reach_share")[i], reach, 1e-5));
+                assert!(
+                    reach > 0.0 && reach <= 1.0,
+                    "{}: reach {reach}",
+                    case.display()
+                );
+            }
             let run = json(&case.join("run.json"));
             let wall = run["wall_s_whole_run"]
                 .as_f64()

@@ -19,6 +19,7 @@
 mod energy;
 pub mod frames;
 pub mod plot;
+pub mod reach;
 mod report;
 pub mod signal;
 pub mod view;
@@ -317,7 +318,81 @@ pub struct PostSummary {
     /// The window of the same length just before this one, where the loads reach back that
     /// far: whether the window is in steady milling ([`previous_window`]).
     pub previous_window: Option<PreviousWindow>,
+    /// The ice eroded over the window against the ice the disc swept, and the share of it
+    /// the blades' sections reach ([`removal`]); `None` without an `energy.csv` or where
+    /// the scene's propeller cannot be built again.
+    pub removal: Option<Removal>,
     pub plots: Vec<String>,
+}
+
+/// The ice removed over a window ([`removal`]).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Removal {
+    pub window_s: [f64; 2],
+    /// The volume the disc swept through the block (m^3): the block's section inside the
+    /// tip circle times the advance while the disc's front is inside the block.
+    pub swept_m3: f64,
+    /// The volume of the hexes eroded (m^3).
+    pub eroded_m3: f64,
+    /// `eroded_m3 / swept_m3` (NaN where nothing was swept).
+    pub eroded_share: f64,
+    /// The share of the swept ice that some blade section passes through
+    /// ([`reach::Reach::share`]); the rest stays between the bands the blades cut.
+    pub reach_share: f64,
+    /// The chip, V / (n Z), m.
+    pub chip_m: f64,
+}
+
+/// Radial bands [`removal`] measures the blades' reach over.
+const REACH_BANDS: usize = 64;
+
+/// [`Removal`] of the run in `dir` (scene `scene`) over `window`, from its `energy.csv`
+/// (`live_hexes`, the last row at or before each end) and the scene's propeller and block
+/// built again. `None` where either is missing.
+pub fn removal(dir: &Path, scene: &Scene, window: [f64; 2]) -> Option<Removal> {
+    let energy = Table::read(&dir.join("energy.csv")).ok()?;
+    let (t, live) = (energy.col("time_s")?, energy.col("live_hexes")?);
+    let at = |x: f64| {
+        let i = t.iter().rposition(|&ti| ti <= x + 1e-12)?;
+        Some(live[i])
+    };
+    let (a, b) = (
+        at(window[0]).or_else(|| live.first().copied())?,
+        at(window[1])?,
+    );
+    let prop = crate::mesh::build_propeller(scene).ok()?;
+    let block = crate::mesh::place_block(scene, &prop);
+    let ext: [f64; 3] = std::array::from_fn(|k| block.max[k] - block.min[k]);
+    let hex: f64 = ext
+        .iter()
+        .map(|&l| l / crate::mesh::ice::divisions(l, scene.mesh.size) as f64)
+        .product();
+    let m = &scene.motion;
+    let reach = reach::reach(
+        &prop.surface,
+        scene.propeller.blades,
+        prop.radius,
+        scene.propeller.hand.sense(),
+        m.rotation_rps,
+        m.advance_mps,
+        &block,
+        REACH_BANDS,
+    )?;
+    let depth = |x: f64| (m.advance_mps * x - scene.ice.clearance).clamp(0.0, ext[0]);
+    let swept = reach.swept_area_m2 * (depth(window[1]) - depth(window[0]));
+    let eroded = (a - b) * hex;
+    Some(Removal {
+        window_s: window,
+        swept_m3: swept,
+        eroded_m3: eroded,
+        eroded_share: if swept > 0.0 {
+            eroded / swept
+        } else {
+            f64::NAN
+        },
+        reach_share: reach.share,
+        chip_m: reach.chip_m,
+    })
 }
 
 /// How far apart (relative) the window's and the window before's means may be for the
@@ -718,6 +793,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         comparison,
         peak_means,
         previous_window,
+        removal: removal(dir, &scene, window),
         plots,
     };
     write_tables(&out, &loads, &filtered, &summary)?;
@@ -762,6 +838,8 @@ fn post_without_loads(
         comparison: Vec::new(),
         peak_means: Vec::new(),
         previous_window: None,
+        // Without contact the blades pass through the ice: nothing they reach is removed.
+        removal: None,
         plots,
     };
     let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");

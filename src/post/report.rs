@@ -188,6 +188,17 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             }
         );
     }
+    if let Some(v) = &s.removal {
+        let _ = writeln!(
+            r,
+            "Ice removed over the window: the disc swept {} cm^3 of the block (its section inside the tip circle times the advance); {} cm^3 of hexes were eroded, {:.0}% of it. The blades' sections pass through {:.0}% of the swept ice: each cuts a band as wide as its extent across the ice's helical path, the next band a chip of V/(nZ) = {} mm further on, and the ice between two bands is touched by no blade (it leaves only by fracture). Eroded hexes reach past the bands by up to about a hex.\n",
+            num(v.swept_m3 * 1e6),
+            num(v.eroded_m3 * 1e6),
+            100.0 * v.eroded_share,
+            100.0 * v.reach_share,
+            num(v.chip_m * 1e3)
+        );
+    }
     let _ = writeln!(
         r,
         "The zero-phase filter runs forwards and backwards, so it smears a sudden change both ways in time: a filtered load starts to rise before the contact that causes it, by up to about half a period of the cutoff (1/(2 x {} Hz) = {} ms). Read times from the raw signal.\n",

@@ -383,6 +383,10 @@ pub struct Row {
     /// `previous_window`); near 1 in steady milling. `None` where the loads do not reach
     /// back that far, or the case's post is older than the check.
     pub previous: Option<[f64; 2]>,
+    /// The ice eroded over the window over the ice the disc swept, and the share of the
+    /// swept ice the blades' sections reach (`post.json` → `removal`). `None` where the
+    /// case's post is older than the measure.
+    pub removal: Option<[f64; 2]>,
 }
 
 /// The statistics a scatter study gives the spread of, in [`Row::detail`]'s order.
@@ -502,6 +506,11 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             (Some(f), Some(m)) => Some([f, m]),
             _ => None,
         };
+        let v = &post["removal"];
+        let removal = match (v["eroded_share"].as_f64(), v["reach_share"].as_f64()) {
+            (Some(e), Some(r)) => Some([e, r]),
+            _ => None,
+        };
         let size = &mesh["ice"]["element_size_m"];
         let h = (0..3).filter_map(|k| size[k].as_f64()).fold(0.0, f64::max);
         rows.push(Row {
@@ -525,6 +534,7 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             detail,
             energies,
             previous,
+            removal,
         });
     }
     Ok((rows, missing))
@@ -613,6 +623,10 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
     if steady_check {
         header.extend(["previous_window_F_pct", "previous_window_M_pct"].map(String::from));
     }
+    let removal_check = rows.iter().all(|r| r.removal.is_some());
+    if removal_check {
+        header.extend(["eroded_share", "reach_share"].map(String::from));
+    }
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     io::write_csv(&dir.join("study.csv"), &header, |c| {
         for r in &rows {
@@ -644,6 +658,9 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             }
             if let (true, Some([f, m])) = (steady_check, r.previous) {
                 row.extend([format!("{:.4}", 100.0 * f), format!("{:.4}", 100.0 * m)]);
+            }
+            if let (true, Some([e, a])) = (removal_check, r.removal) {
+                row.extend([format!("{e:.6}"), format!("{a:.6}")]);
             }
             c.write_record(&row)?;
         }
@@ -788,6 +805,20 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
                     unsteady.join(", ")
                 )
             }
+        );
+    }
+    if removal_check {
+        let all: Vec<String> = rows
+            .iter()
+            .map(|r| {
+                let [e, a] = r.removal.expect("checked");
+                format!("{} {:.2} / {:.2}", r.case, e, a)
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "\nIce removed over the window, of the ice the disc swept: eroded / reached by the blades' sections (the rest lies between the bands the blades cut, a chip apart): {}.",
+            all.join("; ")
         );
     }
     let _ = writeln!(
