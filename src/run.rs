@@ -201,6 +201,11 @@ pub fn loads_header(blades: u32) -> String {
         h.push(format!("blade{k}_friction_F_N"));
     }
     h.push("total_friction_F_N".into());
+    // The ice nodes in contact with each blade, then with all of them.
+    for k in 0..blades {
+        h.push(format!("blade{k}_contact_nodes"));
+    }
+    h.push("total_contact_nodes".into());
     h.join(",")
 }
 
@@ -240,6 +245,11 @@ pub fn loads_row(m: &mut Model, scene: &Scene, t: f64) -> Option<String> {
         row.push(format!("{:.6e}", norm(&loads[k][6..9])));
     }
     row.push(format!("{:.6e}", norm(&total[6..9])));
+    let nodes = crate::solve::contact::CONTACT_NODES;
+    for k in 0..prop.blades as usize {
+        row.push(format!("{:.6e}", loads[k][nodes]));
+    }
+    row.push(format!("{:.6e}", total[nodes]));
     Some(row.join(","))
 }
 

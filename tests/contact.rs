@@ -77,6 +77,8 @@ fn sliding_block_decelerates_at_mu_g() {
     // The split: the friction part of the force and the rest, the normal pressure.
     let (mut friction_sum, mut normal_sum) = ([0.0; 3], [0.0; 3]);
     let mut n = 0;
+    // The block's bottom face: 3 x 3 nodes on the plane, and no other node.
+    let (mut fewest, mut most, mut on_plane) = (f64::MAX, 0.0_f64, 0.0);
     while m.time() < 0.11 {
         m.step().unwrap();
         let loads = icemill::solve::contact::blade_loads(
@@ -89,8 +91,18 @@ fn sliding_block_decelerates_at_mu_g() {
             friction_sum[k] += loads[0][6 + k];
             normal_sum[k] += loads[0][k] - loads[0][6 + k];
         }
+        let nodes = loads[0][icemill::solve::contact::CONTACT_NODES];
+        (fewest, most) = (fewest.min(nodes), most.max(nodes));
+        on_plane += nodes;
         n += 1;
     }
+    // The friction's moment about the block's centre lifts its trailing row at times
+    // (6 nodes left on the plane); never less than two rows, nearly always all three.
+    let on_plane = on_plane / n as f64;
+    assert!(
+        most == 9.0 && fewest >= 6.0 && on_plane > 8.9,
+        "nodes on the plane: {fewest} to {most}, mean {on_plane}"
+    );
     let decel = (u0 - mean_vx(&m)) / (m.time() - t0);
     let g = 9.81;
     assert!(

@@ -119,13 +119,41 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
         "{row:?} vs {mean} {std} {max}"
     );
     assert_eq!(row[8] as usize, f.len());
-    // Eight loads per group and the friction part of the force.
-    assert_eq!(stats.lines().count(), 1 + 5 * 9);
+    // Eight loads per group, the friction part of the force and the ice nodes in contact.
+    assert_eq!(stats.lines().count(), 1 + 5 * 10);
     assert!(stats.lines().any(|l| l.starts_with("blade0,friction_F_N,")));
     // The friction part: there while the blade is in the ice (mu = 0.2), never without it.
     let fr = col(&loads, "blade0_friction_F_N");
     assert!(fr.iter().zip(f).any(|(&a, &b)| a > 0.0 && b > 0.0));
     assert!(fr.iter().zip(f).all(|(&a, &b)| b > 0.0 || a == 0.0));
+    // The ice nodes in contact: some exactly where the blade carries load. The patch of
+    // post.json is their mean over the window times a quarter hex face (every hex has its
+    // own nodes with fracture), its pressure the blade's mean force over that area.
+    let nodes = col(&loads, "blade0_contact_nodes");
+    assert!(nodes.iter().zip(f).all(|(&c, &b)| (c > 0.0) == (b > 0.0)));
+    let post: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("post/post.json")).unwrap())
+            .unwrap();
+    let mesh: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("mesh.json")).unwrap()).unwrap();
+    let h = &mesh["ice"]["element_size_m"];
+    let face = (0..3)
+        .map(|k| h[k].as_f64().unwrap())
+        .product::<f64>()
+        .powf(2.0 / 3.0);
+    let c = &post["contact"];
+    let nodes_mean = nodes.iter().sum::<f64>() / n;
+    let area = nodes_mean * 0.25 * face;
+    assert_eq!(c["blade"].as_u64(), Some(0));
+    assert!(close(c["nodes_mean"].as_f64().unwrap(), nodes_mean), "{c}");
+    assert!(
+        close(c["area_m2"].as_f64().unwrap(), area),
+        "{c} against {area}"
+    );
+    assert!(
+        close(c["pressure_pa"].as_f64().unwrap(), mean / area),
+        "{c}"
+    );
     // The report gives them as an engineer writes numbers (never `8.2754e0`), with the
     // ledger's balance error at the end as energy.csv has it; the window ends 1.7 ms
     // into blade 0's pass, which it says; only blade 0 carried load, so no table of the

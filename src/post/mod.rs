@@ -38,6 +38,8 @@ use signal::{FilterError, Peak, Stats};
 /// The friction part of a blade's force (its magnitude), as named in `loads.csv` (after
 /// `bladeK_`); the rest of the force is the ice's crushing pressure.
 pub const FRICTION: &str = "friction_F_N";
+/// The column suffix of the ice nodes in contact with a blade (`blade0_contact_nodes`).
+pub const CONTACT_NODES: &str = "contact_nodes";
 
 /// The six DOF and the two resultants, as named in `loads.csv` (after `bladeK_`).
 pub const DOFS: [&str; 8] = [
@@ -322,7 +324,68 @@ pub struct PostSummary {
     /// the blades' sections reach ([`removal`]); `None` without an `energy.csv` or where
     /// the scene's propeller cannot be built again.
     pub removal: Option<Removal>,
+    /// The key blade's contact patch: its mean number of ice nodes in contact, the area
+    /// they stand for and the mean pressure on it; `None` for runs that did not count them.
+    pub contact: Option<ContactPatch>,
     pub plots: Vec<String>,
+}
+
+/// The key blade's contact patch over the window ([`contact_patch`]).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ContactPatch {
+    pub blade: u32,
+    /// Mean number of ice nodes in contact with the blade.
+    pub nodes_mean: f64,
+    /// The ice surface one node stands for (m^2): a quarter of a hex face where every hex
+    /// has its own nodes (fracture), a whole face where hexes share them.
+    pub node_area_m2: f64,
+    /// `nodes_mean * node_area_m2`: the nominal contact area.
+    pub area_m2: f64,
+    /// The blade's mean resultant force over the mean area (Pa): the nominal pressure of
+    /// the ice's pressure-area relations.
+    pub pressure_pa: f64,
+}
+
+/// [`ContactPatch`] of blade `blade` from its stats (`contact_nodes` and `F_N` over the
+/// window) and the scene's hex dimensions `hex` (m). `None` where the run wrote no
+/// contact counts (runs before them) or the blade touched no ice.
+pub fn contact_patch(
+    stats: &[StatRow],
+    blade: u32,
+    hex: [f64; 3],
+    own_nodes: bool,
+) -> Option<ContactPatch> {
+    let mean = |dof: &str| {
+        stats
+            .iter()
+            .find(|r| r.group == format!("blade{blade}") && r.dof == dof)
+            .map(|r| r.raw.mean)
+    };
+    let (nodes, force) = (mean(CONTACT_NODES)?, mean("F_N")?);
+    if !(nodes > 0.0) {
+        return None;
+    }
+    let face = (hex[0] * hex[1] * hex[2]).powf(2.0 / 3.0);
+    let node_area = if own_nodes { 0.25 * face } else { face };
+    let area = nodes * node_area;
+    Some(ContactPatch {
+        blade,
+        nodes_mean: nodes,
+        node_area_m2: node_area,
+        area_m2: area,
+        pressure_pa: force / area,
+    })
+}
+
+/// The scene's propeller and block built again, with the block's hex dimensions (m).
+fn geometry(scene: &Scene) -> Option<(crate::mesh::Propeller, crate::mesh::ice::Block, [f64; 3])> {
+    let prop = crate::mesh::build_propeller(scene).ok()?;
+    let block = crate::mesh::place_block(scene, &prop);
+    let hex = std::array::from_fn(|k| {
+        let l = block.max[k] - block.min[k];
+        l / crate::mesh::ice::divisions(l, scene.mesh.size) as f64
+    });
+    Some((prop, block, hex))
 }
 
 /// The ice removed over a window ([`removal`]).
@@ -349,7 +412,12 @@ const REACH_BANDS: usize = 64;
 /// [`Removal`] of the run in `dir` (scene `scene`) over `window`, from its `energy.csv`
 /// (`live_hexes`, the last row at or before each end) and the scene's propeller and block
 /// built again. `None` where either is missing.
-pub fn removal(dir: &Path, scene: &Scene, window: [f64; 2]) -> Option<Removal> {
+pub fn removal(
+    dir: &Path,
+    scene: &Scene,
+    window: [f64; 2],
+    geometry: &(crate::mesh::Propeller, crate::mesh::ice::Block, [f64; 3]),
+) -> Option<Removal> {
     let energy = Table::read(&dir.join("energy.csv")).ok()?;
     let (t, live) = (energy.col("time_s")?, energy.col("live_hexes")?);
     let at = |x: f64| {
@@ -360,13 +428,9 @@ pub fn removal(dir: &Path, scene: &Scene, window: [f64; 2]) -> Option<Removal> {
         at(window[0]).or_else(|| live.first().copied())?,
         at(window[1])?,
     );
-    let prop = crate::mesh::build_propeller(scene).ok()?;
-    let block = crate::mesh::place_block(scene, &prop);
-    let ext: [f64; 3] = std::array::from_fn(|k| block.max[k] - block.min[k]);
-    let hex: f64 = ext
-        .iter()
-        .map(|&l| l / crate::mesh::ice::divisions(l, scene.mesh.size) as f64)
-        .product();
+    let (prop, block, dims) = geometry;
+    let hex: f64 = dims.iter().product();
+    let thickness = block.max[0] - block.min[0];
     let m = &scene.motion;
     let reach = reach::reach(
         &prop.surface,
@@ -375,10 +439,10 @@ pub fn removal(dir: &Path, scene: &Scene, window: [f64; 2]) -> Option<Removal> {
         scene.propeller.hand.sense(),
         m.rotation_rps,
         m.advance_mps,
-        &block,
+        block,
         REACH_BANDS,
     )?;
-    let depth = |x: f64| (m.advance_mps * x - scene.ice.clearance).clamp(0.0, ext[0]);
+    let depth = |x: f64| (m.advance_mps * x - scene.ice.clearance).clamp(0.0, thickness);
     let swept = reach.swept_area_m2 * (depth(window[1]) - depth(window[0]));
     let eroded = (a - b) * hex;
     Some(Removal {
@@ -596,10 +660,12 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         // The six DOF and the resultants, then the friction part of the force where the
         // run wrote it (runs before it did not).
         let friction = format!("{g}_{FRICTION}");
+        let nodes = format!("{g}_{CONTACT_NODES}");
         for (dof, k) in DOFS
             .iter()
             .map(|dof| (*dof, column(&format!("{g}_{dof}"))))
             .chain(column(&friction).ok().map(|k| (FRICTION, Ok(k))))
+            .chain(column(&nodes).ok().map(|k| (CONTACT_NODES, Ok(k))))
         {
             let k = k?;
             stats.push(StatRow {
@@ -780,6 +846,10 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         }
     }
 
+    let geom = geometry(&scene);
+    let contact = geom
+        .as_ref()
+        .and_then(|g| contact_patch(&stats, key, g.2, scene.effects.fracture));
     let summary = PostSummary {
         scene: scene.name.clone(),
         window_s: window,
@@ -793,7 +863,8 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         comparison,
         peak_means,
         previous_window,
-        removal: removal(dir, &scene, window),
+        removal: geom.as_ref().and_then(|g| removal(dir, &scene, window, g)),
+        contact,
         plots,
     };
     write_tables(&out, &loads, &filtered, &summary)?;
@@ -840,6 +911,7 @@ fn post_without_loads(
         previous_window: None,
         // Without contact the blades pass through the ice: nothing they reach is removed.
         removal: None,
+        contact: None,
         plots,
     };
     let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");

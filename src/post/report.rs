@@ -188,6 +188,22 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             }
         );
     }
+    if let Some(c) = &s.contact {
+        let _ = writeln!(
+            r,
+            "Blade {}'s contact over the window: on average {} ice nodes, a nominal area of {} cm^2 ({} of a hex face each), at a mean pressure of {} kPa (its mean force over that area; SPEC's crushing strength is {} kPa).\n",
+            c.blade,
+            num(c.nodes_mean),
+            num(c.area_m2 * 1e4),
+            if scene.effects.fracture {
+                "a quarter"
+            } else {
+                "the whole"
+            },
+            num(c.pressure_pa * 1e-3),
+            num(scene.materials.ice.yield_stress * 1e-3)
+        );
+    }
     if let Some(v) = &s.removal {
         let _ = writeln!(
             r,

@@ -1,7 +1,7 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! Format (little endian): the magic `ICEMILL-CKPT-11\n`, a fingerprint of the resolved
+//! Format (little endian): the magic `ICEMILL-CKPT-12\n`, a fingerprint of the resolved
 //! scene and mesh (so a checkpoint is never applied to another model), then every field
 //! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly), and
 //! last a checksum (FNV-1a, 64 bits) of everything before it, so that a checkpoint
@@ -15,7 +15,7 @@ use crate::solve::model::{CohState, HexState, Model};
 
 /// The format's name and version: `PREFIX`, the version, a newline.
 const PREFIX: &[u8] = b"ICEMILL-CKPT-";
-const MAGIC: &[u8] = b"ICEMILL-CKPT-11\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-12\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.

@@ -187,9 +187,12 @@ fn rot_x(theta: Real, v: Vec3) -> Vec3 {
 }
 
 /// The fields of a part's load: Fx, Fy, Fz (N) and Mx, My, Mz (N m) about the propeller
-/// centre, then the friction part of the force, Fx, Fy, Fz (N); the rest of the force is
-/// the normal penalty's, the ice's crushing pressure on the blade.
-pub const LOAD_FIELDS: usize = 9;
+/// centre, then the friction part of the force, Fx, Fy, Fz (N) (the rest of the force is
+/// the normal penalty's, the ice's crushing pressure on the blade), then the number of ice
+/// nodes in contact with the part ([`CONTACT_NODES`]).
+pub const LOAD_FIELDS: usize = 10;
+/// The field of a part's load that counts its ice nodes in contact.
+pub const CONTACT_NODES: usize = 9;
 
 /// One contact found this step, for the loads (all in the global frame).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -450,6 +453,7 @@ impl ContactState {
                 l[3 + k] += m[k] * dt;
                 l[6 + k] -= h.friction_force[k] * dt;
             }
+            l[CONTACT_NODES] += dt;
         }
         self.load_time += dt;
     }
@@ -485,6 +489,7 @@ pub fn blade_loads(prop: &Propeller, hits: &[ContactHit], t: Real) -> Vec<[Real;
             l[3 + k] += m[k];
             l[6 + k] -= h.friction_force[k];
         }
+        l[CONTACT_NODES] += 1.0;
     }
     loads
 }
