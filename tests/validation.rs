@@ -102,6 +102,15 @@ fn committed_study_tables_match_their_cases() {
             let key = post["key_blade"].as_u64().unwrap();
             let loads = table(&case.join("loads.csv"));
             let time = column(&loads, "time_s");
+            // A loads column's mean over the rows of w, as the window takes them.
+            let mean_over = |name: &str, w: [f64; 2]| {
+                let y = column(&loads, name);
+                let v: Vec<f64> = (0..y.len())
+                    .filter(|&j| time[j] >= w[0] && time[j] <= w[1])
+                    .map(|j| y[j])
+                    .collect();
+                v.iter().sum::<f64>() / v.len() as f64
+            };
             for dof in &dofs {
                 let y = column(&loads, &format!("blade{key}_{dof}"));
                 let w: Vec<f64> = (0..y.len())
@@ -146,14 +155,6 @@ fn committed_study_tables_match_their_cases() {
             // (the same length), the busiest blade's mean F and M, % of the key blade's
             // over the window.
             if t.0.iter().any(|n| n == "previous_window_F_pct") {
-                let mean_over = |name: &str, w: [f64; 2]| {
-                    let y = column(&loads, name);
-                    let v: Vec<f64> = (0..y.len())
-                        .filter(|&j| time[j] >= w[0] && time[j] <= w[1])
-                        .map(|j| y[j])
-                        .collect();
-                    v.iter().sum::<f64>() / v.len() as f64
-                };
                 let before = [window[0] - (window[1] - window[0]), window[0]];
                 let blades = (0..)
                     .take_while(|b| loads.0.contains(&format!("blade{b}_F_N")))
@@ -210,6 +211,28 @@ fn committed_study_tables_match_their_cases() {
                     reach > 0.0 && reach <= 1.0,
                     "{}: reach {reach}",
                     case.display()
+                );
+            }
+            // The key blade's contact patch, where the study gives it: its mean ice nodes
+            // in contact over the window times a quarter hex face, and its mean force
+            // over that area.
+            if t.0.iter().any(|n| n == "contact_area_m2") {
+                let size = &json(&case.join("mesh.json"))["ice"]["element_size_m"];
+                let face = (0..3)
+                    .map(|k| size[k].as_f64().unwrap())
+                    .product::<f64>()
+                    .powf(2.0 / 3.0);
+                let area = mean_over(&format!("blade{key}_contact_nodes"), window) * 0.25 * face;
+                let force = mean_over(&format!("blade{key}_F_N"), window);
+                let (a, p) = (
+                    column(&t, "contact_area_m2")[i],
+                    column(&t, "contact_pressure_pa")[i],
+                );
+                assert!(
+                    close(a, area, 1e-5) && close(p, force / area, 1e-5),
+                    "{}: contact {a} m^2, {p} Pa in study.csv; {area}, {} from loads.csv",
+                    case.display(),
+                    force / area
                 );
             }
             let run = json(&case.join("run.json"));

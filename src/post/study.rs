@@ -387,6 +387,10 @@ pub struct Row {
     /// swept ice the blades' sections reach (`post.json` → `removal`). `None` where the
     /// case's post is older than the measure.
     pub removal: Option<[f64; 2]>,
+    /// The key blade's contact patch over the window: its nominal area (m^2) and mean
+    /// pressure (Pa) (`post.json` → `contact`). `None` where the run did not count its
+    /// contact nodes.
+    pub contact: Option<[f64; 2]>,
 }
 
 /// The statistics a scatter study gives the spread of, in [`Row::detail`]'s order.
@@ -511,6 +515,11 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             (Some(e), Some(r)) => Some([e, r]),
             _ => None,
         };
+        let v = &post["contact"];
+        let contact = match (v["area_m2"].as_f64(), v["pressure_pa"].as_f64()) {
+            (Some(a), Some(p)) => Some([a, p]),
+            _ => None,
+        };
         let size = &mesh["ice"]["element_size_m"];
         let h = (0..3).filter_map(|k| size[k].as_f64()).fold(0.0, f64::max);
         rows.push(Row {
@@ -535,6 +544,7 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             energies,
             previous,
             removal,
+            contact,
         });
     }
     Ok((rows, missing))
@@ -627,6 +637,10 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
     if removal_check {
         header.extend(["eroded_share", "reach_share"].map(String::from));
     }
+    let contact_check = rows.iter().all(|r| r.contact.is_some());
+    if contact_check {
+        header.extend(["contact_area_m2", "contact_pressure_pa"].map(String::from));
+    }
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     io::write_csv(&dir.join("study.csv"), &header, |c| {
         for r in &rows {
@@ -661,6 +675,9 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             }
             if let (true, Some([e, a])) = (removal_check, r.removal) {
                 row.extend([format!("{e:.6}"), format!("{a:.6}")]);
+            }
+            if let (true, Some([a, p])) = (contact_check, r.contact) {
+                row.extend([format!("{a:.6e}"), format!("{p:.6e}")]);
             }
             c.write_record(&row)?;
         }
@@ -805,6 +822,20 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
                     unsteady.join(", ")
                 )
             }
+        );
+    }
+    if contact_check {
+        let all: Vec<String> = rows
+            .iter()
+            .map(|r| {
+                let [a, p] = r.contact.expect("checked");
+                format!("{} {} cm^2, {} kPa", r.case, num(a * 1e4), num(p * 1e-3))
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "\nThe key blade's contact over the window: its nominal area (its mean ice nodes in contact, a quarter hex face each with fracture) and mean pressure (its mean force over that area): {}.",
+            all.join("; ")
         );
     }
     if removal_check {
