@@ -291,6 +291,24 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
         std::fs::write(&p, good).unwrap();
     }
     assert_eq!(std::fs::read(dir.join("report.md")).unwrap(), before);
+    // Without post/loads_filtered.csv (the committed studies keep only loads.csv), the
+    // filtered loads are made again from loads.csv at post.json's cutoff and order: the
+    // same table, to the file's six digits.
+    let kept = columns(&dir.join("post/loads_filtered.csv"));
+    std::fs::remove_file(dir.join("post/loads_filtered.csv")).unwrap();
+    let again = icemill::post::filtered_table(&dir).unwrap();
+    assert_eq!(again.names, kept.0);
+    for (k, (a, b)) in again.cols.iter().zip(&kept.1).enumerate() {
+        assert_eq!(a.len(), b.len());
+        let scale = b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        for (x, y) in a.iter().zip(b) {
+            assert!(
+                (x - y).abs() <= 1e-5 * y.abs() + 1e-9 * scale,
+                "{}: {x} made again, {y} kept",
+                kept.0[k]
+            );
+        }
+    }
 }
 
 /// A scene without a propeller has no loads: `icemill run` still finishes, with a report

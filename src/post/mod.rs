@@ -599,50 +599,12 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     }
     // Filter every column over the whole run (the window cuts the result, so its ends
     // carry no filter transient).
-    let mut filtered = Vec::with_capacity(loads.cols.len());
-    for (k, col) in loads.cols.iter().enumerate() {
-        if loads.names[k] == "time_s" {
-            filtered.push(col.clone());
-        } else {
-            filtered.push(
-                signal::lowpass(col, fs, opts.cutoff_hz, opts.order).map_err(|source| {
-                    PostError::Filter {
-                        path: shown.clone(),
-                        source,
-                    }
-                })?,
-            );
+    let filtered = filter_loads(&loads, fs, opts.cutoff_hz, opts.order).map_err(|source| {
+        PostError::Filter {
+            path: shown.clone(),
+            source,
         }
-    }
-    // A filtered resultant is the length of the filtered components: the low-pass of the
-    // length itself rings below zero where a load sets in (a blade's entry), and a
-    // resultant is never negative.
-    for k in 0..loads.names.len() {
-        let name = &loads.names[k];
-        for (r, parts) in [
-            ("F_N", ["Fx_N", "Fy_N", "Fz_N"]),
-            ("M_Nm", ["Mx_Nm", "My_Nm", "Mz_Nm"]),
-        ] {
-            let Some(prefix) = name.strip_suffix(r) else {
-                continue;
-            };
-            let at = |c: &str| {
-                loads
-                    .names
-                    .iter()
-                    .position(|n| *n == format!("{prefix}{c}"))
-            };
-            if let [Some(a), Some(b), Some(c)] = parts.map(at) {
-                let len: Vec<f64> = (0..filtered[k].len())
-                    .map(|i| {
-                        let (x, y, z) = (filtered[a][i], filtered[b][i], filtered[c][i]);
-                        (x * x + y * y + z * z).sqrt()
-                    })
-                    .collect();
-                filtered[k] = len;
-            }
-        }
-    }
+    })?;
     let pick = |c: &[f64]| -> Vec<f64> { in_window.iter().map(|&i| c[i]).collect() };
     let column = |name: &str| -> Result<usize, PostError> {
         loads
@@ -871,6 +833,97 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     let report = report_md(dir, &scene, &summary)?;
     io::write_atomic(&dir.join("report.md"), |w| w.write_all(report.as_bytes()))?;
     Ok(summary)
+}
+
+/// Every column of `loads` (sampled at `fs`) low-passed at `cutoff_hz` with a zero-phase
+/// Butterworth of `order`, `time_s` kept as it is; a resultant (`..._F_N`, `..._M_Nm`)
+/// is the length of its filtered components: the low-pass of the length itself rings
+/// below zero where a load sets in (a blade's entry), and a resultant is never negative.
+/// `post/loads_filtered.csv` is this table.
+pub fn filter_loads(
+    loads: &Table,
+    fs: f64,
+    cutoff_hz: f64,
+    order: usize,
+) -> Result<Vec<Vec<f64>>, FilterError> {
+    let mut filtered = Vec::with_capacity(loads.cols.len());
+    for (k, col) in loads.cols.iter().enumerate() {
+        if loads.names[k] == "time_s" {
+            filtered.push(col.clone());
+        } else {
+            filtered.push(signal::lowpass(col, fs, cutoff_hz, order)?);
+        }
+    }
+    for k in 0..loads.names.len() {
+        let name = &loads.names[k];
+        for (r, parts) in [
+            ("F_N", ["Fx_N", "Fy_N", "Fz_N"]),
+            ("M_Nm", ["Mx_Nm", "My_Nm", "Mz_Nm"]),
+        ] {
+            let Some(prefix) = name.strip_suffix(r) else {
+                continue;
+            };
+            let at = |c: &str| {
+                loads
+                    .names
+                    .iter()
+                    .position(|n| *n == format!("{prefix}{c}"))
+            };
+            if let [Some(a), Some(b), Some(c)] = parts.map(at) {
+                let len: Vec<f64> = (0..filtered[k].len())
+                    .map(|i| {
+                        let (x, y, z) = (filtered[a][i], filtered[b][i], filtered[c][i]);
+                        (x * x + y * y + z * z).sqrt()
+                    })
+                    .collect();
+                filtered[k] = len;
+            }
+        }
+    }
+    Ok(filtered)
+}
+
+/// A case's filtered loads: its `post/loads_filtered.csv`, or where that is not kept (the
+/// committed studies of `validation/` keep only `loads.csv`), [`filter_loads`] of its
+/// `loads.csv` at the cutoff and order of its `post/post.json`: the same table.
+pub fn filtered_table(case: &Path) -> Result<Table, PostError> {
+    let kept = case.join("post/loads_filtered.csv");
+    if kept.is_file() {
+        return Table::read(&kept);
+    }
+    let path = case.join("loads.csv");
+    let loads = Table::read(&path)?;
+    let post = case.join("post/post.json");
+    let bad = |message: String| PostError::Table {
+        path: post.display().to_string(),
+        message,
+    };
+    let summary: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(&post).map_err(|e| bad(format!("cannot read: {e}")))?,
+    )
+    .map_err(|e| bad(format!("not the JSON `icemill post` writes ({e})")))?;
+    let (Some(cutoff), Some(order)) = (summary["cutoff_hz"].as_f64(), summary["order"].as_u64())
+    else {
+        return Err(bad("no `cutoff_hz` and `order`: post the case again".into()));
+    };
+    let t = loads.col("time_s").unwrap_or(&[]);
+    if t.len() < 2 {
+        return Err(PostError::Table {
+            path: path.display().to_string(),
+            message: format!("{} rows: at least two are needed", t.len()),
+        });
+    }
+    let fs = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+    let cols =
+        filter_loads(&loads, fs, cutoff, order as usize).map_err(|source| PostError::Filter {
+            path: path.display().to_string(),
+            source,
+        })?;
+    Ok(Table {
+        path,
+        names: loads.names.clone(),
+        cols,
+    })
 }
 
 /// The blade that carries the most load over the window: the largest mean resultant force

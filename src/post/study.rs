@@ -917,8 +917,10 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             let [w0, w1] = Scene::load(&cd.join("scene.yaml"), &[])?.post.window;
             let name = format!("blade{}_F_N", r.key_blade);
             let mut pair = Vec::new();
-            for file in ["loads.csv", "post/loads_filtered.csv"] {
-                let t = crate::post::Table::read(&cd.join(file))?;
+            for t in [
+                crate::post::Table::read(&cd.join("loads.csv"))?,
+                crate::post::filtered_table(&cd)?,
+            ] {
                 if let (Some(tt), Some(f)) = (t.col("time_s"), t.col(&name)) {
                     let (x, y): (Vec<f64>, Vec<f64>) = tt
                         .iter()
@@ -1016,7 +1018,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
         for r in &rows {
             let cd = dir.join("cases").join(&r.case);
             let scene = Scene::load(&cd.join("scene.yaml"), &[])?;
-            let t = crate::post::Table::read(&cd.join("post/loads_filtered.csv"))?;
+            let t = crate::post::filtered_table(&cd)?;
             let name = format!("blade{}_F_N", r.key_blade);
             if let (Some(tt), Some(f)) = (t.col("time_s"), t.col(&name)) {
                 let deg: Vec<f64> = tt
