@@ -111,6 +111,9 @@ pub fn study(req: StudyRequest, lines: &mut Lines) -> Result<(), Error> {
         post_args,
         req.window,
     )?;
+    for note in entry_notes(&st)? {
+        (lines.result)(&note);
+    }
     if let Some(threads) = req.emit_slurm {
         emit_slurm(&dir, &mut st, threads, &req.exe)?;
         (lines.result)(&format!(
@@ -367,6 +370,33 @@ fn resumed_at(case_dir: &Path) -> Option<f64> {
 /// (`run --resume`), and a finished case is skipped. Each case's prediction on `threads`
 /// threads is kept in `study.json`, so that the collected table sets it against the
 /// measured wall time, as a study run here does.
+/// A note for each case whose window starts before the disc is into the ice by the
+/// blades' depth ([`crate::mesh::full_engagement`]): its loads there are the entry's, not
+/// steady milling's, and a run to that window is spent on them. Said before anything
+/// runs; the steady-milling check of each case's post says it again from the loads.
+pub fn entry_notes(study: &Study) -> Result<Vec<String>, Error> {
+    let mut notes = Vec::new();
+    for c in &study.cases {
+        let scene = Scene::load(&study.scene, &study.overrides(c))?;
+        let prop = crate::mesh::build_propeller(&scene)?;
+        let start = scene.post.window[0];
+        if let Some((depth, t)) = crate::mesh::full_engagement(&scene, &prop)
+            && start < t
+        {
+            notes.push(format!(
+                "note: {}: its window starts at t = {} s, before the blades are into the ice by their depth in the cut radii ({} mm, with the clearance, at {} m/s: t = {} s); its loads are the entry's, not steady milling's: choose a window from t = {} s on",
+                c.name,
+                crate::post::num(start),
+                crate::post::num(depth * 1e3),
+                scene.motion.advance_mps,
+                crate::post::num(t),
+                crate::post::num(t)
+            ));
+        }
+    }
+    Ok(notes)
+}
+
 pub fn emit_slurm(dir: &Path, study: &mut Study, threads: usize, exe: &Path) -> Result<(), Error> {
     let (wall_s, memory_mb) = predict_all(study, threads)?;
     study.write(dir)?;

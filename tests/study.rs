@@ -683,3 +683,58 @@ fn a_window_whose_window_before_is_the_entry_is_flagged_not_steady() {
         "{md}"
     );
 }
+
+/// A case whose window starts before the disc is into the ice by the blades' depth is
+/// named before anything runs, with the time from which its passes are whole; a later
+/// window, or a faster advance, is not.
+#[test]
+fn a_window_during_the_blades_entry_is_named_before_the_study_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let emit = |name: &str, revs: &str| {
+        let dir = tmp.path().join(name);
+        let o = icemill(&[
+            "study",
+            "sweep",
+            "assets/scenes/quick.yaml",
+            "-o",
+            dir.to_str().unwrap(),
+            "--set",
+            "motion.advance_mps=0.2,0.5",
+            "--window-revolutions",
+            revs,
+            "--emit",
+            "slurm",
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        text(&o.stdout)
+            .lines()
+            .filter(|l| l.starts_with("note:"))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    // 0.10-0.15 s at 5 rps: at 0.2 m/s the disc is 19 mm into the block by 0.1 s, less
+    // than the blades' depth; at 0.5 m/s, 49 mm.
+    let notes = emit("early", "0.5,0.75");
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(notes[0].contains("advance_mps=0.2:"), "{notes:?}");
+    // The time it names is (depth + clearance) / V, with the quick scene's 1 mm clearance;
+    // the depth is that of a blade of the baseline's, some tens of millimetres.
+    let num_after = |key: &str| -> f64 {
+        let rest = notes[0].split(key).nth(1).unwrap();
+        rest.trim_start()
+            .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let depth_mm = num_after("cut radii (");
+    let t = num_after("m/s: t =");
+    assert!(depth_mm > 20.0 && depth_mm < 60.0, "{notes:?}");
+    assert!(
+        ((depth_mm + 1.0) / 1e3 / 0.2 - t).abs() < 1e-3 * t,
+        "{notes:?}"
+    );
+    // From that time on, no note.
+    assert!(emit("late", "1,1.25").is_empty());
+}

@@ -172,6 +172,33 @@ pub fn place_block(scene: &Scene, prop: &Propeller) -> Block {
     }
 }
 
+/// The blades' depth along the advance in the radii that cut the ice (the foremost to the
+/// hindmost point of the surface at radii from R - h to R, m), and the time from which
+/// the disc is into the block by that depth, (depth + clearance) / V: from then on every
+/// blade passes through the ice over all of its depth, and a window of whole passes can
+/// repeat the one before (steady milling); before it, each pass meets more of the blade
+/// than the last (the entry). `None` with no advance.
+pub fn full_engagement(scene: &Scene, prop: &Propeller) -> Option<(Real, Real)> {
+    let v = scene.motion.advance_mps;
+    if !(v > 0.0) {
+        return None;
+    }
+    let r_in = prop.radius - scene.ice.cutting_depth;
+    let (lo, hi) = prop
+        .surface
+        .vertices
+        .iter()
+        .filter(|p| p[1].hypot(p[2]) >= r_in)
+        .fold((Real::MAX, Real::MIN), |(lo, hi), p| {
+            (lo.min(p[0]), hi.max(p[0]))
+        });
+    if lo > hi {
+        return None;
+    }
+    let depth = hi - lo;
+    Some((depth, (depth + scene.ice.clearance) / v))
+}
+
 /// Everything `icemill mesh` makes.
 #[derive(Debug, Clone)]
 pub struct MeshSet {
