@@ -35,6 +35,25 @@ fn study(kind: &str, dir: &Path, extra: &[&str]) -> std::process::Output {
     icemill(&a)
 }
 
+/// `icemill study sweep` of `assets/scenes/SCENE.yaml` into `dir`, each of `sets` a
+/// `--set`, then `extra`, emitted for Slurm (nothing runs).
+fn emit_sweep(scene: &str, dir: &Path, sets: &[&str], extra: &[&str]) -> std::process::Output {
+    let scene = format!("assets/scenes/{scene}.yaml");
+    let mut a = vec![
+        "study",
+        "sweep",
+        scene.as_str(),
+        "-o",
+        dir.to_str().unwrap(),
+    ];
+    for s in sets {
+        a.extend(["--set", s]);
+    }
+    a.extend(extra);
+    a.extend(["--emit", "slurm"]);
+    icemill(&a)
+}
+
 fn table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let s = std::fs::read_to_string(path).unwrap();
     let mut l = s.lines();
@@ -526,21 +545,7 @@ fn a_window_in_revolutions_follows_each_cases_rotation() {
 #[test]
 fn a_window_at_an_advance_is_the_blade_pass_there() {
     let tmp = tempfile::tempdir().unwrap();
-    let emit = |dir: &Path, sets: &[&str], extra: &[&str]| {
-        let mut a = vec![
-            "study",
-            "sweep",
-            "assets/scenes/baseline.yaml",
-            "-o",
-            dir.to_str().unwrap(),
-        ];
-        for s in sets {
-            a.extend(["--set", s]);
-        }
-        a.extend(extra);
-        a.extend(["--emit", "slurm"]);
-        icemill(&a)
-    };
+    let emit = |dir: &Path, sets: &[&str], extra: &[&str]| emit_sweep("baseline", dir, sets, extra);
     let mut seen_base = false;
     for (sweep, key) in [
         ("motion.rotation_rps=3,4,5,6,7", "rotation"),
@@ -691,20 +696,12 @@ fn a_window_whose_window_before_is_the_entry_is_flagged_not_steady() {
 fn a_window_during_the_blades_entry_is_named_before_the_study_runs() {
     let tmp = tempfile::tempdir().unwrap();
     let emit = |name: &str, revs: &str| {
-        let dir = tmp.path().join(name);
-        let o = icemill(&[
-            "study",
-            "sweep",
-            "assets/scenes/quick.yaml",
-            "-o",
-            dir.to_str().unwrap(),
-            "--set",
-            "motion.advance_mps=0.2,0.5",
-            "--window-revolutions",
-            revs,
-            "--emit",
-            "slurm",
-        ]);
+        let o = emit_sweep(
+            "quick",
+            &tmp.path().join(name),
+            &["motion.advance_mps=0.2,0.5"],
+            &["--window-revolutions", revs],
+        );
         assert!(o.status.success(), "{}", text(&o.stderr));
         text(&o.stdout)
             .lines()
