@@ -204,10 +204,25 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             num(scene.materials.ice.yield_stress * 1e-3)
         );
     }
-    if let Some(v) = &s.removal {
+    if let Some(v) = s.removal.as_ref().filter(|v| !(v.swept_m3 > 0.0)) {
         let _ = writeln!(
             r,
-            "Ice removed over the window: the disc swept {} cm^3 of the block (its section inside the tip circle times the advance); {} cm^3 of hexes were eroded, {:.0}% of it. The blades' sections pass through {:.0}% of the swept ice: each cuts a band as wide as its extent across the ice's helical path, the next band a chip of V/(nZ) = {} mm further on, and the ice between two bands is touched by no blade (it leaves only by fracture). Eroded hexes reach past the bands by up to about a hex.\n",
+            "Ice removed over the window: the disc swept none of the block ({}); {} cm^3 of hexes were eroded.\n",
+            if scene.motion.advance_mps > 0.0 {
+                format!(
+                    "it is in the block from t = {} s to t = {} s",
+                    num(scene.ice.clearance / scene.motion.advance_mps),
+                    num((scene.ice.clearance + scene.ice.thickness_x) / scene.motion.advance_mps)
+                )
+            } else {
+                "the propeller does not advance".to_string()
+            },
+            num(v.eroded_m3 * 1e6)
+        );
+    } else if let Some(v) = &s.removal {
+        let _ = writeln!(
+            r,
+            "Ice removed over the window: the disc swept {} cm^3 of the block (its section inside the tip circle times the advance); {} cm^3 of hexes were eroded, {:.0}% of it. The blades' sections pass through {:.0}% of the swept ice: each cuts a band as wide as its extent across the ice's helical path, the next band a chip of V/(nZ) = {} mm further on, and the ice between two bands is touched by no blade (it leaves only by fracture). The eroded share is larger by a crushed fringe along the bands, which narrows as the mesh is refined.\n",
             num(v.swept_m3 * 1e6),
             num(v.eroded_m3 * 1e6),
             100.0 * v.eroded_share,
