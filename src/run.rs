@@ -246,8 +246,8 @@ pub fn loads_row(m: &mut Model, scene: &Scene, t: f64) -> Option<String> {
     }
     row.push(format!("{:.6e}", norm(&total[6..9])));
     let nodes = crate::solve::contact::CONTACT_NODES;
-    for k in 0..prop.blades as usize {
-        row.push(format!("{:.6e}", loads[k][nodes]));
+    for l in &loads[..prop.blades as usize] {
+        row.push(format!("{:.6e}", l[nodes]));
     }
     row.push(format!("{:.6e}", total[nodes]));
     Some(row.join(","))

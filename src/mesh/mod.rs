@@ -158,18 +158,24 @@ pub fn initial_phase(scene: &Scene, s: &TriSurface) -> Real {
 pub fn place_block(scene: &Scene, prop: &Propeller) -> Block {
     let ice = &scene.ice;
     let r_in = prop.radius - ice.cutting_depth;
-    let x_fore = prop
-        .surface
-        .vertices
-        .iter()
-        .filter(|v| v[1].hypot(v[2]) >= r_in)
-        .map(|v| v[0])
-        .fold(Real::MAX, Real::min);
+    let (x_fore, _) = cut_extent(prop, r_in);
     let x_front = x_fore - ice.clearance;
     Block {
         min: [x_front - ice.thickness_x, -0.5 * ice.length_y, r_in],
         max: [x_front, 0.5 * ice.length_y, r_in + ice.height_z],
     }
+}
+
+/// The foremost and hindmost x of the propeller's surface at radii from `r_in` out
+/// (`(MAX, MIN)` where it has none there).
+fn cut_extent(prop: &Propeller, r_in: Real) -> (Real, Real) {
+    prop.surface
+        .vertices
+        .iter()
+        .filter(|p| p[1].hypot(p[2]) >= r_in)
+        .fold((Real::MAX, Real::MIN), |(lo, hi), p| {
+            (lo.min(p[0]), hi.max(p[0]))
+        })
 }
 
 /// The blades' depth along the advance in the radii that cut the ice (the foremost to the
@@ -183,15 +189,7 @@ pub fn full_engagement(scene: &Scene, prop: &Propeller) -> Option<(Real, Real)> 
     if !(v > 0.0) {
         return None;
     }
-    let r_in = prop.radius - scene.ice.cutting_depth;
-    let (lo, hi) = prop
-        .surface
-        .vertices
-        .iter()
-        .filter(|p| p[1].hypot(p[2]) >= r_in)
-        .fold((Real::MAX, Real::MIN), |(lo, hi), p| {
-            (lo.min(p[0]), hi.max(p[0]))
-        });
+    let (lo, hi) = cut_extent(prop, prop.radius - scene.ice.cutting_depth);
     if lo > hi {
         return None;
     }

@@ -377,15 +377,29 @@ pub fn contact_patch(
     })
 }
 
-/// The scene's propeller and block built again, with the block's hex dimensions (m).
-fn geometry(scene: &Scene) -> Option<(crate::mesh::Propeller, crate::mesh::ice::Block, [f64; 3])> {
-    let prop = crate::mesh::build_propeller(scene).ok()?;
-    let block = crate::mesh::place_block(scene, &prop);
-    let hex = std::array::from_fn(|k| {
-        let l = block.max[k] - block.min[k];
-        l / crate::mesh::ice::divisions(l, scene.mesh.size) as f64
-    });
-    Some((prop, block, hex))
+/// A run's propeller and block, built again from its scene.
+pub struct Geometry {
+    pub propeller: crate::mesh::Propeller,
+    pub block: crate::mesh::ice::Block,
+    /// The block's hex dimensions (m).
+    pub hex: [f64; 3],
+}
+
+impl Geometry {
+    /// `None` where the propeller cannot be built (a user's STL no longer there).
+    pub fn of_scene(scene: &Scene) -> Option<Self> {
+        let propeller = crate::mesh::build_propeller(scene).ok()?;
+        let block = crate::mesh::place_block(scene, &propeller);
+        let hex = std::array::from_fn(|k| {
+            let l = block.max[k] - block.min[k];
+            l / crate::mesh::ice::divisions(l, scene.mesh.size) as f64
+        });
+        Some(Geometry {
+            propeller,
+            block,
+            hex,
+        })
+    }
 }
 
 /// The ice removed over a window ([`removal`]).
@@ -416,7 +430,7 @@ pub fn removal(
     dir: &Path,
     scene: &Scene,
     window: [f64; 2],
-    geometry: &(crate::mesh::Propeller, crate::mesh::ice::Block, [f64; 3]),
+    geometry: &Geometry,
 ) -> Option<Removal> {
     let energy = Table::read(&dir.join("energy.csv")).ok()?;
     let (t, live) = (energy.col("time_s")?, energy.col("live_hexes")?);
@@ -428,17 +442,19 @@ pub fn removal(
         at(window[0]).or_else(|| live.first().copied())?,
         at(window[1])?,
     );
-    let (prop, block, dims) = geometry;
-    let hex: f64 = dims.iter().product();
+    let (prop, block) = (&geometry.propeller, &geometry.block);
+    let hex: f64 = geometry.hex.iter().product();
     let thickness = block.max[0] - block.min[0];
     let m = &scene.motion;
     let reach = reach::reach(
         &prop.surface,
         scene.propeller.blades,
         prop.radius,
-        scene.propeller.hand.sense(),
-        m.rotation_rps,
-        m.advance_mps,
+        reach::Turning {
+            sense: scene.propeller.hand.sense(),
+            rotation_rps: m.rotation_rps,
+            advance_mps: m.advance_mps,
+        },
         block,
         REACH_BANDS,
     )?;
@@ -576,8 +592,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
             t.len()
         )));
     }
-    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    let fs = 1.0 / dt;
+    let fs = sample_rate(&t);
     let window = opts.window.unwrap_or(scene.post.window);
     if !(window[0] < window[1]) || window[1] < t[0] || window[0] > t[t.len() - 1] {
         return Err(PostError::Option(format!(
@@ -808,10 +823,10 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         }
     }
 
-    let geom = geometry(&scene);
+    let geom = Geometry::of_scene(&scene);
     let contact = geom
         .as_ref()
-        .and_then(|g| contact_patch(&stats, key, g.2, scene.effects.fracture));
+        .and_then(|g| contact_patch(&stats, key, g.hex, scene.effects.fracture));
     let summary = PostSummary {
         scene: scene.name.clone(),
         window_s: window,
@@ -833,6 +848,11 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     let report = report_md(dir, &scene, &summary)?;
     io::write_atomic(&dir.join("report.md"), |w| w.write_all(report.as_bytes()))?;
     Ok(summary)
+}
+
+/// The sample rate (Hz) of evenly spaced times `t` (at least two).
+fn sample_rate(t: &[f64]) -> f64 {
+    1.0 / ((t[t.len() - 1] - t[0]) / (t.len() - 1) as f64)
 }
 
 /// Every column of `loads` (sampled at `fs`) low-passed at `cutoff_hz` with a zero-phase
@@ -913,7 +933,7 @@ pub fn filtered_table(case: &Path) -> Result<Table, PostError> {
             message: format!("{} rows: at least two are needed", t.len()),
         });
     }
-    let fs = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+    let fs = sample_rate(t);
     let cols =
         filter_loads(&loads, fs, cutoff, order as usize).map_err(|source| PostError::Filter {
             path: path.display().to_string(),

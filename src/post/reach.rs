@@ -48,23 +48,34 @@ pub struct Reach {
 /// Angles sampled to measure the ice's arc at one radius.
 const ARC_SAMPLES: usize = 4096;
 
+/// How the propeller moves: turning at `rotation_rps` in the sense `sense` (+1
+/// right-handed: atan2(y, z) grows with time), advancing at `advance_mps` along -x.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Turning {
+    pub sense: f64,
+    pub rotation_rps: f64,
+    pub advance_mps: f64,
+}
+
 /// [`Reach`] of `surface` (the propeller, any pose: the share does not depend on it) of
-/// `blades` blades and tip radius `radius`, turning at `rotation_rps` in the sense `sense`
-/// (+1 right-handed: atan2(y, z) grows with time) and advancing at `advance_mps` along -x,
-/// against the ice `block`, over `bands` equal radial bands from the block's nearest
-/// point to the tip. `None` when the propeller does not turn (it then pushes, not mills) or
-/// the block does not reach inside the tip circle. With no advance every blade passes
-/// through the same ice again and again: the chip is zero and the share 1.
+/// `blades` blades and tip radius `radius`, moving as `turning` says, against the ice
+/// `block`, over `bands` equal radial bands from the block's nearest point to the tip.
+/// `None` when the propeller does not turn (it then pushes, not mills) or the block does
+/// not reach inside the tip circle. With no advance every blade passes through the same
+/// ice again and again: the chip is zero and the share 1.
 pub fn reach(
     surface: &TriSurface,
     blades: u32,
     radius: f64,
-    sense: f64,
-    rotation_rps: f64,
-    advance_mps: f64,
+    turning: Turning,
     block: &Block,
     bands: usize,
 ) -> Option<Reach> {
+    let Turning {
+        sense,
+        rotation_rps,
+        advance_mps,
+    } = turning;
     if rotation_rps <= 0.0 || bands == 0 || blades == 0 {
         return None;
     }
@@ -263,6 +274,14 @@ mod tests {
         [[0.0, 0.0], [-da, dx], [-da, dx + t], [0.0, t]]
     }
 
+    fn turn(sense: f64, rotation_rps: f64, advance_mps: f64) -> Turning {
+        Turning {
+            sense,
+            rotation_rps,
+            advance_mps,
+        }
+    }
+
     fn block_above(r_in: f64) -> Block {
         Block {
             min: [-1.0, -1.0, r_in],
@@ -285,7 +304,7 @@ mod tests {
             let w = c.iter().cloned().fold(f64::MIN, f64::max)
                 - c.iter().cloned().fold(f64::MAX, f64::min);
             let expected = (z as f64 * w / lead).min(1.0);
-            let got = reach(&s, z, 0.15, 1.0, n, v, &block_above(0.115), 16).unwrap();
+            let got = reach(&s, z, 0.15, turn(1.0, n, v), &block_above(0.115), 16).unwrap();
             // The section's corners are exact; between them a straight edge strays from
             // the helix by under 1e-4 of the image.
             assert!(
@@ -306,7 +325,7 @@ mod tests {
         // (measured along x, the same in c) cuts, t Z / P of the ice.
         let (z, n, pitch, t) = (4, 5.0, 0.228, 0.004);
         let s = prism_blades(z, 0.1, 0.15, 8, plate(0.08, pitch, 0.13, t));
-        let got = reach(&s, z, 0.15, 1.0, n, pitch * n, &block_above(0.115), 8).unwrap();
+        let got = reach(&s, z, 0.15, turn(1.0, n, pitch * n), &block_above(0.115), 8).unwrap();
         let expected = t * z as f64 / pitch;
         assert!(
             (got.share - expected).abs() < 1e-2 * expected,
@@ -315,7 +334,15 @@ mod tests {
         );
         // Turned the other way, the same plate meets the ice with its chord across the
         // path: a far wider image.
-        let other = reach(&s, z, 0.15, -1.0, n, pitch * n, &block_above(0.115), 8).unwrap();
+        let other = reach(
+            &s,
+            z,
+            0.15,
+            turn(-1.0, n, pitch * n),
+            &block_above(0.115),
+            8,
+        )
+        .unwrap();
         assert!(other.share > 3.0 * got.share);
     }
 
@@ -323,7 +350,7 @@ mod tests {
     fn the_swept_area_is_the_circular_segment() {
         let s = prism_blades(4, 0.1, 0.15, 4, plate(0.08, 0.228, 0.13, 0.005));
         let (r, h) = (0.15_f64, 0.035_f64);
-        let got = reach(&s, 4, r, 1.0, 5.0, 0.5, &block_above(r - h), 400).unwrap();
+        let got = reach(&s, 4, r, turn(1.0, 5.0, 0.5), &block_above(r - h), 400).unwrap();
         let d = r - h;
         let segment = r * r * (d / r).acos() - d * (r * r - d * d).sqrt();
         assert!(
@@ -332,10 +359,10 @@ mod tests {
             got.swept_area_m2
         );
         // No advance: every blade passes through the same ice.
-        let still = reach(&s, 4, r, 1.0, 5.0, 0.0, &block_above(r - h), 8).unwrap();
+        let still = reach(&s, 4, r, turn(1.0, 5.0, 0.0), &block_above(r - h), 8).unwrap();
         assert_eq!((still.share, still.chip_m), (1.0, 0.0));
-        assert!(reach(&s, 4, r, 1.0, 0.0, 0.5, &block_above(r - h), 8).is_none());
-        assert!(reach(&s, 4, r, 1.0, 5.0, 0.5, &block_above(r + 0.01), 8).is_none());
+        assert!(reach(&s, 4, r, turn(1.0, 0.0, 0.5), &block_above(r - h), 8).is_none());
+        assert!(reach(&s, 4, r, turn(1.0, 5.0, 0.5), &block_above(r + 0.01), 8).is_none());
     }
 
     #[test]
@@ -374,9 +401,11 @@ mod generated {
             &prop.surface,
             scene.propeller.blades,
             prop.radius,
-            sense,
-            scene.motion.rotation_rps,
-            v,
+            Turning {
+                sense,
+                rotation_rps: scene.motion.rotation_rps,
+                advance_mps: v,
+            },
             block,
             32,
         )
