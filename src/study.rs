@@ -359,17 +359,6 @@ fn resumed_at(case_dir: &Path) -> Option<f64> {
     json["resumed_from_time_s"].as_f64()
 }
 
-/// Write `cases.txt` (one case's `icemill` arguments per line, shell-quoted), `slurm.sh`
-/// (a job array with one case per task running `exe`), `collect.sh` (the aggregation) and
-/// `submit.sh` (submits the array, then the collect job after it) into `dir`.
-///
-/// The array asks for the largest case's predicted wall time and memory with a margin
-/// (`--time`, `--mem`): predicted on this machine's calibration, so on a cluster whose
-/// nodes are slower than the one that emits, raise them. Tasks are requeue-safe: a task
-/// that is killed or requeued continues its case from the last checkpoint
-/// (`run --resume`), and a finished case is skipped. Each case's prediction on `threads`
-/// threads is kept in `study.json`, so that the collected table sets it against the
-/// measured wall time, as a study run here does.
 /// A note for each case whose window starts before the disc is into the ice by the
 /// blades' depth ([`crate::mesh::full_engagement`]): its loads there are the entry's, not
 /// steady milling's, and a run to that window is spent on them. Said before anything
@@ -397,6 +386,17 @@ pub fn entry_notes(study: &Study) -> Result<Vec<String>, Error> {
     Ok(notes)
 }
 
+/// Write `cases.txt` (one case's `icemill` arguments per line, shell-quoted), `slurm.sh`
+/// (a job array with one case per task running `exe`), `collect.sh` (the aggregation) and
+/// `submit.sh` (submits the array, then the collect job after it) into `dir`.
+///
+/// The array asks for the largest case's predicted wall time and memory with a margin
+/// (`--time`, `--mem`): predicted on this machine's calibration, so on a cluster whose
+/// nodes are slower than the one that emits, raise them. Tasks are requeue-safe: a task
+/// that is killed or requeued continues its case from the last checkpoint
+/// (`run --resume`), and a finished case is skipped. Each case's prediction on `threads`
+/// threads is kept in `study.json`, so that the collected table sets it against the
+/// measured wall time, as a study run here does.
 pub fn emit_slurm(dir: &Path, study: &mut Study, threads: usize, exe: &Path) -> Result<(), Error> {
     let (wall_s, memory_mb) = predict_all(study, threads)?;
     study.write(dir)?;

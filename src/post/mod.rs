@@ -347,8 +347,9 @@ pub struct ContactPatch {
 }
 
 /// [`ContactPatch`] of blade `blade` from its stats (`contact_nodes` and `F_N` over the
-/// window) and the scene's hex dimensions `hex` (m). `None` where the run wrote no
-/// contact counts (runs before them) or the blade touched no ice.
+/// window) and the scene's hex dimensions `hex` (m); `own_nodes` where every hex has its
+/// own nodes (fracture), so a node stands for a quarter of a face. `None` where the run
+/// wrote no contact counts (runs before them) or the blade touched no ice.
 pub fn contact_patch(
     stats: &[StatRow],
     blade: u32,
