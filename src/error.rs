@@ -124,6 +124,7 @@ impl PostError {
             | PostError::Read { .. }
             | PostError::Table { .. }
             | PostError::Option(_)
+            | PostError::Mesh(_)
             | PostError::Filter { .. } => Blame::Input,
             PostError::Output(_) => Blame::Run,
         }

@@ -300,6 +300,7 @@ fn study(what: StudyCommand) -> Result<(), Error> {
         window: match (window_revolutions, common.window_advance) {
             (Some(r), _) => Some(WindowRule::Revolutions(r)),
             (None, Some(mm)) => Some(WindowRule::Advance(mm)),
+            (None, None) if common.window_steady => Some(WindowRule::Steady),
             (None, None) => None,
         },
         scene,

@@ -100,10 +100,10 @@ fn the_scene_reference_names_every_field_and_no_other() {
 /// Every `icemill` command in the README's shell blocks runs as written, on tiny sizes: a
 /// command that takes a scene gets a coarse mesh, a short run and its whole window
 /// appended as overrides (a mesh study's `--sizes` made coarse), each into a temporary
-/// directory (a study with a window of one blade pass, `--window-advance`, writes its
-/// cases, `--emit slurm`); a command that takes a run directory (`view`, `post`) gets the
-/// one the last run made (a tiny run of the quick scene if none has run yet). So the
-/// README cannot drift from the binary.
+/// directory (a study with a window of one blade pass, `--window-advance` or
+/// `--window-steady`, writes its cases, `--emit slurm`); a command that takes a run
+/// directory (`view`, `post`) gets the one the last run made (a tiny run of the quick
+/// scene if none has run yet). So the README cannot drift from the binary.
 #[test]
 fn every_icemill_command_in_the_readme_runs() {
     let readme = std::fs::read_to_string("README.md").unwrap();
@@ -137,7 +137,10 @@ fn every_icemill_command_in_the_readme_runs() {
         // A window in revolutions sets the end and the window itself: a short one.
         if let Some(k) = args.iter().position(|a| a == "--window-revolutions") {
             args[k + 1] = "0,0.01".into();
-        } else if args.iter().any(|a| a == "--window-advance") {
+        } else if args
+            .iter()
+            .any(|a| a == "--window-advance" || a == "--window-steady")
+        {
             // One blade pass, 35 ms or more, per case: its cases are written (and their
             // windows checked against the scene), not run.
             args.extend(["--emit".into(), "slurm".into()]);

@@ -619,6 +619,84 @@ fn a_window_at_an_advance_is_the_blade_pass_there() {
     }
 }
 
+/// `--window-steady`: each case's window is the first blade pass, 1/(Z n) s long at the
+/// blades' phase of t = 0, that starts once the disc is into the ice by the blades' depth
+/// in the cut radii (`mesh::full_engagement`): the pass before it starts earlier, so no
+/// later pass is chosen, and the study notes no case as the entry's. On the model test's
+/// sheet the blades reach 37.2 mm along the advance there, so at 5 rps the slow advances
+/// that `--window-revolutions 0.5,0.75` saw in their entry get later passes. Without an
+/// advance the rule has nothing to go by: refused, naming the case, nothing written.
+#[test]
+fn a_steady_window_is_the_first_pass_after_full_engagement() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("steady");
+    let speeds = [0.2, 0.35, 0.5, 0.65, 0.8];
+    let o = emit_sweep(
+        "model_test",
+        &dir,
+        &["motion.advance_mps=0.2,0.35,0.5,0.65,0.8"],
+        &["--window-steady"],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        !text(&o.stderr).contains("note:"),
+        "no case is the entry's: {}",
+        text(&o.stderr)
+    );
+    let scene =
+        icemill::scene::Scene::load(Path::new("assets/scenes/model_test.yaml"), &[]).unwrap();
+    let prop = icemill::mesh::build_propeller(&scene).unwrap();
+    let cases = std::fs::read_to_string(dir.join("cases.txt")).unwrap();
+    let pass = 1.0 / (4.0 * 5.0);
+    let mut starts = Vec::new();
+    for (line, v) in cases.lines().zip(speeds) {
+        let args = shlex::split(line).unwrap();
+        let get = |p: &str| {
+            args.iter()
+                .find_map(|a| a.strip_prefix(p))
+                .unwrap_or_else(|| panic!("{p} in {line}"))
+                .to_string()
+        };
+        let end: f64 = get("time.end_s=").parse().unwrap();
+        let w: Vec<f64> = get("post.window_s=")
+            .trim_matches(['[', ']'])
+            .split(',')
+            .map(|x| x.trim().parse().unwrap())
+            .collect();
+        assert_eq!(end, w[1], "{line}");
+        assert!((w[1] - w[0] - pass).abs() < 1e-12, "one blade pass: {line}");
+        let j = w[0] / pass;
+        assert!((j - j.round()).abs() < 1e-9, "blade phase of t = 0: {line}");
+        let mut s = scene.clone();
+        s.motion.advance_mps = v;
+        let (depth, engaged) = icemill::mesh::full_engagement(&s, &prop).unwrap();
+        assert!(
+            w[0] >= engaged && w[0] - pass < engaged,
+            "{line}: the first pass from full engagement at {engaged} s"
+        );
+        assert!((depth - 0.0372).abs() < 5e-4, "blades' depth {depth} m");
+        starts.push(w[0]);
+    }
+    // Slower advances are engaged later, so their first steady pass is no earlier; 0.2 m/s
+    // is engaged at 0.191 s: its pass is the fifth, [0.2, 0.25].
+    assert!(starts.windows(2).all(|p| p[0] >= p[1]), "{starts:?}");
+    assert_eq!(starts[0], 0.2);
+    let refused = tmp.path().join("refused");
+    let o = emit_sweep(
+        "model_test",
+        &refused,
+        &["motion.advance_mps=0,0.5"],
+        &["--window-steady"],
+    );
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("advance_mps=0") && err.contains("--window-steady"),
+        "{err}"
+    );
+    assert!(!refused.join("cases.txt").exists());
+}
+
 #[test]
 fn a_window_whose_window_before_is_the_entry_is_flagged_not_steady() {
     // Windows of 1.5 ms from 1.5 ms: the window before, 0 to 1.5 ms, is before blade 0

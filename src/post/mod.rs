@@ -109,6 +109,8 @@ pub enum PostError {
     Scene(#[from] SceneError),
     #[error(transparent)]
     Output(#[from] OutputError),
+    #[error(transparent)]
+    Mesh(#[from] crate::mesh::MeshError),
     #[error("{path}: cannot read: {source}")]
     Read {
         path: String,

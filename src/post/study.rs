@@ -71,6 +71,14 @@ pub struct Study {
     /// within half a chip (V / (2 Z n)). SPEC's 0.15 to 0.2 s of the baseline is 87.5 mm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_advance_mm: Option<f64>,
+    /// The analysis window as the first blade pass of steady milling (`--window-steady`):
+    /// in each case the blade-pass period 1/(Z n) on the blade-phase grid of t = 0 that
+    /// starts first at or after the time the disc is into the ice by the blades' depth in
+    /// the cut radii (`mesh::full_engagement`, with the clearance). From then on every
+    /// blade passes through the ice over all of its depth: the pass is not the entry's,
+    /// whatever the advance, rotation or depth of the case.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub window_steady: bool,
 }
 
 /// One case: its directory name under `cases/` and its values of the swept fields.
@@ -87,7 +95,8 @@ pub struct Case {
     /// study's base case (A times the period 1/n would be 0.15000000000000002).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotation_rps: Option<f64>,
-    /// The case's window, s (with a window at an advance: `Study::window_advance_mm`);
+    /// The case's window, s (with a window at an advance, `Study::window_advance_mm`, or
+    /// of steady milling, `Study::window_steady`);
     /// the case runs to its end.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_s: Option<[f64; 2]>,
@@ -100,6 +109,8 @@ pub enum WindowRule {
     Revolutions([f64; 2]),
     /// `--window-advance MM` (see `Study::window_advance_mm`).
     Advance(f64),
+    /// `--window-steady` (see `Study::window_steady`).
+    Steady,
 }
 
 /// The blade pass nearest an advance (see `Study::window_advance_mm`): the window
@@ -110,6 +121,17 @@ pub fn pass_window(advance_mm: f64, blades: u32, rotation_rps: f64, advance_mps:
     let zn = f64::from(blades) * rotation_rps;
     let t = advance_mm / 1000.0 / advance_mps;
     let j = (t * zn - 0.5).round().max(0.0);
+    [j / zn, (j + 1.0) / zn]
+}
+
+/// The first blade pass of steady milling (see `Study::window_steady`): the window
+/// [j, j + 1] / (Z n), j the smallest whole number with j / (Z n) >= `engaged_s` (the
+/// time of full engagement), at least 0. As [`pass_window`], each end is one correctly
+/// rounded division: at 5 rps and four blades the passes are exactly 0.1, 0.15, 0.2 ...
+pub fn steady_window(engaged_s: f64, blades: u32, rotation_rps: f64) -> [f64; 2] {
+    let zn = f64::from(blades) * rotation_rps;
+    // The pass that starts at engagement to rounding is that pass, not the next.
+    let j = (engaged_s * zn * (1.0 - 1e-12)).ceil().max(0.0);
     [j / zn, (j + 1.0) / zn]
 }
 
@@ -134,10 +156,11 @@ impl Study {
         window: Option<WindowRule>,
     ) -> Result<Study, PostError> {
         let (window_revolutions, window_advance_mm) = match window {
-            None => (None, None),
+            None | Some(WindowRule::Steady) => (None, None),
             Some(WindowRule::Revolutions(r)) => (Some(r), None),
             Some(WindowRule::Advance(mm)) => (None, Some(mm)),
         };
+        let window_steady = window == Some(WindowRule::Steady);
         let mut fixed = Vec::new();
         let mut swept: Vec<(String, Vec<String>)> = Vec::new();
         for s in sets {
@@ -203,6 +226,8 @@ impl Study {
             Some("--window-revolutions")
         } else if window_advance_mm.is_some() {
             Some("--window-advance")
+        } else if window_steady {
+            Some("--window-steady")
         } else {
             None
         };
@@ -240,6 +265,7 @@ impl Study {
             post_args,
             window_revolutions,
             window_advance_mm,
+            window_steady,
         };
         for i in 0..study.cases.len() {
             let s = Scene::load(&study.scene, &study.overrides(&study.cases[i]))?;
@@ -262,6 +288,28 @@ impl Study {
                     m.rotation_rps,
                     m.advance_mps,
                 ));
+            }
+            if window_steady {
+                let prop = crate::mesh::build_propeller(&s)?;
+                let engaged = crate::mesh::full_engagement(&s, &prop);
+                let m = &s.motion;
+                let Some((_, t)) = engaged.filter(|_| m.rotation_rps > 0.0) else {
+                    return Err(PostError::Option(format!(
+                        "--window-steady: case {} has motion.advance_mps = {} and motion.rotation_rps = {}{}; the rule needs both above 0 and blades that reach the ice",
+                        c.name,
+                        m.advance_mps,
+                        m.rotation_rps,
+                        if engaged.is_none() && m.advance_mps > 0.0 {
+                            format!(
+                                ", and no blade reaches radii above R - h = {} mm",
+                                num((prop.radius - s.ice.cutting_depth) * 1e3)
+                            )
+                        } else {
+                            String::new()
+                        }
+                    )));
+                };
+                c.window_s = Some(steady_window(t, s.propeller.blades, m.rotation_rps));
             }
             if rule.is_some() {
                 Scene::load(&study.scene, &study.overrides(&study.cases[i]))?;
@@ -714,6 +762,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
                 ": one blade pass, 1/(Z n) s at the blades' phase of t = 0, the one centred nearest the time the propeller has advanced {} mm (so every case is seen over one pass, at the same blade angles, with the propeller at the same place in the ice within half a chip, V/(2 Z n))",
                 num(mm)
             ),
+            (None, None) if study.window_steady => ": the first blade pass of steady milling, 1/(Z n) s at the blades' phase of t = 0, the first to start once the disc is into the ice by the blades' depth in the cut radii (with the clearance), so no case is seen over its entry".to_string(),
             (None, None) => String::new(),
         }
     );
