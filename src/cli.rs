@@ -252,13 +252,16 @@ pub(crate) struct StudyArgs {
     /// --window-revolutions.
     #[arg(long, value_name = "MM", conflicts_with = "window_revolutions")]
     pub(crate) window_advance: Option<f64>,
-    /// The analysis window as the first blade pass of steady milling: each case runs to
-    /// and is analysed over the first blade pass (1/(Z n) s, at the blades' phase of t = 0)
-    /// that starts once the disc is into the ice by the blades' depth in the cut radii
-    /// (with the clearance), so that no case, at any advance, is seen over its entry. For
-    /// a sweep of the advance or the depth on a long sheet.
-    #[arg(long, conflicts_with_all = ["window_revolutions", "window_advance"])]
-    pub(crate) window_steady: bool,
+    /// The analysis window as a blade pass of steady milling: each case runs to and is
+    /// analysed over the PASS-th blade pass (1/(Z n) s, at the blades' phase of t = 0;
+    /// default the first) that starts once the disc is into the ice by the blades' depth
+    /// in the cut radii (with the clearance), so that no case, at any advance or depth, is
+    /// seen over its entry. With 2 the pass before the window is a steady one too, so the
+    /// steady-milling check compares two steady passes. For a sweep of the advance or the
+    /// depth on a long sheet.
+    #[arg(long, value_name = "PASS", num_args = 0..=1, default_missing_value = "1",
+          conflicts_with_all = ["window_revolutions", "window_advance"])]
+    pub(crate) window_steady: Option<u32>,
     /// Write the cases and a job script for this scheduler instead of running them.
     #[arg(long, value_parser = ["slurm"])]
     pub(crate) emit: Option<String>,

@@ -297,11 +297,15 @@ fn study(what: StudyCommand) -> Result<(), Error> {
     };
     let req = StudyRequest {
         kind,
-        window: match (window_revolutions, common.window_advance) {
-            (Some(r), _) => Some(WindowRule::Revolutions(r)),
-            (None, Some(mm)) => Some(WindowRule::Advance(mm)),
-            (None, None) if common.window_steady => Some(WindowRule::Steady),
-            (None, None) => None,
+        window: match (
+            window_revolutions,
+            common.window_advance,
+            common.window_steady,
+        ) {
+            (Some(r), _, _) => Some(WindowRule::Revolutions(r)),
+            (None, Some(mm), _) => Some(WindowRule::Advance(mm)),
+            (None, None, Some(pass)) => Some(WindowRule::Steady(pass)),
+            (None, None, None) => None,
         },
         scene,
         set: common.set,

@@ -624,8 +624,9 @@ fn a_window_at_an_advance_is_the_blade_pass_there() {
 /// in the cut radii (`mesh::full_engagement`): the pass before it starts earlier, so no
 /// later pass is chosen, and the study notes no case as the entry's. On the model test's
 /// sheet the blades reach 37.2 mm along the advance there, so at 5 rps the slow advances
-/// that `--window-revolutions 0.5,0.75` saw in their entry get later passes. Without an
-/// advance the rule has nothing to go by: refused, naming the case, nothing written.
+/// that `--window-revolutions 0.5,0.75` saw in their entry get later passes.
+/// `--window-steady 2` is one pass later. Without an advance the rule has nothing to go
+/// by, and pass 0 is not a pass: refused, nothing written.
 #[test]
 fn a_steady_window_is_the_first_pass_after_full_engagement() {
     let tmp = tempfile::tempdir().unwrap();
@@ -681,6 +682,48 @@ fn a_steady_window_is_the_first_pass_after_full_engagement() {
     // is engaged at 0.191 s: its pass is the fifth, [0.2, 0.25].
     assert!(starts.windows(2).all(|p| p[0] >= p[1]), "{starts:?}");
     assert_eq!(starts[0], 0.2);
+    // The second pass: one pass later in every case, so the pass before the window is a
+    // steady one too; at 0.5 m/s that is SPEC's window, [0.15, 0.2].
+    let second = tmp.path().join("second");
+    let o = emit_sweep(
+        "model_test",
+        &second,
+        &["motion.advance_mps=0.2,0.35,0.5,0.65,0.8"],
+        &["--window-steady", "2"],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let cases = std::fs::read_to_string(second.join("cases.txt")).unwrap();
+    for (line, first) in cases.lines().zip(&starts) {
+        let w = format!(
+            "post.window_s=[{:?}, {:?}]",
+            first + pass,
+            first + 2.0 * pass
+        );
+        let args = shlex::split(line).unwrap();
+        let got = args
+            .iter()
+            .find(|a| a.starts_with("post.window_s="))
+            .unwrap();
+        let parse = |s: &str| -> Vec<f64> {
+            s.trim_start_matches("post.window_s=")
+                .trim_matches(['[', ']'])
+                .split(',')
+                .map(|x| x.trim().parse().unwrap())
+                .collect()
+        };
+        let (a, b) = (parse(got), parse(&w));
+        assert!(
+            (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12,
+            "{line}"
+        );
+    }
+    assert!(
+        cases
+            .lines()
+            .nth(2)
+            .unwrap()
+            .contains("post.window_s=[0.15, 0.2]")
+    );
     let refused = tmp.path().join("refused");
     let o = emit_sweep(
         "model_test",

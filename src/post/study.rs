@@ -71,14 +71,15 @@ pub struct Study {
     /// within half a chip (V / (2 Z n)). SPEC's 0.15 to 0.2 s of the baseline is 87.5 mm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_advance_mm: Option<f64>,
-    /// The analysis window as the first blade pass of steady milling (`--window-steady`):
-    /// in each case the blade-pass period 1/(Z n) on the blade-phase grid of t = 0 that
-    /// starts first at or after the time the disc is into the ice by the blades' depth in
+    /// The analysis window as a blade pass of steady milling (`--window-steady PASS`): in
+    /// each case the PASS-th blade-pass period 1/(Z n) on the blade-phase grid of t = 0
+    /// that starts at or after the time the disc is into the ice by the blades' depth in
     /// the cut radii (`mesh::full_engagement`, with the clearance). From then on every
     /// blade passes through the ice over all of its depth: the pass is not the entry's,
-    /// whatever the advance, rotation or depth of the case.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub window_steady: bool,
+    /// whatever the advance, rotation or depth of the case. With PASS = 2 the pass before
+    /// it is such a pass too.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_steady: Option<u32>,
 }
 
 /// One case: its directory name under `cases/` and its values of the swept fields.
@@ -109,8 +110,8 @@ pub enum WindowRule {
     Revolutions([f64; 2]),
     /// `--window-advance MM` (see `Study::window_advance_mm`).
     Advance(f64),
-    /// `--window-steady` (see `Study::window_steady`).
-    Steady,
+    /// `--window-steady PASS` (see `Study::window_steady`), PASS from 1.
+    Steady(u32),
 }
 
 /// The blade pass nearest an advance (see `Study::window_advance_mm`): the window
@@ -124,14 +125,16 @@ pub fn pass_window(advance_mm: f64, blades: u32, rotation_rps: f64, advance_mps:
     [j / zn, (j + 1.0) / zn]
 }
 
-/// The first blade pass of steady milling (see `Study::window_steady`): the window
-/// [j, j + 1] / (Z n), j the smallest whole number with j / (Z n) >= `engaged_s` (the
-/// time of full engagement), at least 0. As [`pass_window`], each end is one correctly
-/// rounded division: at 5 rps and four blades the passes are exactly 0.1, 0.15, 0.2 ...
-pub fn steady_window(engaged_s: f64, blades: u32, rotation_rps: f64) -> [f64; 2] {
+/// The `pass`-th blade pass of steady milling (see `Study::window_steady`), from 1: the
+/// window [j, j + 1] / (Z n), j = i + pass - 1, i the smallest whole number with
+/// i / (Z n) >= `engaged_s` (the time of full engagement), at least 0. As
+/// [`pass_window`], each end is one correctly rounded division: at 5 rps and four blades
+/// the passes start exactly at 0.1, 0.15, 0.2 ...
+pub fn steady_window(engaged_s: f64, pass: u32, blades: u32, rotation_rps: f64) -> [f64; 2] {
     let zn = f64::from(blades) * rotation_rps;
     // The pass that starts at engagement to rounding is that pass, not the next.
-    let j = (engaged_s * zn * (1.0 - 1e-12)).ceil().max(0.0);
+    let first = (engaged_s * zn * (1.0 - 1e-12)).ceil().max(0.0);
+    let j = first + f64::from(pass.max(1) - 1);
     [j / zn, (j + 1.0) / zn]
 }
 
@@ -156,11 +159,19 @@ impl Study {
         window: Option<WindowRule>,
     ) -> Result<Study, PostError> {
         let (window_revolutions, window_advance_mm) = match window {
-            None | Some(WindowRule::Steady) => (None, None),
+            None | Some(WindowRule::Steady(_)) => (None, None),
             Some(WindowRule::Revolutions(r)) => (Some(r), None),
             Some(WindowRule::Advance(mm)) => (None, Some(mm)),
         };
-        let window_steady = window == Some(WindowRule::Steady);
+        let window_steady = match window {
+            Some(WindowRule::Steady(0)) => {
+                return Err(PostError::Option(
+                    "--window-steady 0: give the blade pass of steady milling to analyse, from 1 (the first)".into(),
+                ));
+            }
+            Some(WindowRule::Steady(pass)) => Some(pass),
+            _ => None,
+        };
         let mut fixed = Vec::new();
         let mut swept: Vec<(String, Vec<String>)> = Vec::new();
         for s in sets {
@@ -226,7 +237,7 @@ impl Study {
             Some("--window-revolutions")
         } else if window_advance_mm.is_some() {
             Some("--window-advance")
-        } else if window_steady {
+        } else if window_steady.is_some() {
             Some("--window-steady")
         } else {
             None
@@ -289,7 +300,7 @@ impl Study {
                     m.advance_mps,
                 ));
             }
-            if window_steady {
+            if let Some(pass) = window_steady {
                 let prop = crate::mesh::build_propeller(&s)?;
                 let engaged = crate::mesh::full_engagement(&s, &prop);
                 let m = &s.motion;
@@ -309,7 +320,7 @@ impl Study {
                         }
                     )));
                 };
-                c.window_s = Some(steady_window(t, s.propeller.blades, m.rotation_rps));
+                c.window_s = Some(steady_window(t, pass, s.propeller.blades, m.rotation_rps));
             }
             if rule.is_some() {
                 Scene::load(&study.scene, &study.overrides(&study.cases[i]))?;
@@ -762,7 +773,10 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
                 ": one blade pass, 1/(Z n) s at the blades' phase of t = 0, the one centred nearest the time the propeller has advanced {} mm (so every case is seen over one pass, at the same blade angles, with the propeller at the same place in the ice within half a chip, V/(2 Z n))",
                 num(mm)
             ),
-            (None, None) if study.window_steady => ": the first blade pass of steady milling, 1/(Z n) s at the blades' phase of t = 0, the first to start once the disc is into the ice by the blades' depth in the cut radii (with the clearance), so no case is seen over its entry".to_string(),
+            (None, None) if study.window_steady.is_some() => format!(
+                ": blade pass {} of steady milling, 1/(Z n) s at the blades' phase of t = 0, counted from the first to start once the disc is into the ice by the blades' depth in the cut radii (with the clearance), so no case is seen over its entry",
+                study.window_steady.unwrap_or(1)
+            ),
             (None, None) => String::new(),
         }
     );
