@@ -880,9 +880,14 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
                 )
             } else {
                 format!(
-                    "**Not steady (more than {:.0}% apart): {}**: a transient (the blades' entry, or the propeller leaving the ice) is in the window or the one before, so these cases compare the transient, not the swept field.",
+                    "**Not steady (more than {:.0}% apart): {}**: a transient (the blades' entry, or the propeller leaving the ice) is in the window or the one before, so these cases compare the transient, not the swept field.{}",
                     100.0 * STEADY_TOLERANCE,
-                    unsteady.join(", ")
+                    unsteady.join(", "),
+                    if study.window_steady == Some(1) {
+                        " Each window here is the first pass after full engagement, so the pass before it may begin in the entry by construction: there the flag says that the pass before is the entry's, not the window; `--window-steady 2` sets the check between two passes of steady milling."
+                    } else {
+                        ""
+                    }
                 )
             }
         );
