@@ -97,8 +97,7 @@ pub struct Case {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotation_rps: Option<f64>,
     /// The case's window, s (with a window at an advance, `Study::window_advance_mm`, or
-    /// of steady milling, `Study::window_steady`);
-    /// the case runs to its end.
+    /// of steady milling, `Study::window_steady`); the case runs to its end.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_s: Option<[f64; 2]>,
 }
