@@ -537,6 +537,29 @@ fn a_window_in_revolutions_follows_each_cases_rotation() {
     assert!(!other.join("cases.txt").exists());
 }
 
+/// A case line's window, checked to be one blade pass (`pass` s long, starting a whole
+/// number of passes after t = 0) that the case runs to the end of.
+fn one_blade_pass(line: &str, pass: f64) -> [f64; 2] {
+    let args = shlex::split(line).unwrap();
+    let get = |p: &str| {
+        args.iter()
+            .find_map(|a| a.strip_prefix(p))
+            .unwrap_or_else(|| panic!("{p} in {line}"))
+            .to_string()
+    };
+    let end: f64 = get("time.end_s=").parse().unwrap();
+    let w: Vec<f64> = get("post.window_s=")
+        .trim_matches(['[', ']'])
+        .split(',')
+        .map(|x| x.trim().parse().unwrap())
+        .collect();
+    assert_eq!(end, w[1], "{line}");
+    assert!((w[1] - w[0] - pass).abs() < 1e-12, "one blade pass: {line}");
+    let j = w[0] / pass;
+    assert!((j - j.round()).abs() < 1e-9, "blade phase of t = 0: {line}");
+    [w[0], w[1]]
+}
+
 /// `--window-advance MM`: each case's window is one blade pass, 1/(Z n) s long, at the
 /// blades' phase of t = 0 (its start a whole number of passes), centred within half a
 /// pass of the time the propeller has advanced MM, and the case runs to its end. The
@@ -568,24 +591,8 @@ fn a_window_at_an_advance_is_the_blade_pass_there() {
             } else {
                 (5.0, *v)
             };
-            let args = shlex::split(line).unwrap();
-            let get = |p: &str| {
-                args.iter()
-                    .find_map(|a| a.strip_prefix(p))
-                    .unwrap_or_else(|| panic!("{p} in {line}"))
-                    .to_string()
-            };
-            let end: f64 = get("time.end_s=").parse().unwrap();
-            let w: Vec<f64> = get("post.window_s=")
-                .trim_matches(['[', ']'])
-                .split(',')
-                .map(|x| x.trim().parse().unwrap())
-                .collect();
             let pass = 1.0 / (4.0 * n);
-            assert_eq!(end, w[1], "{line}");
-            assert!((w[1] - w[0] - pass).abs() < 1e-12, "one blade pass: {line}");
-            let j = w[0] / pass;
-            assert!((j - j.round()).abs() < 1e-9, "blade phase of t = 0: {line}");
+            let w = one_blade_pass(line, pass);
             let centre = 0.5 * (w[0] + w[1]);
             let at = 0.0875 / speed;
             assert!(
@@ -593,7 +600,7 @@ fn a_window_at_an_advance_is_the_blade_pass_there() {
                 "{line}: centre {centre} s, advanced 87.5 mm at {at} s"
             );
             if n == 5.0 && speed == 0.5 {
-                assert_eq!(get("post.window_s="), "[0.15, 0.2]");
+                assert!(line.contains("post.window_s=[0.15, 0.2]"), "{line}");
                 seen_base = true;
             }
         }
@@ -651,23 +658,7 @@ fn a_steady_window_is_the_first_pass_after_full_engagement() {
     let pass = 1.0 / (4.0 * 5.0);
     let mut starts = Vec::new();
     for (line, v) in cases.lines().zip(speeds) {
-        let args = shlex::split(line).unwrap();
-        let get = |p: &str| {
-            args.iter()
-                .find_map(|a| a.strip_prefix(p))
-                .unwrap_or_else(|| panic!("{p} in {line}"))
-                .to_string()
-        };
-        let end: f64 = get("time.end_s=").parse().unwrap();
-        let w: Vec<f64> = get("post.window_s=")
-            .trim_matches(['[', ']'])
-            .split(',')
-            .map(|x| x.trim().parse().unwrap())
-            .collect();
-        assert_eq!(end, w[1], "{line}");
-        assert!((w[1] - w[0] - pass).abs() < 1e-12, "one blade pass: {line}");
-        let j = w[0] / pass;
-        assert!((j - j.round()).abs() < 1e-9, "blade phase of t = 0: {line}");
+        let w = one_blade_pass(line, pass);
         let mut s = scene.clone();
         s.motion.advance_mps = v;
         let (depth, engaged) = icemill::mesh::full_engagement(&s, &prop).unwrap();
@@ -694,28 +685,8 @@ fn a_steady_window_is_the_first_pass_after_full_engagement() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let cases = std::fs::read_to_string(second.join("cases.txt")).unwrap();
     for (line, first) in cases.lines().zip(&starts) {
-        let w = format!(
-            "post.window_s=[{:?}, {:?}]",
-            first + pass,
-            first + 2.0 * pass
-        );
-        let args = shlex::split(line).unwrap();
-        let got = args
-            .iter()
-            .find(|a| a.starts_with("post.window_s="))
-            .unwrap();
-        let parse = |s: &str| -> Vec<f64> {
-            s.trim_start_matches("post.window_s=")
-                .trim_matches(['[', ']'])
-                .split(',')
-                .map(|x| x.trim().parse().unwrap())
-                .collect()
-        };
-        let (a, b) = (parse(got), parse(&w));
-        assert!(
-            (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12,
-            "{line}"
-        );
+        let w = one_blade_pass(line, pass);
+        assert!((w[0] - (first + pass)).abs() < 1e-12, "{line}");
     }
     assert!(
         cases
