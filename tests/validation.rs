@@ -379,3 +379,58 @@ fn committed_crush_band_case_ran_the_scaled_law() {
         eroded * 1e6
     );
 }
+
+/// A case's next pass (`validation/*/pass2/CASE`: the same run resumed from its last
+/// checkpoint to one blade pass later, posted over that pass) is the case's run continued:
+/// its `loads.csv` and `energy.csv` begin with the case's, row for row (the resume is
+/// bitwise the run straight there), and its committed stats are its own loads' over its
+/// window, as post finds them again.
+#[test]
+fn committed_next_passes_continue_their_cases() {
+    let mut seen = 0;
+    for study in std::fs::read_dir("validation").unwrap() {
+        let pass2 = study.unwrap().path().join("pass2");
+        let Ok(entries) = std::fs::read_dir(&pass2) else {
+            continue;
+        };
+        for entry in entries {
+            let next = entry.unwrap().path();
+            let case = pass2
+                .parent()
+                .unwrap()
+                .join("cases")
+                .join(next.file_name().unwrap());
+            for f in ["loads.csv", "energy.csv"] {
+                let a = std::fs::read_to_string(case.join(f)).unwrap();
+                let b = std::fs::read_to_string(next.join(f)).unwrap();
+                assert!(
+                    b.len() > a.len() && b.starts_with(&a),
+                    "{}: does not continue {}",
+                    next.join(f).display(),
+                    case.join(f).display()
+                );
+            }
+            let (w_case, w_next) = (
+                json(&case.join("post/post.json"))["window_s"][1]
+                    .as_f64()
+                    .unwrap(),
+                json(&next.join("post/post.json"))["window_s"][0]
+                    .as_f64()
+                    .unwrap(),
+            );
+            assert!(
+                (w_case - w_next).abs() < 1e-12,
+                "{}: its window starts where the case's ends",
+                next.display()
+            );
+            let again = post_again(&next);
+            let (committed, redone) = (
+                table(&next.join("post/stats.csv")),
+                table(&again.path().join("post/stats.csv")),
+            );
+            assert_eq!(committed, redone, "{}", next.display());
+            seen += 1;
+        }
+    }
+    assert!(seen > 0, "no validation/*/pass2/ case");
+}
