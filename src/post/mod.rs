@@ -9,6 +9,9 @@
 //!   (a filtered resultant is the length of the filtered components);
 //! - `loads_filtered.csv`: loads.csv's columns, low-passed;
 //! - `peaks.csv`: one peak per blade pass of each blade's filtered F and M;
+//! - `passes.csv` (a window of two or more whole blade passes): each pass's blade in the
+//!   ice and its mean and standard deviation of every DOF over the pass
+//!   ([`blade_passes`]);
 //! - `comparison.csv` (with `--measured`): measured peaks against simulated ones;
 //! - `plots/*.png`, `plots/*.svg`: the key blade's loads per DOF (raw and filtered), every
 //!   blade's filtered loads per DOF, the energy ledger, and the comparison;
@@ -322,6 +325,9 @@ pub struct PostSummary {
     /// The window of the same length just before this one, where the loads reach back that
     /// far: whether the window is in steady milling ([`previous_window`]).
     pub previous_window: Option<PreviousWindow>,
+    /// The window's whole blade passes, each on the blade in the ice, where it holds two
+    /// or more ([`blade_passes`]); also `passes.csv`.
+    pub passes: Option<Passes>,
     /// The ice eroded over the window against the ice the disc swept, and the share of it
     /// the blades' sections reach ([`removal`]); `None` without an `energy.csv` or where
     /// the scene's propeller cannot be built again.
@@ -541,6 +547,137 @@ pub fn previous_window(
     })
 }
 
+/// One whole blade pass inside the analysis window ([`blade_passes`]).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct BladePass {
+    pub window_s: [f64; 2],
+    /// The blade in the ice over the pass: the largest mean resultant force, the lowest id
+    /// among equals (as [`busiest_blade`]).
+    pub blade: u32,
+    /// That blade's raw mean and standard deviation over the pass of each of [`DOFS`], in
+    /// their order.
+    pub mean: Vec<f64>,
+    pub std: Vec<f64>,
+}
+
+/// One DOF over the window's blade passes ([`Passes`]).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PassDof {
+    pub dof: String,
+    /// The mean over the passes of each pass's mean, and its sample standard deviation
+    /// across the passes (the pass-to-pass scatter).
+    pub mean: f64,
+    pub mean_scatter: f64,
+    /// The same of each pass's standard deviation.
+    pub std: f64,
+    pub std_scatter: f64,
+}
+
+/// The window's whole blade passes, each seen on the blade in the ice over it, where the
+/// window holds two or more ([`blade_passes`]).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Passes {
+    /// The blade-pass period 1/(Z n), s.
+    pub period_s: f64,
+    pub passes: Vec<BladePass>,
+    /// Per DOF of [`DOFS`], in their order.
+    pub dofs: Vec<PassDof>,
+}
+
+impl Passes {
+    /// The standard error of a mean over the passes with this scatter: scatter / sqrt(P).
+    pub fn standard_error(&self, scatter: f64) -> f64 {
+        scatter / (self.passes.len() as f64).sqrt()
+    }
+}
+
+/// The whole blade passes in `window`: the periods [j, j + 1] / (Z n) on the blade-phase
+/// grid of t = 0 (as the studies' pass windows, `study::steady_window`) that lie inside
+/// it, each seen on the blade with the largest mean resultant force over it. `cols[b][d]`
+/// is blade b's column of `DOFS[d]`. A pass counts where the loads cover it, to within a
+/// row, with two rows or more (rows are taken as the window takes them: `start <= t <=
+/// end`); `None` where fewer than two passes count.
+///
+/// A window of several passes sees each blade out of the ice most of the time, so one
+/// blade's statistics over it (the key blade's in `stats`) mix its pass with the others':
+/// on a sheet the blades pass through the ice one at a time. Pass by pass, each on the
+/// blade in the ice, the means and standard deviations are those of one pass, as the
+/// window of one pass gives, and their scatter across the passes is the uncertainty of
+/// one pass's figure (milling is chaotic: no two passes are alike).
+pub fn blade_passes(
+    t: &[f64],
+    window: [f64; 2],
+    blades: u32,
+    rotation_rps: f64,
+    cols: &[Vec<&[f64]>],
+) -> Option<Passes> {
+    let zn = f64::from(blades) * rotation_rps;
+    if !(zn > 0.0) || t.is_empty() {
+        return None;
+    }
+    // A window end a rounding off a pass boundary is on it.
+    let first = (window[0] * zn - 1e-9).ceil().max(0.0) as u64;
+    let last = (window[1] * zn + 1e-9).floor() as u64;
+    if last < first + 2 {
+        return None;
+    }
+    let f = DOFS.iter().position(|d| *d == "F_N").expect("F_N is a DOF");
+    // The loads cover a pass to within a row (the last row is the end of the run's last
+    // whole output interval).
+    let spacing = (t[t.len() - 1] - t[0]) / (t.len().max(2) - 1) as f64;
+    let mut passes = Vec::new();
+    for j in first..last {
+        let w = [j as f64 / zn, (j + 1) as f64 / zn];
+        if w[0] < t[0] - spacing || w[1] > t[t.len() - 1] + spacing {
+            continue;
+        }
+        let rows: Vec<usize> = (0..t.len())
+            .filter(|&i| t[i] >= w[0] && t[i] <= w[1])
+            .collect();
+        if rows.len() < 2 {
+            continue;
+        }
+        let of = |c: &[f64]| {
+            let v: Vec<f64> = rows.iter().map(|&i| c[i]).collect();
+            signal::stats(&v).expect("two rows or more")
+        };
+        let fm: Vec<f64> = cols.iter().map(|c| of(c[f]).mean).collect();
+        let blade = (0..fm.len()).fold(0, |best, b| if fm[b] > fm[best] { b } else { best });
+        let s: Vec<Stats> = cols[blade].iter().map(|c| of(c)).collect();
+        passes.push(BladePass {
+            window_s: w,
+            blade: blade as u32,
+            mean: s.iter().map(|s| s.mean).collect(),
+            std: s.iter().map(|s| s.std).collect(),
+        });
+    }
+    if passes.len() < 2 {
+        return None;
+    }
+    let dofs = DOFS
+        .iter()
+        .enumerate()
+        .map(|(d, dof)| {
+            let (mean, mean_scatter, _, _) =
+                study::spread(&passes.iter().map(|p| p.mean[d]).collect::<Vec<_>>());
+            let (std, std_scatter, _, _) =
+                study::spread(&passes.iter().map(|p| p.std[d]).collect::<Vec<_>>());
+            PassDof {
+                dof: dof.to_string(),
+                mean,
+                mean_scatter,
+                std,
+                std_scatter,
+            }
+        })
+        .collect();
+    Some(Passes {
+        period_s: 1.0 / zn,
+        passes,
+        dofs,
+    })
+}
+
 /// Post-process run directory `dir`.
 pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     let scene = Scene::load(&dir.join("scene.yaml"), &[])?;
@@ -679,6 +816,16 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         &resultants("M_Nm")?,
         (key_mean("F_N"), key_mean("M_Nm")),
     );
+    let passes = {
+        let cols: Vec<Vec<&[f64]>> = (0..blades)
+            .map(|b| {
+                DOFS.iter()
+                    .map(|dof| Ok(&loads.cols[column(&format!("blade{b}_{dof}"))?][..]))
+                    .collect::<Result<_, PostError>>()
+            })
+            .collect::<Result<_, _>>()?;
+        blade_passes(&t, window, blades, scene.motion.rotation_rps, &cols)
+    };
     let min_gap = 0.25 / scene.motion.rotation_rps;
     let mut peaks = Vec::new();
     // A pass is a blade's load above a fraction of the largest on any blade: a blade that
@@ -843,6 +990,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         comparison,
         peak_means,
         previous_window,
+        passes,
         removal: geom.as_ref().and_then(|g| removal(dir, &scene, window, g)),
         contact,
         plots,
@@ -985,6 +1133,7 @@ fn post_without_loads(
         comparison: Vec::new(),
         peak_means: Vec::new(),
         previous_window: None,
+        passes: None,
         // Without contact the blades pass through the ice: nothing they reach is removed.
         removal: None,
         contact: None,
@@ -1177,6 +1326,40 @@ fn write_tables(
             },
         )?;
     }
+    let passes_csv = out.join("passes.csv");
+    if let Some(p) = &s.passes {
+        let mut header = vec![
+            "pass".to_string(),
+            "start_s".into(),
+            "end_s".into(),
+            "blade".into(),
+        ];
+        for dof in DOFS {
+            header.extend([format!("{dof}_mean"), format!("{dof}_std")]);
+        }
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        io::write_csv(&passes_csv, &header, |c| {
+            for (i, pass) in p.passes.iter().enumerate() {
+                let mut row = vec![
+                    i.to_string(),
+                    e(pass.window_s[0]),
+                    e(pass.window_s[1]),
+                    pass.blade.to_string(),
+                ];
+                for (m, sd) in pass.mean.iter().zip(&pass.std) {
+                    row.extend([e(*m), e(*sd)]);
+                }
+                c.write_record(&row)?;
+            }
+            Ok(())
+        })?;
+    } else if passes_csv.exists() {
+        // An earlier post's, over another window: not this window's passes.
+        std::fs::remove_file(&passes_csv).map_err(|source| OutputError::Io {
+            path: passes_csv.clone(),
+            source,
+        })?;
+    }
     let json = serde_json::to_vec_pretty(s).expect("summary serialises");
     io::write_atomic(&out.join("post.json"), |w| w.write_all(&json))?;
     Ok(())
@@ -1279,6 +1462,78 @@ mod tests {
         // The loads start at t = 0: no whole window before one starting at 0.03 s.
         assert_eq!(previous_of(|_| 100.0, [0.03, 0.08]), None);
         assert!(previous_of(|_| 100.0, [0.05, 0.1]).is_some());
+    }
+
+    /// [`blade_passes`] of the four-blade passes of [`passes`] (0.05 s each: Z = 4 at
+    /// 5 rps), the force in `F_N`, a tenth of it in `M_Nm`, the other DOFs zero.
+    fn passes_of(amp: impl Fn(usize) -> f64, window: [f64; 2], rps: f64) -> Option<Passes> {
+        let (t, f) = passes(amp, 0.05, 8);
+        let m: Vec<Vec<f64>> = f
+            .iter()
+            .map(|c| c.iter().map(|v| 0.1 * v).collect())
+            .collect();
+        let zero = vec![0.0; t.len()];
+        let cols: Vec<Vec<&[f64]>> = (0..4)
+            .map(|b| {
+                DOFS.iter()
+                    .map(|d| match *d {
+                        "F_N" => &f[b][..],
+                        "M_Nm" => &m[b][..],
+                        _ => &zero[..],
+                    })
+                    .collect()
+            })
+            .collect();
+        blade_passes(&t, window, 4, rps, &cols)
+    }
+
+    #[test]
+    fn each_pass_of_a_window_is_seen_on_the_blade_in_the_ice() {
+        let f = DOFS.iter().position(|d| *d == "F_N").unwrap();
+        let m = DOFS.iter().position(|d| *d == "M_Nm").unwrap();
+        let amp = |k: usize| 100.0 + 10.0 * k as f64;
+        let p = passes_of(amp, [0.1, 0.25], 5.0).unwrap();
+        // Three whole passes, 2 to 4, on blades 2, 3 and 0 in turn.
+        assert_eq!(p.passes.len(), 3);
+        assert_eq!(
+            p.passes.iter().map(|q| q.blade).collect::<Vec<_>>(),
+            [2, 3, 0]
+        );
+        assert!((p.period_s - 0.05).abs() < 1e-15);
+        let two_over_pi = 2.0 / std::f64::consts::PI;
+        for (q, k) in p.passes.iter().zip(2..) {
+            assert!((q.window_s[0] - 0.05 * k as f64).abs() < 1e-12, "{q:?}");
+            // Half a sine's mean over its pass is 2/pi of its amplitude, its (population)
+            // std sqrt(1/2 - 4/pi^2) of it; the moment a tenth of both.
+            assert!(
+                (q.mean[f] / (two_over_pi * amp(k)) - 1.0).abs() < 1e-2,
+                "{q:?}"
+            );
+            let sd = (0.5 - two_over_pi * two_over_pi).sqrt();
+            assert!((q.std[f] / (sd * amp(k)) - 1.0).abs() < 2e-2, "{q:?}");
+            assert!((q.mean[m] / q.mean[f] - 0.1).abs() < 1e-12);
+        }
+        // Over the passes: the mean of 2/pi x (120, 130, 140) and their sample scatter,
+        // 2/pi x 10; the standard error that over sqrt(3).
+        let d = &p.dofs[f];
+        assert!((d.mean / (two_over_pi * 130.0) - 1.0).abs() < 1e-2, "{d:?}");
+        assert!(
+            (d.mean_scatter / (two_over_pi * 10.0) - 1.0).abs() < 3e-2,
+            "{d:?}"
+        );
+        let se = p.standard_error(d.mean_scatter);
+        assert!((se * 3f64.sqrt() - d.mean_scatter).abs() < 1e-12);
+        // Identical passes scatter by the sampling only.
+        let same = passes_of(|_| 100.0, [0.1, 0.25], 5.0).unwrap();
+        assert!(same.dofs[f].mean_scatter < 1e-2 * same.dofs[f].mean);
+        // A window that ends inside a pass holds the passes before it only; one pass, or
+        // a propeller that does not turn, gives none.
+        assert_eq!(passes_of(amp, [0.1, 0.24], 5.0).unwrap().passes.len(), 2);
+        assert_eq!(passes_of(amp, [0.1, 0.19], 5.0), None);
+        assert_eq!(passes_of(amp, [0.1, 0.25], 0.0), None);
+        // The loads end at 0.4 s: passes past them do not count.
+        assert_eq!(passes_of(amp, [0.3, 0.5], 5.0).unwrap().passes.len(), 2);
+        assert_eq!(passes_of(amp, [0.35, 0.5], 5.0), None);
     }
 
     #[test]

@@ -188,6 +188,55 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             }
         );
     }
+    if let Some(p) = &s.passes {
+        let d = |name: &str| DOFS.iter().position(|d| *d == name).expect("a DOF");
+        let (f, m) = (d("F_N"), d("M_Nm"));
+        let _ = writeln!(
+            r,
+            "The window holds {} whole blade passes of 1/(Z n) = {} s (on the blade-phase grid of t = 0), each seen on the blade in the ice over it (`post/passes.csv`):\n",
+            p.passes.len(),
+            num(p.period_s)
+        );
+        let _ = writeln!(
+            r,
+            "| pass | t [s] | blade | F mean [N] | F std [N] | M mean [N m] | M std [N m] |"
+        );
+        let _ = writeln!(r, "|---:|---|---:|---:|---:|---:|---:|");
+        for (i, q) in p.passes.iter().enumerate() {
+            let _ = writeln!(
+                r,
+                "| {i} | {} to {} | {} | {} | {} | {} | {} |",
+                num(q.window_s[0]),
+                num(q.window_s[1]),
+                q.blade,
+                num(q.mean[f]),
+                num(q.std[f]),
+                num(q.mean[m]),
+                num(q.std[m])
+            );
+        }
+        let pct = |v: f64, of: f64| 100.0 * v / of.abs();
+        let line = |k: usize, unit: &str| {
+            let q = &p.dofs[k];
+            format!(
+                "{} mean {} {unit} (scatter {:.1}%, standard error {:.1}%), std {} {unit} (scatter {:.1}%, standard error {:.1}%)",
+                q.dof,
+                num(q.mean),
+                pct(q.mean_scatter, q.mean),
+                pct(p.standard_error(q.mean_scatter), q.mean),
+                num(q.std),
+                pct(q.std_scatter, q.std),
+                pct(p.standard_error(q.std_scatter), q.std)
+            )
+        };
+        let _ = writeln!(
+            r,
+            "\nOver the passes: {}; {}. The scatter is the passes' sample standard deviation, the uncertainty of one pass's figure; the standard error, scatter / sqrt({}), that of the mean over these passes. A difference between two runs smaller than their standard errors combined is not resolved by these passes.\n",
+            line(f, "N"),
+            line(m, "N m"),
+            p.passes.len()
+        );
+    }
     if let Some(c) = &s.contact {
         let _ = writeln!(
             r,
