@@ -263,6 +263,11 @@ fn committed_study_tables_match_their_cases() {
 /// A committed case's run files copied into a temporary directory and post-processed
 /// there with this commit's `icemill post`.
 fn post_again(case: &Path) -> tempfile::TempDir {
+    post_again_over(case, None)
+}
+
+/// `post_again` over `window` (the scene's where `None`).
+fn post_again_over(case: &Path, window: Option<[f64; 2]>) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     for f in [
         "scene.yaml",
@@ -274,7 +279,11 @@ fn post_again(case: &Path) -> tempfile::TempDir {
         std::fs::copy(case.join(f), dir.path().join(f))
             .unwrap_or_else(|e| panic!("{}: {e}", case.join(f).display()));
     }
-    icemill::post::post(dir.path(), &icemill::post::PostOptions::default()).unwrap();
+    let opts = icemill::post::PostOptions {
+        window,
+        ..Default::default()
+    };
+    icemill::post::post(dir.path(), &opts).unwrap();
     dir
 }
 
@@ -429,6 +438,39 @@ fn committed_next_passes_continue_their_cases() {
                 table(&again.path().join("post/stats.csv")),
             );
             assert_eq!(committed, redone, "{}", next.display());
+            // Over both windows at once, pass by pass: each pass is its own window's key
+            // blade, with its mean and std.
+            let window = |p: &Path| {
+                let w = &json(&p.join("post/post.json"))["window_s"];
+                [w[0].as_f64().unwrap(), w[1].as_f64().unwrap()]
+            };
+            let both = post_again_over(&next, Some([window(&case)[0], window(&next)[1]]));
+            let passes = table(&both.path().join("post/passes.csv"));
+            assert_eq!(passes.1.len(), 2, "{}", next.display());
+            for (k, one) in [&case, &next].into_iter().enumerate() {
+                let post = json(&one.join("post/post.json"));
+                let key = post["key_blade"].as_u64().unwrap();
+                assert_eq!(column(&passes, "blade")[k], key as f64, "{}", one.display());
+                assert!(
+                    (column(&passes, "start_s")[k] - window(one)[0]).abs() < 1e-9,
+                    "{}",
+                    one.display()
+                );
+                let s = post["stats"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|s| s["group"] == format!("blade{key}").as_str() && s["dof"] == "F_N")
+                    .unwrap()
+                    .clone();
+                for stat in ["mean", "std"] {
+                    let (a, b) = (
+                        column(&passes, &format!("F_N_{stat}"))[k],
+                        s["raw"][stat].as_f64().unwrap(),
+                    );
+                    assert!(close(a, b, 1e-6), "{}: {stat} {a} vs {b}", one.display());
+                }
+            }
             seen += 1;
         }
     }

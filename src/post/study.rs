@@ -449,6 +449,11 @@ pub struct Row {
     /// pressure (Pa) (`post.json` → `contact`). `None` where the run did not count its
     /// contact nodes.
     pub contact: Option<[f64; 2]>,
+    /// The window pass by pass (`post.json` → `passes`, `post::blade_passes`), where it
+    /// holds two whole blade passes or more: the number of passes, and per DOF of `loads`
+    /// (in its order) the mean over the passes of each pass's mean and its standard error,
+    /// then the same of each pass's std.
+    pub passes: Option<(usize, Vec<[f64; 4]>)>,
 }
 
 /// The statistics a scatter study gives the spread of, in [`Row::detail`]'s order.
@@ -578,6 +583,22 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             (Some(a), Some(p)) => Some([a, p]),
             _ => None,
         };
+        let v = &post["passes"];
+        let passes = v["passes"].as_array().map(|p| p.len()).and_then(|count| {
+            let se = |x: f64| x / (count as f64).sqrt();
+            let of = |d: &str| {
+                let q = v["dofs"].as_array()?.iter().find(|q| q["dof"] == d)?;
+                let n = |k: &str| q[k].as_f64();
+                Some([
+                    n("mean")?,
+                    se(n("mean_scatter")?),
+                    n("std")?,
+                    se(n("std_scatter")?),
+                ])
+            };
+            let dofs: Option<Vec<[f64; 4]>> = loads.iter().map(|(d, _, _)| of(d)).collect();
+            dofs.map(|d| (count, d))
+        });
         let size = &mesh["ice"]["element_size_m"];
         let h = (0..3).filter_map(|k| size[k].as_f64()).fold(0.0, f64::max);
         rows.push(Row {
@@ -603,6 +624,7 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             previous,
             removal,
             contact,
+            passes,
         });
     }
     Ok((rows, missing))
@@ -699,6 +721,19 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
     if contact_check {
         header.extend(["contact_area_m2", "contact_pressure_pa"].map(String::from));
     }
+    // Pass by pass, where every case's window holds two whole passes or more.
+    let pass_check = rows.iter().all(|r| r.passes.is_some());
+    if pass_check {
+        header.push("passes".into());
+        for (d, _, _) in &rows[0].loads {
+            header.extend([
+                format!("{d}_pass_mean"),
+                format!("{d}_pass_mean_se"),
+                format!("{d}_pass_std"),
+                format!("{d}_pass_std_se"),
+            ]);
+        }
+    }
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     io::write_csv(&dir.join("study.csv"), &header, |c| {
         for r in &rows {
@@ -736,6 +771,12 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             }
             if let (true, Some([a, p])) = (contact_check, r.contact) {
                 row.extend([format!("{a:.6e}"), format!("{p:.6e}")]);
+            }
+            if let (true, Some((count, dofs))) = (pass_check, &r.passes) {
+                row.push(count.to_string());
+                for q in dofs {
+                    row.extend(q.map(|v| format!("{v:.6e}")));
+                }
             }
             c.write_record(&row)?;
         }
@@ -848,6 +889,9 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
              time before the checkpoint plus the time after it.",
             resumed.join(", ")
         );
+    }
+    if pass_check {
+        let _ = write!(md, "{}", pass_table(&rows, reference, mesh));
     }
     if steady_check {
         let of = |r: &Row| {
@@ -1125,6 +1169,84 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
 /// A scatter study's spread: for each statistic of the key blade and each energy, the mean
 /// over the copies, their standard deviation (absolute and of the mean), min and max, as
 /// `spread.csv` and the markdown table returned.
+/// The study's table pass by pass ([`Row::passes`]): each case's mean over its passes of
+/// each DOF's mean and std with their standard errors, and the difference from the
+/// reference case (a mesh study's finest, a sweep's base) with the two errors combined.
+fn pass_table(rows: &[Row], reference: usize, mesh: bool) -> String {
+    let mut md = String::new();
+    let counts: Vec<String> = rows
+        .iter()
+        .map(|r| r.passes.as_ref().map_or(0, |p| p.0).to_string())
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nPass by pass: each case's window holds {} whole blade passes, each seen on the blade in the ice over it (`post/passes.csv`; over a window of several passes one blade's statistics, the table's above, mix its pass with the passes it is out of the ice). Each figure is the mean over the passes of the pass's mean or std, +- its standard error (the passes' scatter / sqrt(passes)); each difference from {} +- the two errors combined. A difference within twice its error is not resolved by these passes.\n",
+        counts.join(", "),
+        if mesh {
+            format!("the finest mesh ({})", rows[reference].case)
+        } else {
+            format!("the base case ({}), in % of it", rows[reference].case)
+        }
+    );
+    let Some((_, base)) = &rows[reference].passes else {
+        return md;
+    };
+    let _ = writeln!(
+        md,
+        "| case | passes | {} |",
+        rows[0]
+            .loads
+            .iter()
+            .map(|(d, _, _)| format!("{d} mean | {d} std"))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
+    let _ = writeln!(md, "|---|---:|{}", "---:|---:|".repeat(rows[0].loads.len()));
+    for (i, r) in rows.iter().enumerate() {
+        let Some((count, dofs)) = &r.passes else {
+            continue;
+        };
+        let cell = |v: f64, se: f64, rv: f64, rse: f64| {
+            let ratio = v / rv;
+            let err = if i == reference {
+                0.0
+            } else {
+                ratio.abs() * ((se / v).powi(2) + (rse / rv).powi(2)).sqrt()
+            };
+            if mesh {
+                format!(
+                    "{} +- {} ({:+.1} +- {:.1}%)",
+                    num(v),
+                    num(se),
+                    100.0 * (ratio - 1.0),
+                    100.0 * err
+                )
+            } else {
+                format!(
+                    "{} +- {} ({:.0} +- {:.0}%)",
+                    num(v),
+                    num(se),
+                    100.0 * ratio,
+                    100.0 * err
+                )
+            }
+        };
+        let cells: Vec<String> = dofs
+            .iter()
+            .zip(base)
+            .map(|(q, b)| {
+                format!(
+                    "{} | {}",
+                    cell(q[0], q[1], b[0], b[1]),
+                    cell(q[2], q[3], b[2], b[3])
+                )
+            })
+            .collect();
+        let _ = writeln!(md, "| {} | {count} | {} |", r.case, cells.join(" | "));
+    }
+    md
+}
+
 fn scatter_section(dir: &Path, study: &Study, rows: &[Row]) -> Result<String, PostError> {
     let mut lines: Vec<(String, String, Vec<f64>)> = Vec::new();
     for (k, (d, _)) in rows[0].detail.iter().enumerate() {
@@ -1213,5 +1335,62 @@ fn curve<'a>(label: &str, x: &'a [f64], y: &'a [f64], k: usize) -> Curve<'a> {
         y,
         color: PALETTE[k % PALETTE.len()],
         width: 2,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(case: &str, passes: Option<(usize, Vec<[f64; 4]>)>) -> Row {
+        Row {
+            case: case.into(),
+            values: vec![],
+            hexes: 0,
+            cohesive: 0,
+            element_size_mm: 0.0,
+            steps: 0,
+            wall_s: 0.0,
+            peak_rss_mb: 0.0,
+            grind_ns: 0.0,
+            predicted_s: None,
+            resumed_at_s: None,
+            key_blade: 0,
+            loads: vec![("F_N".into(), 0.0, 0.0)],
+            detail: vec![],
+            energies: vec![],
+            previous: None,
+            removal: None,
+            contact: None,
+            passes,
+        }
+    }
+
+    #[test]
+    fn a_difference_pass_by_pass_carries_both_cases_standard_errors() {
+        // The finest mesh: mean 100 +- 2 N, std 40 +- 1; the coarser: 110 +- 3, 40 +- 1.
+        let rows = [
+            row("fine", Some((3, vec![[100.0, 2.0, 40.0, 1.0]]))),
+            row("coarse", Some((3, vec![[110.0, 3.0, 40.0, 1.0]]))),
+        ];
+        let md = pass_table(&rows, 0, true);
+        // 110 / 100 - 1 = +10%, +- 1.1 x sqrt((3/110)^2 + (2/100)^2) = 3.7%; the equal
+        // stds differ by 0 +- sqrt(2) x 1/40 = 3.5%.
+        assert!(
+            md.contains(
+                "| fine | 3 | 100.0 +- 2.000 (+0.0 +- 0.0%) | 40.00 +- 1.000 (+0.0 +- 0.0%) |"
+            ),
+            "{md}"
+        );
+        assert!(
+            md.contains(
+                "| coarse | 3 | 110.0 +- 3.000 (+10.0 +- 3.7%) | 40.00 +- 1.000 (+0.0 +- 3.5%) |"
+            ),
+            "{md}"
+        );
+        assert!(md.contains("holds 3, 3 whole blade passes"), "{md}");
+        // A sweep gives % of the base case.
+        let md = pass_table(&rows, 0, false);
+        assert!(md.contains("110.0 +- 3.000 (110 +- 4%)"), "{md}");
     }
 }
