@@ -450,10 +450,9 @@ pub struct Row {
     /// contact nodes.
     pub contact: Option<[f64; 2]>,
     /// The window pass by pass (`post.json` → `passes`, `post::blade_passes`), where it
-    /// holds two whole blade passes or more: the number of passes, and per DOF of `loads`
-    /// (in its order) the mean over the passes of each pass's mean and its standard error,
-    /// then the same of each pass's std.
-    pub passes: Option<(usize, Vec<[f64; 4]>)>,
+    /// holds two whole blade passes or more: per pass, in time order, per DOF of `loads`
+    /// (in its order), the pass's mean and std on the blade in the ice.
+    pub passes: Option<Vec<Vec<[f64; 2]>>>,
 }
 
 /// The statistics a scatter study gives the spread of, in [`Row::detail`]'s order.
@@ -583,21 +582,20 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
             (Some(a), Some(p)) => Some([a, p]),
             _ => None,
         };
-        let v = &post["passes"];
-        let passes = v["passes"].as_array().map(|p| p.len()).and_then(|count| {
-            let se = |x: f64| x / (count as f64).sqrt();
-            let of = |d: &str| {
-                let q = v["dofs"].as_array()?.iter().find(|q| q["dof"] == d)?;
-                let n = |k: &str| q[k].as_f64();
-                Some([
-                    n("mean")?,
-                    se(n("mean_scatter")?),
-                    n("std")?,
-                    se(n("std_scatter")?),
-                ])
-            };
-            let dofs: Option<Vec<[f64; 4]>> = loads.iter().map(|(d, _, _)| of(d)).collect();
-            dofs.map(|d| (count, d))
+        let passes = post["passes"]["passes"].as_array().and_then(|passes| {
+            let at = |d: &str| crate::post::DOFS.iter().position(|x| *x == d);
+            passes
+                .iter()
+                .map(|q| {
+                    loads
+                        .iter()
+                        .map(|(d, _, _)| {
+                            let k = at(d)?;
+                            Some([q["mean"][k].as_f64()?, q["std"][k].as_f64()?])
+                        })
+                        .collect::<Option<Vec<_>>>()
+                })
+                .collect::<Option<Vec<_>>>()
         });
         let size = &mesh["ice"]["element_size_m"];
         let h = (0..3).filter_map(|k| size[k].as_f64()).fold(0.0, f64::max);
@@ -726,12 +724,14 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
     if pass_check {
         header.push("passes".into());
         for (d, _, _) in &rows[0].loads {
-            header.extend([
-                format!("{d}_pass_mean"),
-                format!("{d}_pass_mean_se"),
-                format!("{d}_pass_std"),
-                format!("{d}_pass_std_se"),
-            ]);
+            for stat in ["mean", "std"] {
+                header.extend([
+                    format!("{d}_pass_{stat}"),
+                    format!("{d}_pass_{stat}_se"),
+                    format!("{d}_pass_{stat}_{ref_label}"),
+                    format!("{d}_pass_{stat}_{ref_label}_se"),
+                ]);
+            }
         }
     }
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
@@ -772,10 +772,16 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
             if let (true, Some([a, p])) = (contact_check, r.contact) {
                 row.extend([format!("{a:.6e}"), format!("{p:.6e}")]);
             }
-            if let (true, Some((count, dofs))) = (pass_check, &r.passes) {
-                row.push(count.to_string());
-                for q in dofs {
-                    row.extend(q.map(|v| format!("{v:.6e}")));
+            if let (true, Some(passes)) = (pass_check, &r.passes) {
+                row.push(passes.len().to_string());
+                let base = rows[reference].passes.as_deref().unwrap_or_default();
+                let (own, against) = (over_passes(passes), paired(passes, base, mesh));
+                for (o, a) in own.iter().zip(&against) {
+                    for s in 0..2 {
+                        row.extend(
+                            [o[s][0], o[s][1], a[s][0], a[s][1]].map(|v| format!("{v:.6e}")),
+                        );
+                    }
                 }
             }
             c.write_record(&row)?;
@@ -1169,26 +1175,108 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
 /// A scatter study's spread: for each statistic of the key blade and each energy, the mean
 /// over the copies, their standard deviation (absolute and of the mean), min and max, as
 /// `spread.csv` and the markdown table returned.
+/// Student's t for a two-sided 95% interval with `dof` degrees of freedom (the table to
+/// 10, then 1.96 + 2.5 / dof, within 0.01 of it); NaN for none.
+pub fn student_t95(dof: usize) -> f64 {
+    const T: [f64; 10] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    ];
+    match dof {
+        0 => f64::NAN,
+        1..=10 => T[dof - 1],
+        _ => 1.96 + 2.5 / dof as f64,
+    }
+}
+
+/// Mean and standard error (sample std / sqrt(n)) of `v`; the error is NaN for one value.
+fn mean_se(v: &[f64]) -> [f64; 2] {
+    let (mean, sd, _, _) = spread(v);
+    let se = if v.len() > 1 {
+        sd / (v.len() as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    [mean, se]
+}
+
+/// Over a case's passes ([`Row::passes`]), per DOF: [mean, standard error] of the passes'
+/// means, then of their stds.
+fn over_passes(passes: &[Vec<[f64; 2]>]) -> Vec<[[f64; 2]; 2]> {
+    let dofs = passes.first().map_or(0, Vec::len);
+    (0..dofs)
+        .map(|d| [0, 1].map(|s| mean_se(&passes.iter().map(|q| q[d][s]).collect::<Vec<_>>())))
+        .collect()
+}
+
+/// A case's passes against the reference's, pass for pass (the k-th of each window with
+/// the k-th: in a mesh study the same pass of the same blade through the same ice), per
+/// DOF: [mean, standard error] of the relative difference (a mesh study, v / r - 1) or
+/// the percentage (a sweep, 100 v / r) of the passes' means, then of their stds. The
+/// passes' common variation (a pass that is weaker at every size) cancels in each
+/// difference; what is left is the mesh's and chance's.
+fn paired(passes: &[Vec<[f64; 2]>], reference: &[Vec<[f64; 2]>], mesh: bool) -> Vec<[[f64; 2]; 2]> {
+    let dofs = passes.first().map_or(0, Vec::len);
+    (0..dofs)
+        .map(|d| {
+            [0, 1].map(|s| {
+                let v: Vec<f64> = passes
+                    .iter()
+                    .zip(reference)
+                    .map(|(q, r)| {
+                        let ratio = q[d][s] / r[d][s];
+                        if mesh { ratio - 1.0 } else { 100.0 * ratio }
+                    })
+                    .collect();
+                if v.is_empty() {
+                    [f64::NAN; 2]
+                } else {
+                    mean_se(&v)
+                }
+            })
+        })
+        .collect()
+}
+
 /// The study's table pass by pass ([`Row::passes`]): each case's mean over its passes of
-/// each DOF's mean and std with their standard errors, and the difference from the
-/// reference case (a mesh study's finest, a sweep's base) with the two errors combined.
+/// each DOF's mean and std with their standard errors, and its difference from the
+/// reference case (a mesh study's finest, a sweep's base) pass for pass ([`paired`]).
 fn pass_table(rows: &[Row], reference: usize, mesh: bool) -> String {
     let mut md = String::new();
     let counts: Vec<String> = rows
         .iter()
-        .map(|r| r.passes.as_ref().map_or(0, |p| p.0).to_string())
+        .map(|r| r.passes.as_ref().map_or(0, Vec::len).to_string())
         .collect();
     let _ = writeln!(
         md,
-        "\nPass by pass: each case's window holds {} whole blade passes, each seen on the blade in the ice over it (`post/passes.csv`; over a window of several passes one blade's statistics, the table's above, mix its pass with the passes it is out of the ice). Each figure is the mean over the passes of the pass's mean or std, +- its standard error (the passes' scatter / sqrt(passes)); each difference from {} +- the two errors combined. A difference within twice its error is not resolved by these passes.\n",
+        "\nPass by pass: each case's window holds {} whole blade passes, each seen on the blade in the ice over it (`post/passes.csv`; over a window of several passes one blade's statistics, the table's above, mix its pass with the passes it is out of the ice). Each figure is the mean over the passes of the pass's mean or std, +- its standard error (the passes' scatter / sqrt(passes)). In brackets, {}, pass for pass (the k-th pass of each window against the k-th of the reference's), the mean over the passes +- its standard error: a pass that is weaker at every size cancels in each difference. In bold, the differences these passes resolve at 95%: larger than Student's t for passes - 1 degrees of freedom times their error ({}); a difference not in bold may be chance.\n",
         counts.join(", "),
         if mesh {
-            format!("the finest mesh ({})", rows[reference].case)
+            format!(
+                "the difference from the finest mesh ({})",
+                rows[reference].case
+            )
         } else {
-            format!("the base case ({}), in % of it", rows[reference].case)
+            format!("the case in % of the base case ({})", rows[reference].case)
+        },
+        {
+            let mut n: Vec<usize> = rows
+                .iter()
+                .filter_map(|r| r.passes.as_ref().map(Vec::len))
+                .collect();
+            n.sort_unstable();
+            n.dedup();
+            n.iter()
+                .map(|&p| {
+                    format!(
+                        "t = {} for {p} passes",
+                        num(student_t95(p.saturating_sub(1)))
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
         }
     );
-    let Some((_, base)) = &rows[reference].passes else {
+    let Some(base) = &rows[reference].passes else {
         return md;
     };
     let _ = writeln!(
@@ -1202,47 +1290,58 @@ fn pass_table(rows: &[Row], reference: usize, mesh: bool) -> String {
             .join(" | ")
     );
     let _ = writeln!(md, "|---|---:|{}", "---:|---:|".repeat(rows[0].loads.len()));
-    for (i, r) in rows.iter().enumerate() {
-        let Some((count, dofs)) = &r.passes else {
+    let pm = |v: f64| {
+        if v.is_nan() {
+            "–".to_string()
+        } else {
+            num(v)
+        }
+    };
+    for r in rows {
+        let Some(passes) = &r.passes else {
             continue;
         };
-        let cell = |v: f64, se: f64, rv: f64, rse: f64| {
-            let ratio = v / rv;
-            let err = if i == reference {
-                0.0
-            } else {
-                ratio.abs() * ((se / v).powi(2) + (rse / rv).powi(2)).sqrt()
-            };
-            if mesh {
-                format!(
-                    "{} +- {} ({:+.1} +- {:.1}%)",
-                    num(v),
-                    num(se),
-                    100.0 * (ratio - 1.0),
-                    100.0 * err
-                )
-            } else {
-                format!(
-                    "{} +- {} ({:.0} +- {:.0}%)",
-                    num(v),
-                    num(se),
-                    100.0 * ratio,
-                    100.0 * err
-                )
-            }
-        };
-        let cells: Vec<String> = dofs
+        let (own, against) = (over_passes(passes), paired(passes, base, mesh));
+        let t = student_t95(passes.len().min(base.len()).saturating_sub(1));
+        let cells: Vec<String> = own
             .iter()
-            .zip(base)
-            .map(|(q, b)| {
-                format!(
-                    "{} | {}",
-                    cell(q[0], q[1], b[0], b[1]),
-                    cell(q[2], q[3], b[2], b[3])
-                )
+            .zip(&against)
+            .map(|(o, a)| {
+                [0, 1]
+                    .map(|s| {
+                        let [v, se] = o[s];
+                        let [d, dse] = a[s];
+                        let (d, dse) = if mesh {
+                            (100.0 * d, 100.0 * dse)
+                        } else {
+                            (d, dse)
+                        };
+                        // Resolved: away from none (mesh) or from 100% (sweep).
+                        let off = if mesh { d } else { d - 100.0 };
+                        let bold = if off.abs() > t * dse { "**" } else { "" };
+                        let dse = if dse.is_nan() {
+                            "–".to_string()
+                        } else if mesh {
+                            format!("{dse:.1}")
+                        } else {
+                            format!("{dse:.0}")
+                        };
+                        if mesh {
+                            format!("{} +- {} ({bold}{d:+.1} +- {dse}%{bold})", num(v), pm(se))
+                        } else {
+                            format!("{} +- {} ({bold}{d:.0} +- {dse}%{bold})", num(v), pm(se))
+                        }
+                    })
+                    .join(" | ")
             })
             .collect();
-        let _ = writeln!(md, "| {} | {count} | {} |", r.case, cells.join(" | "));
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} |",
+            r.case,
+            passes.len(),
+            cells.join(" | ")
+        );
     }
     md
 }
@@ -1342,7 +1441,7 @@ fn curve<'a>(label: &str, x: &'a [f64], y: &'a [f64], k: usize) -> Curve<'a> {
 mod tests {
     use super::*;
 
-    fn row(case: &str, passes: Option<(usize, Vec<[f64; 4]>)>) -> Row {
+    fn row(case: &str, passes: Option<Vec<Vec<[f64; 2]>>>) -> Row {
         Row {
             case: case.into(),
             values: vec![],
@@ -1367,30 +1466,54 @@ mod tests {
     }
 
     #[test]
-    fn a_difference_pass_by_pass_carries_both_cases_standard_errors() {
-        // The finest mesh: mean 100 +- 2 N, std 40 +- 1; the coarser: 110 +- 3, 40 +- 1.
-        let rows = [
-            row("fine", Some((3, vec![[100.0, 2.0, 40.0, 1.0]]))),
-            row("coarse", Some((3, vec![[110.0, 3.0, 40.0, 1.0]]))),
-        ];
+    fn a_difference_pass_by_pass_cancels_what_every_size_shares() {
+        // Two passes, the first weaker at both sizes (90 and 110 N at the finest); the
+        // coarser 10% and 12% above pass for pass. The finest's passes scatter by
+        // 14.1 N (sd of 90, 110), a standard error of 10 N; the difference, by 1.4%.
+        let fine = vec![vec![[90.0, 30.0]], vec![[110.0, 40.0]]];
+        let coarse = vec![vec![[99.0, 30.0]], vec![[123.2, 44.0]]];
+        let rows = [row("fine", Some(fine)), row("coarse", Some(coarse))];
         let md = pass_table(&rows, 0, true);
-        // 110 / 100 - 1 = +10%, +- 1.1 x sqrt((3/110)^2 + (2/100)^2) = 3.7%; the equal
-        // stds differ by 0 +- sqrt(2) x 1/40 = 3.5%.
         assert!(
             md.contains(
-                "| fine | 3 | 100.0 +- 2.000 (+0.0 +- 0.0%) | 40.00 +- 1.000 (+0.0 +- 0.0%) |"
+                "| fine | 2 | 100.0 +- 10.00 (+0.0 +- 0.0%) | 35.00 +- 5.000 (+0.0 +- 0.0%) |"
             ),
             "{md}"
         );
+        // Means: 111.1 +- 12.1; +11.0 +- 1.0% (sd of 10, 12 is 1.41, over sqrt 2).
+        // Stds: 37 +- 7; +5.0 +- 5.0% (0 and 10%).
         assert!(
             md.contains(
-                "| coarse | 3 | 110.0 +- 3.000 (+10.0 +- 3.7%) | 40.00 +- 1.000 (+0.0 +- 3.5%) |"
+                "| coarse | 2 | 111.1 +- 12.10 (+11.0 +- 1.0%) | 37.00 +- 7.000 (+5.0 +- 5.0%) |"
             ),
             "{md}"
         );
-        assert!(md.contains("holds 3, 3 whole blade passes"), "{md}");
+        // With two passes t = 12.7: 11.0 is 11 errors, not resolved.
+        assert!(md.contains("(t = 12.71 for 2 passes)"), "{md}");
+        // Three passes 10%, 12%, 11% above: 11.0 +- 0.58%, 19 errors against t = 4.30;
+        // the stds 0%, 10%, 0%: 3.3 +- 3.3%, not resolved.
+        let fine3 = vec![vec![[90.0, 30.0]], vec![[110.0, 40.0]], vec![[100.0, 35.0]]];
+        let coarse3 = vec![vec![[99.0, 30.0]], vec![[123.2, 44.0]], vec![[111.0, 35.0]]];
+        let rows3 = [row("fine", Some(fine3)), row("coarse", Some(coarse3))];
+        let md3 = pass_table(&rows3, 0, true);
+        assert!(
+            md3.contains("(**+11.0 +- 0.6%**) | 36.33 +- 4.096 (+3.3 +- 3.3%)"),
+            "{md3}"
+        );
+        assert!(md3.contains("(t = 4.303 for 3 passes)"), "{md3}");
         // A sweep gives % of the base case.
         let md = pass_table(&rows, 0, false);
-        assert!(md.contains("110.0 +- 3.000 (110 +- 4%)"), "{md}");
+        assert!(md.contains("111.1 +- 12.10 (111 +- 1%)"), "{md}");
+        assert!(pass_table(&rows3, 0, false).contains("(**111 +- 1%**)"));
+        // One pass has no scatter to give.
+        let one = [
+            row("fine", Some(vec![vec![[90.0, 30.0]]])),
+            row("coarse", Some(vec![vec![[99.0, 30.0]]])),
+        ];
+        let md = pass_table(&one, 0, true);
+        assert!(
+            md.contains("| coarse | 1 | 99.00 +- – (+10.0 +- –%) |"),
+            "{md}"
+        );
     }
 }
