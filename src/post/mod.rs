@@ -612,7 +612,7 @@ pub fn blade_passes(
     cols: &[Vec<&[f64]>],
 ) -> Option<Passes> {
     let zn = f64::from(blades) * rotation_rps;
-    if !(zn > 0.0) || t.is_empty() {
+    if zn.is_nan() || zn <= 0.0 || t.is_empty() {
         return None;
     }
     // A window end a rounding off a pass boundary is on it.
