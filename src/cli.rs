@@ -217,6 +217,7 @@ pub(crate) enum StudyCommand {
 }
 
 #[derive(clap::Args, Clone)]
+#[command(group(clap::ArgGroup::new("pass_rule").args(["window_advance", "window_steady"])))]
 pub(crate) struct StudyArgs {
     /// A field for every case (`PATH=VALUE`), or swept over a comma list
     /// (`PATH=V1,V2,...`; several make a grid). Repeatable.
@@ -262,6 +263,12 @@ pub(crate) struct StudyArgs {
     #[arg(long, value_name = "PASS", num_args = 0..=1, default_missing_value = "1",
           conflicts_with_all = ["window_revolutions", "window_advance"])]
     pub(crate) window_steady: Option<u32>,
+    /// With --window-advance or --window-steady: the window is N blade passes from the
+    /// rule's pass (default 1), and each case runs to its end. `icemill post` sees a window
+    /// of two or more passes pass by pass, each on the blade in the ice, and the study
+    /// compares the cases pass for pass, with standard errors.
+    #[arg(long, value_name = "N", requires = "pass_rule")]
+    pub(crate) passes: Option<u32>,
     /// Write the cases and a job script for this scheduler instead of running them.
     #[arg(long, value_parser = ["slurm"])]
     pub(crate) emit: Option<String>,

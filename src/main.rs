@@ -303,8 +303,8 @@ fn study(what: StudyCommand) -> Result<(), Error> {
             common.window_steady,
         ) {
             (Some(r), _, _) => Some(WindowRule::Revolutions(r)),
-            (None, Some(mm), _) => Some(WindowRule::Advance(mm)),
-            (None, None, Some(pass)) => Some(WindowRule::Steady(pass)),
+            (None, Some(mm), _) => Some(WindowRule::Advance(mm, common.passes.unwrap_or(1))),
+            (None, None, Some(pass)) => Some(WindowRule::Steady(pass, common.passes.unwrap_or(1))),
             (None, None, None) => None,
         },
         scene,

@@ -540,6 +540,12 @@ fn a_window_in_revolutions_follows_each_cases_rotation() {
 /// A case line's window, checked to be one blade pass (`pass` s long, starting a whole
 /// number of passes after t = 0) that the case runs to the end of.
 fn one_blade_pass(line: &str, pass: f64) -> [f64; 2] {
+    blade_passes(line, pass, 1)
+}
+
+/// A case line's window, checked to be `n` blade passes of `pass` s, starting a whole
+/// number of passes after t = 0, that the case runs to the end of.
+fn blade_passes(line: &str, pass: f64, n: u32) -> [f64; 2] {
     let args = shlex::split(line).unwrap();
     let get = |p: &str| {
         args.iter()
@@ -554,7 +560,11 @@ fn one_blade_pass(line: &str, pass: f64) -> [f64; 2] {
         .map(|x| x.trim().parse().unwrap())
         .collect();
     assert_eq!(end, w[1], "{line}");
-    assert!((w[1] - w[0] - pass).abs() < 1e-12, "one blade pass: {line}");
+    let long = f64::from(n) * pass;
+    assert!(
+        (w[1] - w[0] - long).abs() < 1e-12,
+        "{n} blade passes: {line}"
+    );
     let j = w[0] / pass;
     assert!((j - j.round()).abs() < 1e-9, "blade phase of t = 0: {line}");
     [w[0], w[1]]
@@ -695,6 +705,41 @@ fn a_steady_window_is_the_first_pass_after_full_engagement() {
             .unwrap()
             .contains("post.window_s=[0.15, 0.2]")
     );
+    // Three passes from the first: the same start, three passes long, run to its end.
+    let three = tmp.path().join("three");
+    let o = emit_sweep(
+        "model_test",
+        &three,
+        &["motion.advance_mps=0.2,0.35,0.5,0.65,0.8"],
+        &["--window-steady", "--passes", "3"],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let cases = std::fs::read_to_string(three.join("cases.txt")).unwrap();
+    for (line, first) in cases.lines().zip(&starts) {
+        let w = blade_passes(line, pass, 3);
+        assert!((w[0] - first).abs() < 1e-12, "{line}");
+    }
+    assert!(
+        cases
+            .lines()
+            .nth(2)
+            .unwrap()
+            .contains("post.window_s=[0.1, 0.25]")
+    );
+    // No passes, or passes without a pass rule: refused, nothing written.
+    for (what, extra) in [
+        ("zero", &["--window-steady", "--passes", "0"][..]),
+        ("no rule", &["--passes", "3"][..]),
+    ] {
+        let dir = tmp.path().join(what.replace(' ', "_"));
+        let o = emit_sweep("model_test", &dir, &["motion.advance_mps=0.2,0.5"], extra);
+        assert_eq!(o.status.code(), Some(2), "{what}: {}", text(&o.stderr));
+        assert!(
+            text(&o.stderr).contains("--passes") || text(&o.stderr).contains("--window-steady"),
+            "{what}"
+        );
+        assert!(!dir.join("cases.txt").exists(), "{what}");
+    }
     let refused = tmp.path().join("refused");
     let o = emit_sweep(
         "model_test",

@@ -80,6 +80,10 @@ pub struct Study {
     /// it is such a pass too.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_steady: Option<u32>,
+    /// With a window at an advance or of steady milling: the window is this many blade
+    /// passes from the rule's pass (`--passes N`; `None` is one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_passes: Option<u32>,
 }
 
 /// One case: its directory name under `cases/` and its values of the swept fields.
@@ -107,10 +111,12 @@ pub struct Case {
 pub enum WindowRule {
     /// `--window-revolutions START,END` (see `Study::window_revolutions`).
     Revolutions([f64; 2]),
-    /// `--window-advance MM` (see `Study::window_advance_mm`).
-    Advance(f64),
-    /// `--window-steady PASS` (see `Study::window_steady`), PASS from 1.
-    Steady(u32),
+    /// `--window-advance MM` (see `Study::window_advance_mm`), over this many passes
+    /// from there (`--passes`, `Study::window_passes`).
+    Advance(f64, u32),
+    /// `--window-steady PASS` (see `Study::window_steady`), PASS from 1, over this many
+    /// passes from it.
+    Steady(u32, u32),
 }
 
 /// The blade pass nearest an advance (see `Study::window_advance_mm`): the window
@@ -129,6 +135,15 @@ pub fn pass_window(advance_mm: f64, blades: u32, rotation_rps: f64, advance_mps:
 /// i / (Z n) >= `engaged_s` (the time of full engagement), at least 0. As
 /// [`pass_window`], each end is one correctly rounded division: at 5 rps and four blades
 /// the passes start exactly at 0.1, 0.15, 0.2 ...
+/// `window`, one blade pass of the grid of [`pass_window`] and [`steady_window`], made
+/// `passes` passes long: [j, j + passes] / (Z n), each end one correctly rounded division
+/// (so one pass is `window` itself).
+pub fn passes_long(window: [f64; 2], passes: u32, blades: u32, rotation_rps: f64) -> [f64; 2] {
+    let zn = f64::from(blades) * rotation_rps;
+    let j = (window[0] * zn).round();
+    [j / zn, (j + f64::from(passes)) / zn]
+}
+
 pub fn steady_window(engaged_s: f64, pass: u32, blades: u32, rotation_rps: f64) -> [f64; 2] {
     let zn = f64::from(blades) * rotation_rps;
     // The pass that starts at engagement to rounding is that pass, not the next.
@@ -158,17 +173,27 @@ impl Study {
         window: Option<WindowRule>,
     ) -> Result<Study, PostError> {
         let (window_revolutions, window_advance_mm) = match window {
-            None | Some(WindowRule::Steady(_)) => (None, None),
+            None | Some(WindowRule::Steady(..)) => (None, None),
             Some(WindowRule::Revolutions(r)) => (Some(r), None),
-            Some(WindowRule::Advance(mm)) => (None, Some(mm)),
+            Some(WindowRule::Advance(mm, _)) => (None, Some(mm)),
         };
         let window_steady = match window {
-            Some(WindowRule::Steady(0)) => {
+            Some(WindowRule::Steady(0, _)) => {
                 return Err(PostError::Option(
                     "--window-steady 0: give the blade pass of steady milling to analyse, from 1 (the first)".into(),
                 ));
             }
-            Some(WindowRule::Steady(pass)) => Some(pass),
+            Some(WindowRule::Steady(pass, _)) => Some(pass),
+            _ => None,
+        };
+        let window_passes = match window {
+            Some(WindowRule::Advance(_, 0) | WindowRule::Steady(_, 0)) => {
+                return Err(PostError::Option(
+                    "--passes 0: give the number of blade passes the window holds, 1 or more"
+                        .into(),
+                ));
+            }
+            Some(WindowRule::Advance(_, n) | WindowRule::Steady(_, n)) if n > 1 => Some(n),
             _ => None,
         };
         let mut fixed = Vec::new();
@@ -276,6 +301,7 @@ impl Study {
             window_revolutions,
             window_advance_mm,
             window_steady,
+            window_passes,
         };
         for i in 0..study.cases.len() {
             let s = Scene::load(&study.scene, &study.overrides(&study.cases[i]))?;
@@ -292,11 +318,11 @@ impl Study {
                         c.name, m.advance_mps, m.rotation_rps
                     )));
                 }
-                c.window_s = Some(pass_window(
-                    mm,
+                c.window_s = Some(passes_long(
+                    pass_window(mm, s.propeller.blades, m.rotation_rps, m.advance_mps),
+                    window_passes.unwrap_or(1),
                     s.propeller.blades,
                     m.rotation_rps,
-                    m.advance_mps,
                 ));
             }
             if let Some(pass) = window_steady {
@@ -319,7 +345,12 @@ impl Study {
                         }
                     )));
                 };
-                c.window_s = Some(steady_window(t, pass, s.propeller.blades, m.rotation_rps));
+                c.window_s = Some(passes_long(
+                    steady_window(t, pass, s.propeller.blades, m.rotation_rps),
+                    window_passes.unwrap_or(1),
+                    s.propeller.blades,
+                    m.rotation_rps,
+                ));
             }
             if rule.is_some() {
                 Scene::load(&study.scene, &study.overrides(&study.cases[i]))?;
@@ -798,6 +829,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
         study.kind,
         study.scene.display()
     );
+    let passes = study.window_passes.unwrap_or(1);
     let _ = writeln!(
         md,
         "{} of {} cases finished{}. Loads: {} over each case's window{}. Table: `study.csv`.\n",
@@ -816,12 +848,29 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
                 num(b)
             ),
             (None, Some(mm)) => format!(
-                ": one blade pass, 1/(Z n) s at the blades' phase of t = 0, the one centred nearest the time the propeller has advanced {} mm (so every case is seen over one pass, at the same blade angles, with the propeller at the same place in the ice within half a chip, V/(2 Z n))",
-                num(mm)
+                ": {}, 1/(Z n) s at the blades' phase of t = 0, the one centred nearest the time the propeller has advanced {} mm (so every case is seen over one pass, at the same blade angles, with the propeller at the same place in the ice within half a chip, V/(2 Z n)){}",
+                if passes > 1 {
+                    "from the blade pass"
+                } else {
+                    "one blade pass"
+                },
+                num(mm),
+                if passes > 1 {
+                    format!(", and the {} passes after it", passes - 1)
+                } else {
+                    String::new()
+                }
             ),
             (None, None) if study.window_steady.is_some() => format!(
-                ": blade pass {} of steady milling, 1/(Z n) s at the blades' phase of t = 0, counted from the first to start once the disc is into the ice by the blades' depth in the cut radii (with the clearance), so no case is seen over its entry",
-                study.window_steady.unwrap_or(1)
+                ": blade {} of steady milling, 1/(Z n) s each at the blades' phase of t = 0, counted from the first to start once the disc is into the ice by the blades' depth in the cut radii (with the clearance), so no case is seen over its entry",
+                {
+                    let first = study.window_steady.unwrap_or(1);
+                    if passes > 1 {
+                        format!("passes {first} to {}", first + passes - 1)
+                    } else {
+                        format!("pass {first}")
+                    }
+                }
             ),
             (None, None) => String::new(),
         }
