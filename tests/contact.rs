@@ -262,6 +262,84 @@ fn fast_blade_pass_cuts_a_path_without_letting_nodes_into_the_blade() {
     assert_stable(&mut m, tip, max_depth, max_speed);
 }
 
+/// The candidate list leaves out only nodes that no query could find: while a blade at
+/// 7 rps and 0.8 m/s cuts through a thin slab, at every fifth step until the next
+/// rebuild, every ice node with mass that is not a candidate is farther than the search
+/// margin from the propeller's surface (inside or outside), so the contact over the list
+/// is the contact over every node. And the list is not every node near a blade: the
+/// surface's pad leaves out most of the blades' boxes.
+#[test]
+fn a_node_left_out_of_the_contact_candidates_is_beyond_the_search_margin() {
+    use icemill::solve::contact::SEARCH_MARGIN;
+    use parry3d_f64::math::Vector;
+    use parry3d_f64::query::PointQueryWithLocation;
+    let sets: Vec<String> = [
+        "motion.rotation_rps=7",
+        "motion.advance_mps=0.8",
+        "mesh.size=4",
+        "ice.length_y_mm=120",
+        "ice.thickness_x_mm=12",
+        "ice.height_z_mm=40",
+        "ice.cutting_depth_mm=30",
+        "effects=[crushing, erosion, fracture, propeller_contact, friction]",
+        "time.end_s=0.012",
+        "post.window_s=[0, 0.012]",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let scene = Scene::load(Path::new("assets/scenes/baseline.yaml"), &sets).unwrap();
+    let set = icemill::mesh::build(&scene).unwrap();
+    let mut m = icemill::run::build_model(&scene, &set).unwrap();
+    let (mut checked, mut in_contact, mut near_left_out) = (0usize, 0usize, 0usize);
+    let mut candidate = vec![false; m.x().len()];
+    while m.time() < scene.time.end {
+        m.step().unwrap();
+        let c = m.contact().unwrap();
+        in_contact += c.hits.iter().filter(|h| h.active).count();
+        if m.steps() % 5 != 0 || m.steps() >= c.next_rebuild {
+            continue;
+        }
+        candidate.iter_mut().for_each(|f| *f = false);
+        for &n in &c.nodes {
+            candidate[n as usize] = true;
+        }
+        let p = m.propeller().unwrap();
+        let (theta, centre) = p.pose(m.time());
+        let (s, co) = theta.sin_cos();
+        for (n, (x, &w)) in m.x().iter().zip(m.mass()).enumerate() {
+            if w <= 0.0 || candidate[n] {
+                continue;
+            }
+            // Into the propeller's frame: the inverse of its rotation about +x.
+            let r = [x[0] - centre[0], x[1] - centre[1], x[2] - centre[2]];
+            let local = Vector::new(r[0], co * r[1] + s * r[2], -s * r[1] + co * r[2]);
+            let found = p.mesh.project_local_point_and_get_location_with_max_dist(
+                local,
+                false,
+                SEARCH_MARGIN,
+            );
+            assert!(
+                found.is_none(),
+                "step {}: node {n}, not a candidate, is within {SEARCH_MARGIN} m of the blade",
+                m.steps()
+            );
+            let in_box = p.part_boxes.iter().any(|b| {
+                let l = [local.x, local.y, local.z];
+                (0..3).all(|k| l[k] >= b[0][k] && l[k] <= b[1][k])
+            });
+            near_left_out += usize::from(in_box);
+            checked += 1;
+        }
+    }
+    assert!(in_contact > 0, "the blade never touched the slab");
+    assert!(checked > 0);
+    assert!(
+        near_left_out > 0,
+        "no node in a blade's box was left out: the pad saves nothing"
+    );
+}
+
 /// A rigid flat indenter, wider than the block, pushed slowly into an ice column whose far
 /// end is fixed (frictionless, so the loaded face expands freely: uniaxial stress): the
 /// contact force peaks at sigma_Y times the contact area (within 10%) when the ice starts

@@ -11,8 +11,13 @@
 //!
 //! # Candidates
 //! Every ice node near a blade takes part: each [`REBUILD_STEPS`] steps the list is rebuilt
-//! from the nodes inside the blades' bounding boxes, inflated by the search margin and the
-//! largest travel until the next rebuild. Interior nodes count too: a blade edge (1 mm)
+//! from the nodes within the search margin plus the largest relative travel until the next
+//! rebuild of the propeller's surface (inside or outside it; tested only for the nodes in
+//! the blades' bounding boxes inflated by the same pad). The distance of a node to the
+//! surface changes by at most its travel against it, so a node left out cannot come
+//! within the search margin before the next rebuild: every query it is spared would have
+//! found nothing, and the contact is the same, bit for bit, as over every node in the
+//! boxes. Interior nodes count too: a blade edge (1 mm)
 //! thinner than the ice elements can slice into a face between surface nodes, and the
 //! nodes it then reaches must push back at once, not when erosion or separation exposes
 //! them (which would find them deep inside the blade).
@@ -270,6 +275,17 @@ pub fn rebuild_candidates(
             boxes
                 .iter()
                 .any(|b| (0..3).all(|k| l[k] >= b[0][k] - pad && l[k] <= b[1][k] + pad))
+                // Within the pad of the surface itself, inside or out: a node farther
+                // cannot come within the search margin before the next rebuild, so its
+                // every query until then would find nothing (see the module's notes).
+                && prop
+                    .mesh
+                    .project_local_point_and_get_location_with_max_dist(
+                        Vector::new(l[0], l[1], l[2]),
+                        false,
+                        pad,
+                    )
+                    .is_some()
         };
     });
     let ContactState {
