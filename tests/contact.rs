@@ -228,6 +228,19 @@ fn fast_pass(sets: &[&str]) -> (icemill::solve::Model, f64, f64, f64, usize, boo
     (m, tip, max_depth, max_speed, new_in_contact, touched)
 }
 
+/// A thin slab of 4 mm hexes that a blade cuts through in 12 ms (with `fast_pass`'s
+/// 7 rps and 0.8 m/s).
+const THIN_SLAB: [&str; 8] = [
+    "mesh.size=4",
+    "ice.length_y_mm=120",
+    "ice.thickness_x_mm=12",
+    "ice.height_z_mm=40",
+    "ice.cutting_depth_mm=30",
+    "effects=[crushing, erosion, fracture, propeller_contact, friction]",
+    "time.end_s=0.012",
+    "post.window_s=[0, 0.012]",
+];
+
 /// A blade at 7 rps and 0.8 m/s through a thin slab: the blade cuts a path (erosion and
 /// separation), nodes that were inside the ice come into contact, no node ever sinks into
 /// the blade by a tenth of its 1 mm edge, the fastest node stays under three times the tip
@@ -238,16 +251,7 @@ fn fast_pass(sets: &[&str]) -> (icemill::solve::Model, f64, f64, f64, usize, boo
 /// at 14x the tip speed, and the ledger missed 60%.)
 #[test]
 fn fast_blade_pass_cuts_a_path_without_letting_nodes_into_the_blade() {
-    let (mut m, tip, max_depth, max_speed, new_in_contact, touched) = fast_pass(&[
-        "mesh.size=4",
-        "ice.length_y_mm=120",
-        "ice.thickness_x_mm=12",
-        "ice.height_z_mm=40",
-        "ice.cutting_depth_mm=30",
-        "effects=[crushing, erosion, fracture, propeller_contact, friction]",
-        "time.end_s=0.012",
-        "post.window_s=[0, 0.012]",
-    ]);
+    let (mut m, tip, max_depth, max_speed, new_in_contact, touched) = fast_pass(&THIN_SLAB);
     assert!(touched, "the blade never reached the slab");
     assert!(
         m.counters().eroded_hexes + m.counters().deleted_cohesive > 0,
@@ -273,21 +277,11 @@ fn a_node_left_out_of_the_contact_candidates_is_beyond_the_search_margin() {
     use icemill::solve::contact::SEARCH_MARGIN;
     use parry3d_f64::math::Vector;
     use parry3d_f64::query::PointQueryWithLocation;
-    let sets: Vec<String> = [
-        "motion.rotation_rps=7",
-        "motion.advance_mps=0.8",
-        "mesh.size=4",
-        "ice.length_y_mm=120",
-        "ice.thickness_x_mm=12",
-        "ice.height_z_mm=40",
-        "ice.cutting_depth_mm=30",
-        "effects=[crushing, erosion, fracture, propeller_contact, friction]",
-        "time.end_s=0.012",
-        "post.window_s=[0, 0.012]",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    let sets: Vec<String> = ["motion.rotation_rps=7", "motion.advance_mps=0.8"]
+        .iter()
+        .chain(&THIN_SLAB)
+        .map(|s| s.to_string())
+        .collect();
     let scene = Scene::load(Path::new("assets/scenes/baseline.yaml"), &sets).unwrap();
     let set = icemill::mesh::build(&scene).unwrap();
     let mut m = icemill::run::build_model(&scene, &set).unwrap();

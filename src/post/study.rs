@@ -878,12 +878,7 @@ pub fn aggregate(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), P
     let _ = writeln!(
         md,
         "| case | h [mm] | hexes | steps | wall [s] | predicted [s] | peak MB | ns/hex-step | {} |",
-        rows[0]
-            .loads
-            .iter()
-            .map(|(d, _, _)| format!("{d} mean | {d} std"))
-            .collect::<Vec<_>>()
-            .join(" | ")
+        mean_std_columns(&rows[0].loads)
     );
     let _ = writeln!(
         md,
@@ -1237,6 +1232,15 @@ pub fn student_t95(dof: usize) -> f64 {
     }
 }
 
+/// The table header's columns of the DOFs of [`Row::loads`]: `D mean | D std` each.
+fn mean_std_columns(loads: &[(String, f64, f64)]) -> String {
+    loads
+        .iter()
+        .map(|(d, _, _)| format!("{d} mean | {d} std"))
+        .collect::<Vec<_>>()
+        .join(" | ")
+}
+
 /// Mean and standard error (sample std / sqrt(n)) of `v`; the error is NaN for one value.
 fn mean_se(v: &[f64]) -> [f64; 2] {
     let (mean, sd, _, _) = spread(v);
@@ -1331,12 +1335,7 @@ fn pass_table(rows: &[Row], reference: usize, mesh: bool) -> String {
     let _ = writeln!(
         md,
         "| case | passes | {} |",
-        rows[0]
-            .loads
-            .iter()
-            .map(|(d, _, _)| format!("{d} mean | {d} std"))
-            .collect::<Vec<_>>()
-            .join(" | ")
+        mean_std_columns(&rows[0].loads)
     );
     let _ = writeln!(md, "|---|---:|{}", "---:|---:|".repeat(rows[0].loads.len()));
     let pm = |v: f64| {
