@@ -291,7 +291,7 @@ fn a_node_left_out_of_the_contact_candidates_is_beyond_the_search_margin() {
         m.step().unwrap();
         let c = m.contact().unwrap();
         in_contact += c.hits.iter().filter(|h| h.active).count();
-        if m.steps() % 5 != 0 || m.steps() >= c.next_rebuild {
+        if !m.steps().is_multiple_of(5) || m.steps() >= c.next_rebuild {
             continue;
         }
         candidate.iter_mut().for_each(|f| *f = false);
