@@ -11,9 +11,9 @@
 //!
 //! # Candidates
 //! Every ice node near a blade takes part: each [`REBUILD_STEPS`] steps the list is rebuilt
-//! from the nodes within the search margin plus the largest relative travel until the next
-//! rebuild of the propeller's surface (inside or outside it; tested only for the nodes in
-//! the blades' bounding boxes inflated by the same pad). The distance of a node to the
+//! from the nodes within a pad of the propeller's surface, inside or outside it: the search
+//! margin plus the largest relative travel until the next rebuild (only the nodes in the
+//! blades' bounding boxes, inflated by the same pad, are tested). The distance of a node to the
 //! surface changes by at most its travel against it, so a node left out cannot come
 //! within the search margin before the next rebuild: every query it is spared would have
 //! found nothing, and the contact is the same, bit for bit, as over every node in the
