@@ -534,7 +534,7 @@ pub fn previous_window(
     }
     let mean = |c: &[f64]| rows.iter().map(|&i| c[i]).sum::<f64>() / rows.len() as f64;
     let fm: Vec<f64> = f.iter().map(|c| mean(c)).collect();
-    let blade = (0..fm.len()).fold(0, |best, b| if fm[b] > fm[best] { b } else { best });
+    let blade = busiest(&fm);
     let (f_mean, m_mean) = (fm[blade], mean(m[blade]));
     let ratio = |a: f64, b: f64| if b != 0.0 { a / b } else { f64::NAN };
     Some(PreviousWindow {
@@ -642,7 +642,7 @@ pub fn blade_passes(
             signal::stats(&v).expect("two rows or more")
         };
         let fm: Vec<f64> = cols.iter().map(|c| of(c[f]).mean).collect();
-        let blade = (0..fm.len()).fold(0, |best, b| if fm[b] > fm[best] { b } else { best });
+        let blade = busiest(&fm);
         let s: Vec<Stats> = cols[blade].iter().map(|c| of(c)).collect();
         passes.push(BladePass {
             window_s: w,
@@ -1108,7 +1108,14 @@ pub fn busiest_blade(stats: &[StatRow], blades: u32) -> u32 {
             .find(|r| r.group == format!("blade{b}") && r.dof == "F_N")
             .map_or(0.0, |r| r.raw.mean)
     };
-    (0..blades).fold(0, |best, b| if mean_f(b) > mean_f(best) { b } else { best })
+    let means: Vec<f64> = (0..blades).map(mean_f).collect();
+    busiest(&means) as u32
+}
+
+/// The index of the largest of the blades' mean forces `means`, the lowest among equals
+/// (0 when none is larger than the first, as with no load at all).
+fn busiest(means: &[f64]) -> usize {
+    (0..means.len()).fold(0, |best, b| if means[b] > means[best] { b } else { best })
 }
 
 /// A run without propeller contact has no loads: its report is the run and the ledger.
