@@ -543,7 +543,7 @@ fn run_in_pool(
     let start_time = model.time;
     let mut at_5ms: Option<(f64, f64)> = None;
     let mut clock = Clock::new(&model.counters);
-    let mut warned = std::collections::BTreeSet::new();
+    let mut watch = crate::solve::energy::Watch::default();
     let mut warnings = Vec::new();
     let mut last = None;
     while model.time < end {
@@ -579,11 +579,9 @@ fn run_in_pool(
                     writeln!(f, "{row}").map_err(io_err(&loads_path))?;
                     f.flush().map_err(io_err(&loads_path))?;
                 }
-                for (kind, w) in l.warnings() {
-                    if warned.insert(kind) {
-                        note(&mut log, opts.quiet, &format!("warning: {w}"))?;
-                        warnings.push(w);
-                    }
+                for w in watch.check(&l) {
+                    note(&mut log, opts.quiet, &format!("warning: {w}"))?;
+                    warnings.push(w);
                 }
                 last = Some(l);
             }

@@ -106,16 +106,95 @@ impl Ledger {
                 internal
             )));
         }
-        if self.balance_error().abs() > 0.05 {
+        if self.balance_error().abs() > BALANCE_LIMIT {
             w.push((
                 "balance",
                 format!(
-                    "t = {:.6} s: energy balance error {:.1}% (over 5%)",
+                    "t = {:.6} s: energy balance error {:.1}% (over 5%): {:.3e} J accounted for against {:.3e} J supplied",
                     self.time,
-                    100.0 * self.balance_error()
+                    100.0 * self.balance_error(),
+                    self.accounted(),
+                    self.supplied()
                 ),
             ));
         }
         w
+    }
+}
+
+/// The balance error a run warns about, as a fraction.
+pub const BALANCE_LIMIT: Real = 0.05;
+
+/// Which of a run's ledger warnings an analyst is shown: each kind once, the first time
+/// it holds, except the balance, which must hold at two outputs in a row. At the
+/// propeller's first touch the ledger holds micro-joules, and the work of the step that
+/// found the first penetration is ahead of the penalty energy it stores for one output:
+/// -27% of 6 uJ on S1 of the model test's sheet, -0.2% at the next output. A drift does
+/// not shrink back, since every term is cumulative. Shown once, the first touch hid any
+/// later drift.
+#[derive(Debug, Default)]
+pub struct Watch {
+    shown: std::collections::BTreeSet<&'static str>,
+    balance_over: u32,
+}
+
+impl Watch {
+    /// The warnings to show at this output, each with its text.
+    pub fn check(&mut self, ledger: &Ledger) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut balance = false;
+        for (kind, text) in ledger.warnings() {
+            if kind == "balance" {
+                balance = true;
+                if self.balance_over < 1 {
+                    continue;
+                }
+            }
+            if self.shown.insert(kind) {
+                out.push(text);
+            }
+        }
+        self.balance_over = if balance { self.balance_over + 1 } else { 0 };
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ledger at time t with `supplied` J of propeller work and `accounted` J kinetic.
+    fn ledger(t: Real, supplied: Real, accounted: Real) -> Ledger {
+        Ledger {
+            time: t,
+            external_work: supplied,
+            kinetic: accounted,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_balance_error_at_one_output_is_not_a_drift() {
+        let mut watch = Watch::default();
+        // The first touch: 27% short at one output, then within 0.2%.
+        assert!(watch.check(&ledger(1.7e-3, 5.89e-6, 4.3e-6)).is_empty());
+        assert!(watch.check(&ledger(1.8e-3, 3.6e-4, 3.592e-4)).is_empty());
+        // A drift later in the run: over 5% at two outputs in a row is shown, once.
+        assert!(watch.check(&ledger(0.10, 7.0, 6.5)).is_empty());
+        let shown = watch.check(&ledger(0.11, 7.5, 6.9));
+        assert_eq!(shown.len(), 1, "{shown:?}");
+        assert!(
+            shown[0].contains("-8.0%") && shown[0].contains("t = 0.110000 s"),
+            "{}",
+            shown[0]
+        );
+        assert!(watch.check(&ledger(0.12, 8.0, 7.0)).is_empty());
+        // Hourglass energy over 10% of the internal energy is shown at once.
+        let mut hg = ledger(0.13, 1.0, 0.9);
+        hg.plastic = 0.05;
+        hg.hourglass = 0.05;
+        let shown = watch.check(&hg);
+        assert_eq!(shown.len(), 1, "{shown:?}");
+        assert!(shown[0].contains("hourglass"), "{}", shown[0]);
     }
 }
