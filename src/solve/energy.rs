@@ -128,10 +128,11 @@ pub const BALANCE_LIMIT: Real = 0.05;
 /// Which of a run's ledger warnings an analyst is shown: each kind once, the first time
 /// it holds, except the balance, which must hold at two outputs in a row. At the
 /// propeller's first touch the ledger holds micro-joules, and the work of the step that
-/// found the first penetration is ahead of the penalty energy it stores for one output:
-/// -27% of 6 uJ on S1 of the model test's sheet, -0.2% at the next output. A drift does
-/// not shrink back, since every term is cumulative. Shown once, the first touch hid any
-/// later drift.
+/// finds a penetration is ahead of the penalty energy it stores (the step's work takes
+/// the force at its end, k g^2 for a first depth g, where the spring stores k g^2 / 2):
+/// -27% of 6 uJ on S1 of the model test's sheet, -0.2% at the next output, as the
+/// energies grow past the lead. A drift does not shrink back, since every term is
+/// cumulative. Shown once, the first touch hid any later drift.
 #[derive(Debug, Default)]
 pub struct Watch {
     shown: std::collections::BTreeSet<&'static str>,
