@@ -20,6 +20,10 @@ pub enum Blame {
     Run,
     /// The test hook `--abort-at-step` stopped the run as a kill would: exit code 3.
     Aborted,
+    /// A signal stopped the run (it wrote a checkpoint): exit code 128 + the signal's
+    /// number, as the shell reports a process the signal killed (143 for SIGTERM, 130 for
+    /// SIGINT).
+    Stopped(i32),
 }
 
 impl Blame {
@@ -28,6 +32,7 @@ impl Blame {
             Blame::Input => 2,
             Blame::Run => 1,
             Blame::Aborted => 3,
+            Blame::Stopped(signal) => (128 + signal).clamp(0, 255) as u8,
         }
     }
 }
@@ -50,6 +55,8 @@ pub enum Error {
     Output(#[from] OutputError),
     #[error("cannot start the thread pool: {0}")]
     Threads(#[from] rayon::ThreadPoolBuildError),
+    #[error("cannot catch SIGTERM and SIGINT: {0}")]
+    Signals(#[source] std::io::Error),
     /// A study could not start a case's process.
     #[error("{}: cannot start a study case: {source}", exe.display())]
     Spawn {
@@ -71,6 +78,39 @@ pub enum Error {
     /// Some cases of a study failed; the others are aggregated.
     #[error("cases failed: {} (see their run.log and stderr.txt)", .0.join(", "))]
     CasesFailed(Vec<String>),
+    /// A signal stopped a study: its running cases wrote checkpoints.
+    #[error(
+        "{}: stopped by {}: {}; the same study command again keeps the finished cases and resumes the stopped ones from their checkpoints",
+        dir.display(),
+        crate::run::signal_name(*signal),
+        stopped_cases(stopped, failed, not_started)
+    )]
+    StudyStopped {
+        signal: i32,
+        dir: std::path::PathBuf,
+        stopped: Vec<String>,
+        failed: Vec<String>,
+        not_started: Vec<String>,
+    },
+}
+
+/// What a stopped study's cases were left as, for its message.
+fn stopped_cases(stopped: &[String], failed: &[String], not_started: &[String]) -> String {
+    let mut parts = Vec::new();
+    for (list, what) in [
+        (stopped, "stopped with a checkpoint"),
+        (failed, "failed"),
+        (not_started, "not started"),
+    ] {
+        if !list.is_empty() {
+            parts.push(format!("{what}: {}", list.join(", ")));
+        }
+    }
+    if parts.is_empty() {
+        "no case was running".into()
+    } else {
+        parts.join("; ")
+    }
 }
 
 impl Error {
@@ -82,8 +122,10 @@ impl Error {
             Error::Output(_)
             | Error::Solve(_)
             | Error::Threads(_)
+            | Error::Signals(_)
             | Error::Spawn { .. }
             | Error::CasesFailed(_) => Blame::Run,
+            Error::StudyStopped { signal, .. } => Blame::Stopped(*signal),
         }
     }
 }
@@ -99,6 +141,7 @@ impl RunError {
             RunError::Checkpoint(e) => e.blame(),
             RunError::Output(_) | RunError::Solve { .. } => Blame::Run,
             RunError::Aborted { .. } => Blame::Aborted,
+            RunError::Stopped { signal, .. } => Blame::Stopped(*signal),
         }
     }
 }

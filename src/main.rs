@@ -162,6 +162,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let opts = icemill::run::RunOptions {
                 quiet,
                 abort_at_step,
+                stop: Some(icemill::run::stop_on_signals().map_err(Error::Signals)?),
             };
             let (s, dir, resuming) = match resume {
                 Some(dir) => (Scene::load(&dir.join("scene.yaml"), &[])?, dir, true),
@@ -200,6 +201,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let opts = icemill::run::RunOptions {
                 quiet,
                 abort_at_step: None,
+                stop: Some(icemill::run::stop_on_signals().map_err(Error::Signals)?),
             };
             // The checkpoint's fingerprint holds the scene: `run` refuses another's.
             let resuming = resume && dir.join("checkpoint.bin").is_file();
@@ -318,6 +320,7 @@ fn study(what: StudyCommand) -> Result<(), Error> {
         jobs,
         quiet: common.quiet,
         exe,
+        stop: Some(icemill::run::stop_on_signals().map_err(Error::Signals)?),
     };
     icemill::study::study(req, &mut lines)
 }

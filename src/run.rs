@@ -60,6 +60,40 @@ pub enum RunError {
     /// as a kill would leave them (no end-of-run outputs).
     #[error("aborted at step {step} (--abort-at-step)")]
     Aborted { step: u64 },
+    /// A signal (SIGTERM, SIGINT) asked the run to stop: it wrote a checkpoint at the end
+    /// of the step it was in, and `--resume` continues it bitwise.
+    #[error(
+        "{dir}: stopped by {} at step {step} (t = {time:.6e} s); a checkpoint was written there: resume with `icemill run <scene> -o {dir} --resume` or `icemill solve --resume {dir}`",
+        signal_name(*signal)
+    )]
+    Stopped {
+        signal: i32,
+        step: u64,
+        time: f64,
+        dir: String,
+    },
+}
+
+/// The name of a signal a run stops on.
+pub fn signal_name(signal: i32) -> String {
+    match signal {
+        libc::SIGTERM => "SIGTERM".into(),
+        libc::SIGINT => "SIGINT (Ctrl-C)".into(),
+        s => format!("signal {s}"),
+    }
+}
+
+/// A flag that SIGTERM and SIGINT set to their number: a run polls it once a step, and a
+/// study forwards it to its cases. The process is not killed by them while it is
+/// registered; a second signal changes nothing (the step, then the checkpoint, is seconds
+/// away at most), so that a study's forwarded SIGTERM on top of the terminal's SIGINT
+/// cannot cut a checkpoint short.
+pub fn stop_on_signals() -> std::io::Result<std::sync::Arc<std::sync::atomic::AtomicUsize>> {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    for sig in [libc::SIGTERM, libc::SIGINT] {
+        signal_hook::flag::register_usize(sig, std::sync::Arc::clone(&flag), sig as usize)?;
+    }
+    Ok(flag)
 }
 
 /// How to run.
@@ -69,6 +103,9 @@ pub struct RunOptions {
     /// Test hook: stop abruptly (as a kill would: [`RunError::Aborted`], nothing more
     /// written) when this step is reached.
     pub abort_at_step: Option<u64>,
+    /// Set to a signal's number ([`stop_on_signals`]): the run writes a checkpoint at the
+    /// end of the step it is in and stops with [`RunError::Stopped`].
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
 }
 
 /// What a finished run reports (also written as `run.json`).
@@ -618,6 +655,23 @@ fn run_in_pool(
         }
         if opts.abort_at_step == Some(model.step) {
             return Err(RunError::Aborted { step: model.step });
+        }
+        let signal = opts
+            .stop
+            .as_ref()
+            .map_or(0, |s| s.load(std::sync::atomic::Ordering::Relaxed));
+        if signal != 0 && model.time < end {
+            bar.abandon();
+            frames.sync()?;
+            checkpoint::write(&ckpt_path, &model, &schedule, print)?;
+            let e = RunError::Stopped {
+                signal: signal as i32,
+                step: model.step,
+                time: model.time,
+                dir: dir.display().to_string(),
+            };
+            note(&mut log, true, &format!("stopped: {e}"))?;
+            return Err(e);
         }
     }
     bar.finish_and_clear();

@@ -6,6 +6,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use crate::error::Error;
@@ -62,6 +64,10 @@ pub struct StudyRequest {
     pub exe: PathBuf,
     /// How each case's window follows its motion, if it does.
     pub window: Option<WindowRule>,
+    /// Set to a signal's number ([`crate::run::stop_on_signals`]): the running cases are
+    /// sent SIGTERM (each writes a checkpoint and stops), no other case starts, and the
+    /// study stops with [`Error::StudyStopped`].
+    pub stop: Option<Arc<AtomicUsize>>,
 }
 
 /// Plan, predict, run and aggregate a study. Results go to `lines.result`, progress to
@@ -132,7 +138,16 @@ pub fn study(req: StudyRequest, lines: &mut Lines) -> Result<(), Error> {
     }
     st.write(&dir)?;
     let threads = if jobs > 1 { Some(1) } else { None };
-    let failed = run_cases(&dir, &st, jobs, threads, &req.exe, req.quiet, lines)?;
+    let failed = run_cases(
+        &dir,
+        &st,
+        jobs,
+        threads,
+        &req.exe,
+        req.quiet,
+        req.stop.as_deref(),
+        lines,
+    )?;
     let (rows, missing) = study::aggregate(&dir, &st)?;
     if mesh_study && !req.quiet {
         for r in &rows {
@@ -251,6 +266,10 @@ fn predict_mesh_costs(st: &mut Study, quiet: bool, lines: &mut Lines) -> Result<
 
 /// Run the cases that have not finished, `jobs` at a time, each an `exe run` process with
 /// `threads` threads; returns the names of the cases that failed (their run.log says why).
+/// Once `stop` holds a signal's number, the running cases are sent SIGTERM, no other
+/// starts, and the study returns [`Error::StudyStopped`] when they have written their
+/// checkpoints.
+#[allow(clippy::too_many_arguments)]
 pub fn run_cases(
     dir: &Path,
     study: &Study,
@@ -258,6 +277,7 @@ pub fn run_cases(
     threads: Option<usize>,
     exe: &Path,
     quiet: bool,
+    stop: Option<&AtomicUsize>,
     lines: &mut Lines,
 ) -> Result<Vec<String>, Error> {
     let todo: Vec<&Case> = study
@@ -279,8 +299,28 @@ pub fn run_cases(
     let mut next = 0;
     let total = todo.len();
     let mut done = 0;
-    while next < todo.len() || !running.is_empty() {
-        while running.len() < jobs.max(1) && next < todo.len() {
+    // The signal that stopped the study, and the cases it stopped.
+    let mut stopping = 0;
+    let mut stopped = Vec::new();
+    while (next < todo.len() && stopping == 0) || !running.is_empty() {
+        let signal = stop.map_or(0, |s| s.load(Ordering::Relaxed));
+        if signal != 0 && stopping == 0 {
+            stopping = signal;
+            for (child, _, _) in &running {
+                // Each case writes a checkpoint at the end of its step and stops. One the
+                // terminal's SIGINT reached already takes this as the same request.
+                // SAFETY: kill(2) on a child's pid, which the child keeps until waited on.
+                unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+            }
+            if !quiet {
+                (lines.progress)(&format!(
+                    "{}: stopping the {} running case(s) at their next step, each with a checkpoint",
+                    crate::run::signal_name(signal as i32),
+                    running.len()
+                ));
+            }
+        }
+        while stopping == 0 && running.len() < jobs.max(1) && next < todo.len() {
             let c = todo[next];
             next += 1;
             let case_dir = dir.join("cases").join(&c.name);
@@ -318,7 +358,19 @@ pub fn run_cases(
                     let (_, c, start) = running.remove(i);
                     done += 1;
                     let ok = st.success() && finished(&dir.join("cases").join(&c.name));
-                    if !ok {
+                    // A case the signal stopped exits as the signal's (143 for SIGTERM)
+                    // once its checkpoint is written; any other failure stays a failure.
+                    let was_stopped = !ok
+                        && stopping != 0
+                        && st.code().is_some_and(|code| code > 128)
+                        && dir
+                            .join("cases")
+                            .join(&c.name)
+                            .join("checkpoint.bin")
+                            .is_file();
+                    if was_stopped {
+                        stopped.push(c.name.clone());
+                    } else if !ok {
                         failed.push(c.name.clone());
                     }
                     let from = ok
@@ -331,7 +383,13 @@ pub fn run_cases(
                         (lines.progress)(&format!(
                             "case {done}/{total} {}: {} in {:.1} s{}",
                             c.name,
-                            if ok { "done" } else { "FAILED" },
+                            if ok {
+                                "done"
+                            } else if was_stopped {
+                                "stopped with a checkpoint"
+                            } else {
+                                "FAILED"
+                            },
                             start.elapsed().as_secs_f64(),
                             from.map_or(String::new(), |t| format!(
                                 ", resumed from its checkpoint at t = {t:.4} s"
@@ -348,6 +406,15 @@ pub fn run_cases(
             "resumed from a checkpoint: {}",
             resumed.join(", ")
         ));
+    }
+    if stopping != 0 {
+        return Err(Error::StudyStopped {
+            signal: stopping as i32,
+            dir: dir.to_path_buf(),
+            stopped,
+            failed,
+            not_started: todo[next..].iter().map(|c| c.name.clone()).collect(),
+        });
     }
     Ok(failed)
 }
@@ -431,11 +498,16 @@ pub fn emit_slurm(dir: &Path, study: &mut Study, threads: usize, exe: &Path) -> 
 # skipped, and a killed or requeued one continues from its last checkpoint.
 # --time and --mem: the largest case's prediction on the machine that emitted this
 # ({wall_min:.0} min, {memory_mb:.0} MB), times {tm} plus {te} min and times {mm}.
+# --signal: SIGTERM {warn_min} min before the time limit (icemill is the batch step: exec
+# below). icemill then writes a checkpoint at the end of its step and exits 143; run
+# submit.sh again (finished cases are skipped) and the task goes on from there. The lead
+# is for the finest meshes, whose checkpoints are gigabytes on a shared filesystem.
 #SBATCH --job-name=icemill-study
 #SBATCH --array=0-{last}
 #SBATCH --cpus-per-task={threads}
 #SBATCH --time={minutes}
 #SBATCH --mem={mem}M
+#SBATCH --signal=B:TERM@{warn_s}
 #SBATCH --requeue
 #SBATCH --open-mode=append
 #SBATCH --output={qdir}/cases/slurm-%A_%a.out
@@ -461,6 +533,8 @@ exec "$ICEMILL" "$@" --threads "${{SLURM_CPUS_PER_TASK:-{threads}}}"
         tm = SLURM_TIME_MARGIN,
         te = SLURM_TIME_EXTRA_MIN,
         mm = SLURM_MEM_MARGIN,
+        warn_s = SLURM_SIGNAL_LEAD_S,
+        warn_min = SLURM_SIGNAL_LEAD_S / 60,
     );
     io::write_atomic(&dir.join("slurm.sh"), |w| w.write_all(script.as_bytes()))?;
     let collect = format!(
@@ -497,6 +571,9 @@ echo "array job $array ({n} cases), collect job ${{collect%%;*}}"
 const SLURM_TIME_MARGIN: f64 = 2.0;
 const SLURM_TIME_EXTRA_MIN: u64 = 10;
 const SLURM_MEM_MARGIN: f64 = 1.5;
+/// How long before its time limit a task is sent SIGTERM to write its checkpoint (s);
+/// inside the extra minutes above, so a case that runs as predicted never gets it.
+const SLURM_SIGNAL_LEAD_S: u64 = 300;
 
 /// Each case's predicted wall time (s) on `threads` threads, from this machine's
 /// calibration and the case's mesh, kept in the study; returns the largest wall time and

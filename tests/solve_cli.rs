@@ -387,3 +387,84 @@ fn a_finished_run_resumed_to_a_later_end_is_the_longer_run() {
         "{log}"
     );
 }
+
+/// SIGTERM (a cluster's time limit, `kill`) or SIGINT (Ctrl-C) stops a run at the end of
+/// its step with a checkpoint there, exit 128 + the signal, and a message that says how to
+/// resume; the resumed run is bitwise the uninterrupted one. Here the scene's own
+/// checkpoints come later than the end, so the only checkpoint is the signal's.
+#[test]
+fn a_signal_stops_a_run_with_a_checkpoint_it_resumes_from_bitwise() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args = |dir: &std::path::Path| {
+        let mut a = vec![
+            "run".to_string(),
+            "assets/scenes/baseline.yaml".into(),
+            "-o".into(),
+            dir.display().to_string(),
+            "--quiet".into(),
+        ];
+        for s in SETS {
+            a.extend(["--set".into(), s.to_string()]);
+        }
+        a.extend(["--set".into(), "time.checkpoint_interval_s=1.0".into()]);
+        a
+    };
+    let whole = tmp.path().join("whole");
+    let a = args(&whole);
+    let o = icemill(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for (sig, code, name) in [
+        (libc::SIGTERM, 143, "SIGTERM"),
+        (libc::SIGINT, 130, "SIGINT"),
+    ] {
+        let cut = tmp.path().join(name);
+        let a = args(&cut);
+        let mut child = common::spawn_icemill(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        common::wait_for_rows(&mut child, &cut.join("energy.csv"), 10);
+        common::signal(&child, sig);
+        let o = child.wait_with_output().unwrap();
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{name}: {err}");
+        assert!(
+            err.contains(&format!("stopped by {name}")) && err.contains("--resume"),
+            "{name}: {err}"
+        );
+        assert!(
+            cut.join("checkpoint.bin").is_file(),
+            "{name}: no checkpoint"
+        );
+        assert!(
+            !cut.join("run.json").exists(),
+            "{name}: a stopped run is not finished"
+        );
+        assert!(
+            !cut.join("icemill.lock").exists(),
+            "{name}: the lock is left"
+        );
+        let rows = std::fs::read_to_string(cut.join("energy.csv"))
+            .unwrap()
+            .lines()
+            .count();
+        assert!(
+            rows < 41,
+            "{name}: the signal came after the end ({rows} rows)"
+        );
+        let log = std::fs::read_to_string(cut.join("run.log")).unwrap();
+        assert!(log.contains("stopped: "), "{name}: {log}");
+        // Resumed to the end: the same bits as the run never stopped.
+        let mut a = args(&cut);
+        a.push("--resume".into());
+        let o = icemill(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(o.status.success(), "{name}: {}", text(&o.stderr));
+        for f in ["energy.csv", "loads.csv", "ice.pvd"] {
+            assert_eq!(
+                std::fs::read(whole.join(f)).unwrap(),
+                std::fs::read(cut.join(f)).unwrap(),
+                "{name}: {f} of the resumed run differs"
+            );
+        }
+        let j: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(cut.join("run.json")).unwrap()).unwrap();
+        assert!(j["resumed_from_step"].as_u64().unwrap() > 0, "{name}");
+    }
+}

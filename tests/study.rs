@@ -291,6 +291,16 @@ fn an_emitted_slurm_study_is_valid_shell_runs_a_task_and_collects() {
         line.trim_end_matches('M').parse().unwrap()
     };
     assert!(sbatch("time") >= 10 && sbatch("mem") >= 25, "{s}");
+    // SIGTERM before the limit goes to the batch step, which is icemill itself (exec), so
+    // the task writes a checkpoint and stops; the lead is inside the limit.
+    let lead: u64 = s
+        .lines()
+        .find_map(|l| l.strip_prefix("#SBATCH --signal=B:TERM@"))
+        .unwrap_or_else(|| panic!("no --signal in {s}"))
+        .parse()
+        .unwrap();
+    assert!(lead > 0 && lead < 60 * sbatch("time"), "{s}");
+    assert!(s.contains("exec \"$ICEMILL\""), "{s}");
     let cases = std::fs::read_to_string(dir.join("cases.txt")).unwrap();
     assert_eq!(cases.lines().count(), 3);
     assert!(
@@ -871,4 +881,60 @@ fn a_window_during_the_blades_entry_is_named_before_the_study_runs() {
     );
     // From that time on, no note.
     assert!(emit("late", "1,1.25").is_empty());
+}
+
+/// SIGTERM to a study (a cluster's time limit, `kill`) is forwarded to its running case,
+/// which writes a checkpoint and stops; no other case starts; the study exits 143 and
+/// names what it left. The same study command again resumes the stopped case from that
+/// checkpoint and runs the one not started.
+#[test]
+fn a_signal_stops_a_study_and_the_same_command_resumes_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    let mut a = vec![
+        "study",
+        "sweep",
+        "assets/scenes/quick.yaml",
+        "-o",
+        dir.to_str().unwrap(),
+        "--cutoff",
+        "1000",
+        "--jobs",
+        "1",
+        "--set",
+        "motion.advance_mps=0.3,0.5",
+        "--set",
+        "time.checkpoint_interval_s=1.0",
+    ];
+    for s in SMALL {
+        a.push("--set");
+        a.push(s);
+    }
+    let first = dir.join("cases/advance_mps=0.3");
+    let mut child = common::spawn_icemill(&a);
+    common::wait_for_rows(&mut child, &first.join("energy.csv"), 5);
+    common::signal(&child, libc::SIGTERM);
+    let o = child.wait_with_output().unwrap();
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(143), "{err}");
+    assert!(
+        err.contains("stopped with a checkpoint: advance_mps=0.3")
+            && err.contains("not started: advance_mps=0.5"),
+        "{err}"
+    );
+    assert!(first.join("checkpoint.bin").is_file());
+    assert!(!first.join("post/post.json").exists());
+    assert!(!dir.join("cases/advance_mps=0.5/energy.csv").exists());
+
+    let o = icemill(&a);
+    let err = text(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("resumed from its checkpoint"), "{err}");
+    assert_eq!(err.matches("done in").count(), 2, "{err}");
+    let md = std::fs::read_to_string(dir.join("study.md")).unwrap();
+    assert!(md.contains("2 of 2 cases finished"), "{md}");
+    assert!(
+        md.contains("Resumed from a checkpoint: advance_mps=0.3"),
+        "{md}"
+    );
 }

@@ -122,6 +122,46 @@ pub fn icemill(args: &[&str]) -> std::process::Output {
         .expect("run icemill")
 }
 
+/// Start the real `icemill` binary from the crate root, its output captured.
+pub fn spawn_icemill(args: &[&str]) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_icemill"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start icemill")
+}
+
+/// Wait until `csv` has `rows` data rows (the run is under way and has its signal
+/// handlers), or panic with the child's output if it ends first.
+pub fn wait_for_rows(child: &mut std::process::Child, csv: &std::path::Path, rows: usize) {
+    loop {
+        let n = std::fs::read_to_string(csv).map_or(0, |t| t.lines().count().saturating_sub(1));
+        if n >= rows {
+            return;
+        }
+        if let Some(st) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
+            panic!("{st} before {} had {rows} rows: {err}", csv.display());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// Send `signal` to a child process.
+pub fn signal(child: &std::process::Child, signal: i32) {
+    // SAFETY: kill(2) on our own child's pid, which it keeps until waited on.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
+}
+
 pub fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
