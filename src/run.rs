@@ -199,6 +199,9 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
             .friction
             .then_some(scene.contact.propeller_ice_friction);
         m.add_propeller(prop, mu);
+        if scene.contact.ice_face_points > 0 {
+            m.add_face_points(scene.contact.ice_face_points as usize);
+        }
     }
     if scene.effects.ice_ice_contact {
         let mu = scene

@@ -493,6 +493,25 @@ fn erosion_without_crushing_is_refused() {
     assert_has(&msg, &["`effects`", "name `crushing` too"]);
 }
 
+/// Points on the ice's faces: 1 to 4 per edge, and only where the propeller meets the ice.
+#[test]
+fn face_points_out_of_range_or_without_the_propeller_are_refused() {
+    let msg = err(BASELINE, &["contact.ice_face_points=5"]);
+    assert_has(&msg, &["contact.ice_face_points", "5", "1 to 4"]);
+    let msg = err(
+        BASELINE,
+        &["contact.ice_face_points=2", "effects=[crushing, erosion]"],
+    );
+    assert_has(&msg, &["contact.ice_face_points", "`propeller_contact`"]);
+    let s = Scene::from_str(
+        BASELINE,
+        Path::new("b.yaml"),
+        &["contact.ice_face_points=2".into()],
+    )
+    .unwrap();
+    assert_eq!(s.contact.ice_face_points, 2);
+}
+
 /// Deep nesting is refused at once, naming the line (200 KB of `[[[...` took 95 s to reach
 /// the YAML parser's recursion limit, growing with the square of the depth), and so is a
 /// scene far larger than any scene; nesting inside quotes or comments is text.

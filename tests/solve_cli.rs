@@ -468,3 +468,38 @@ fn a_signal_stops_a_run_with_a_checkpoint_it_resumes_from_bitwise() {
         assert!(j["resumed_from_step"].as_u64().unwrap() > 0, "{name}");
     }
 }
+
+/// With contact points on the ice's faces (`contact.ice_face_points`), a run killed after
+/// its checkpoint resumes to the same bits: the points' candidates, stick forces and
+/// burial flags are in the checkpoint.
+#[test]
+fn a_run_with_face_points_resumes_to_the_same_bits() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fp = ["--set", "contact.ice_face_points=2"];
+    let whole = tmp.path().join("whole");
+    let o = solve(&whole, &fp);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let cut = tmp.path().join("cut");
+    let mut extra = fp.to_vec();
+    extra.extend(["--abort-at-step", "1700"]);
+    let o = solve(&cut, &extra);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    let o = icemill(&["solve", "--resume", cut.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in ["energy.csv", "loads.csv"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(cut.join(f)).unwrap(),
+            "{f} of the resumed run differs"
+        );
+    }
+    // The points took part: the loads differ from the nodes' alone.
+    let nodes = tmp.path().join("nodes");
+    let o = solve(&nodes, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_ne!(
+        std::fs::read(nodes.join("loads.csv")).unwrap(),
+        std::fs::read(whole.join("loads.csv")).unwrap(),
+        "the face points changed nothing"
+    );
+}

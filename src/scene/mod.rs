@@ -264,6 +264,8 @@ impl Materials {
 pub struct ContactSpec {
     pub propeller_ice_friction: Real,
     pub ice_ice_friction: Real,
+    /// Contact points per edge of each free ice face (0: the nodes alone).
+    pub ice_face_points: u32,
 }
 
 #[derive(Debug, Clone, PartialEq)]

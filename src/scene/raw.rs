@@ -354,6 +354,10 @@ pub struct RawContact {
     pub propeller_ice_friction: f64,
     /// Coulomb friction ice-ice, default 0.1.
     pub ice_ice_friction: f64,
+    /// Contact points per edge of each free ice face that meet the propeller besides the
+    /// ice's nodes (n x n Gauss points, 1 to 4); 0 (the default): SPEC's eroding
+    /// nodes-to-surface contact alone.
+    pub ice_face_points: u32,
 }
 
 impl Default for RawContact {
@@ -361,6 +365,7 @@ impl Default for RawContact {
         RawContact {
             propeller_ice_friction: 0.2,
             ice_ice_friction: 0.1,
+            ice_face_points: 0,
         }
     }
 }

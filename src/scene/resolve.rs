@@ -494,6 +494,17 @@ pub fn resolve(
             false,
             "",
         ),
+        ice_face_points: {
+            let n = raw.contact.ice_face_points;
+            if n > 4 {
+                c.fail(
+                    "contact.ice_face_points",
+                    n,
+                    "must be 0 (the ice's nodes alone) or 1 to 4 points per face edge".to_string(),
+                );
+            }
+            n
+        },
     };
 
     // --- motion
@@ -566,6 +577,13 @@ pub fn resolve(
             "effects",
             "[.., erosion, ..]",
             "`erosion` deletes a hex at the crush law's failure strain: name `crushing` too",
+        );
+    }
+    if contact.ice_face_points > 0 && !effects.propeller_contact {
+        c.fail(
+            "contact.ice_face_points",
+            contact.ice_face_points,
+            "points on the ice's faces meet the propeller: 0 without the `propeller_contact` effect",
         );
     }
     if effects.friction && !effects.propeller_contact && !effects.ice_ice_contact {

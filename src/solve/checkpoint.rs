@@ -1,7 +1,7 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! Format (little endian): the magic `ICEMILL-CKPT-12\n`, a fingerprint of the resolved
+//! Format (little endian): the magic `ICEMILL-CKPT-13\n`, a fingerprint of the resolved
 //! scene and mesh (so a checkpoint is never applied to another model), then every field
 //! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly), and
 //! last a checksum (FNV-1a, 64 bits) of everything before it, so that a checkpoint
@@ -15,7 +15,7 @@ use crate::solve::model::{CohState, HexState, Model};
 
 /// The format's name and version: `PREFIX`, the version, a newline.
 const PREFIX: &[u8] = b"ICEMILL-CKPT-";
-const MAGIC: &[u8] = b"ICEMILL-CKPT-12\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-13\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -257,6 +257,34 @@ pub fn write(
             .collect::<Vec<_>>()
             .into_iter(),
     );
+    // The face points: their candidates and stick forces, each point's flag, and when
+    // the candidates are rebuilt next (the free faces and masses follow from the model).
+    match &model.face_points {
+        Some(fp) => {
+            o.arr(
+                fp.state
+                    .nodes
+                    .iter()
+                    .map(|&n| n as f64)
+                    .collect::<Vec<_>>()
+                    .into_iter(),
+            );
+            o.vecs(&fp.state.tangential);
+            o.arr(
+                fp.flag
+                    .iter()
+                    .map(|&f| f as f64)
+                    .collect::<Vec<_>>()
+                    .into_iter(),
+            );
+            o.arr([fp.state.next_rebuild as f64].into_iter());
+        }
+        None => {
+            for _ in 0..4 {
+                o.arr(Vec::new().into_iter());
+            }
+        }
+    }
     let ice = model.ice_contact.as_ref();
     let sleep = model.sleep.as_ref();
     let scalars = [
@@ -391,6 +419,16 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         "sleeping hexes",
         Some(model.sleep.as_ref().map_or(0, |_| ne)),
     )?;
+    let fp_nodes = arr("face point candidates", None)?;
+    let fp_tangential = arr("face point forces", Some(3 * fp_nodes.len()))?;
+    let fp_flags = arr(
+        "face point flags",
+        Some(model.face_points.as_ref().map_or(0, |f| f.flag.len())),
+    )?;
+    let fp_next = arr(
+        "face point rebuild",
+        Some(model.face_points.as_ref().map_or(0, |_| 1)),
+    )?;
     let s = arr("scalars", Some(SCALARS))?;
     for i in 0..nn {
         model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
@@ -507,6 +545,17 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
     }
     model.rebuild_extrinsic();
     model.refresh_sleep_skips();
+    if let Some(&next) = fp_next.first() {
+        model.restore_face_points(
+            fp_nodes.iter().map(|&n| n as u32).collect(),
+            fp_tangential
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect(),
+            fp_flags.iter().map(|&f| f as u8).collect(),
+            next as u64,
+        );
+    }
     Ok(Schedule {
         next_output: s[12] as u64,
         next_field: s[13] as u64,

@@ -105,6 +105,12 @@ impl Model {
         self.propeller.as_ref()
     }
 
+    /// The face points' contact (scene `contact.ice_face_points`): their hits this step,
+    /// one per candidate point.
+    pub fn face_point_contact(&self) -> Option<&ContactState> {
+        self.face_points.as_ref().map(|f| &f.state)
+    }
+
     pub fn contact(&self) -> Option<&ContactState> {
         self.contact.as_ref()
     }

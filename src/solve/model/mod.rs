@@ -12,6 +12,7 @@
 //! | 2. erosion | `model/erosion.rs` |
 //! | 3. cohesive pass (layer units, the raw-pointer scatter) | `model/cohesive_pass.rs` |
 //! | 3b, 3c. propeller and ice-ice contact glue | `model/contacts.rs` |
+//! | 3b. contact points on the free ice faces (scene `contact.ice_face_points`) | `model/face_points.rs` |
 //! | 4. node pass | `model/nodes.rs` |
 //! | sleeping ice (rebuilt before step 1 when due) | `model/sleep.rs` |
 //! | the energy ledger and the run's health | `model/ledger.rs` |
@@ -83,6 +84,7 @@ mod cohesive_pass;
 mod contacts;
 mod erosion;
 mod extrinsic;
+mod face_points;
 mod ledger;
 mod nodes;
 mod sleep;
@@ -264,6 +266,8 @@ pub struct Counters {
     pub deleted_cohesive: u64,
     /// Ice nodes in contact with the propeller at the last evaluation.
     pub contact_active: u64,
+    /// Face points in contact with the propeller at the last evaluation.
+    pub face_points_active: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -306,6 +310,8 @@ pub struct Model {
     /// it needs to tell free faces.
     pub(crate) ice_contact: Option<crate::solve::ice_contact::IceContact>,
     pub(crate) face_neighbours: Option<Vec<[u32; 6]>>,
+    /// Contact points on the free ice faces (scene `contact.ice_face_points`).
+    pub(crate) face_points: Option<face_points::FacePoints>,
     /// Coulomb coefficient propeller-ice when `friction` is named.
     pub(crate) friction_mu: Option<Real>,
     /// Cumulative friction dissipation and propeller work; penalty energy stored now.
@@ -588,6 +594,7 @@ impl Model {
             contact: None,
             ice_contact: None,
             face_neighbours: None,
+            face_points: None,
             friction_mu: None,
             friction_energy: 0.0,
             propeller_work: 0.0,
@@ -753,6 +760,14 @@ impl Model {
         self.counters.cohesive += t3 - t2;
         if self.contact.is_some() {
             self.contact_update();
+            if self.face_points.is_some() {
+                let dt = if self.dt_prev > 0.0 {
+                    self.dt_prev
+                } else {
+                    self.dt
+                };
+                self.face_points_update(dt);
+            }
         }
         let t3b = Instant::now();
         self.counters.contact += t3b - t3;

@@ -1,0 +1,402 @@
+//! Step 3b, with scene `contact.ice_face_points` = n > 0: contact points on the ice's free
+//! faces, a segment-based complement to the eroding nodes-to-surface contact.
+//!
+//! # Why
+//! Node-to-surface contact lets the propeller meet the ice only at the ice's nodes. Where
+//! the hexes are coarse against the blade (a 1 mm edge against 6 to 7.5 mm faces at d/40),
+//! the edge presses a face between its nodes and nothing pushes back until it reaches one:
+//! the patch is as coarse as the mesh, and so is the load's chatter.
+//!
+//! # What
+//! Every free face of a live hex (a boundary face, or one whose cohesive face has failed or
+//! whose neighbour has eroded) carries n x n points at the Gauss points of its bilinear
+//! map, ξ, η = ±1/√3 for n = 2. Each point meets the propeller as an ice node does, by the
+//! same function (`contact::propeller_contact`: penalty k = s m / Δt², Coulomb friction
+//! with its stick spring, the work, the blade loads), at the position and velocity the
+//! shape functions give it from the face's four nodes, $\mathbf x_p = \sum_i N_i(\xi_p)
+//! \mathbf x_i$; its force goes back to the four nodes with the same weights, so the power
+//! the point's force spends on the ice is the nodes' power and the ledger closes as it
+//! does for nodes. The nodes keep their own contact: the points add resolution between
+//! them.
+//!
+//! # Mass and stability
+//! A point's mass for the penalty is the share of its face's nodal masses it stands for,
+//! $m_p = \sum_i N_i(\xi_p)\, m_i\, \frac{4}{n^2 c_i}$, with $c_i$ the free faces node i is on,
+//! so that the points around a node add at most the node's own penalty mass: with the
+//! node's own contact, the stiffness on a node is at most 2 s m / Δt² (ωΔt ≤ √0.2), stable.
+//!
+//! # A face that erosion or a crack exposes inside the blade
+//! A face becomes free when its neighbour erodes or its cohesive face fails, which under
+//! the blade is when the blade is already through it: its points would be found deep
+//! inside and pushed out at once, a force no motion caused. Such a point is *buried*: it
+//! takes no force until it is found outside the propeller, then it contacts as any other
+//! (LS-DYNA's treatment of initial penetrations, IGNORE = 1, in its simplest form). A point
+//! of a newly free face that is outside is armed at once.
+
+use super::*;
+use crate::mesh::ice::HEX_FACES;
+use crate::solve::contact::{self, ContactState};
+
+/// A point's state: contacts as any node.
+const ARMED: u8 = 0;
+/// Its face has just become free: not yet seen by the contact.
+const FRESH: u8 = 1;
+/// Its face became free with the point inside the propeller: no force until it is outside.
+const BURIED: u8 = 2;
+
+/// The face points and their contact state.
+#[derive(Debug, Clone)]
+pub(crate) struct FacePoints {
+    /// Points per edge of a face.
+    pub(crate) n: usize,
+    /// The bilinear shape functions of the face's corners (`HEX_FACES` order) at each point.
+    weights: Vec<[Real; 4]>,
+    /// Per point, indexed (6 hex + face) n² + k: position, velocity, penalty mass (zero off
+    /// the free faces), this step's force, and whether sleeping ice holds it.
+    x: Vec<Vec3>,
+    v: Vec<Vec3>,
+    m: Vec<Real>,
+    f: Vec<Vec3>,
+    held: Vec<bool>,
+    /// Per point: [`ARMED`], [`FRESH`] or [`BURIED`].
+    pub(crate) flag: Vec<u8>,
+    /// The free faces (6 hex + face), ascending.
+    free: Vec<u32>,
+    spare_free: Vec<u32>,
+    /// Free faces per node, for the masses.
+    faces_of_node: Vec<u8>,
+    /// The contact of the points: candidates, stick forces, this step's hits.
+    pub(crate) state: ContactState,
+    /// Eroded hexes plus deleted cohesive faces when the free faces were last listed (the
+    /// topology), or `u64::MAX` before the first listing.
+    pub(crate) topology: u64,
+}
+
+impl FacePoints {
+    /// n x n points per free face of a model with `hexes` hexes and `nodes` nodes.
+    pub(crate) fn new(n: usize, hexes: usize, nodes: usize) -> Self {
+        let g: Vec<Real> = gauss_abscissae(n);
+        let mut weights = Vec::with_capacity(n * n);
+        for &eta in &g {
+            for &xi in &g {
+                // Corners of the face in HEX_FACES order: (-1,-1), (1,-1), (1,1), (-1,1).
+                weights.push([
+                    0.25 * (1.0 - xi) * (1.0 - eta),
+                    0.25 * (1.0 + xi) * (1.0 - eta),
+                    0.25 * (1.0 + xi) * (1.0 + eta),
+                    0.25 * (1.0 - xi) * (1.0 + eta),
+                ]);
+            }
+        }
+        let np = 6 * hexes * n * n;
+        FacePoints {
+            n,
+            weights,
+            x: vec![[0.0; 3]; np],
+            v: vec![[0.0; 3]; np],
+            m: vec![0.0; np],
+            f: vec![[0.0; 3]; np],
+            held: vec![false; np],
+            flag: vec![ARMED; np],
+            free: Vec::new(),
+            spare_free: Vec::new(),
+            faces_of_node: vec![0; nodes],
+            state: ContactState::default(),
+            topology: u64::MAX,
+        }
+    }
+
+    /// Points per face.
+    fn per_face(&self) -> usize {
+        self.n * self.n
+    }
+}
+
+/// The n Gauss-Legendre abscissae on [-1, 1] (n = 1 to 4).
+fn gauss_abscissae(n: usize) -> Vec<Real> {
+    match n {
+        1 => vec![0.0],
+        2 => {
+            let a = 1.0 / (3.0 as Real).sqrt();
+            vec![-a, a]
+        }
+        3 => {
+            let a = (0.6 as Real).sqrt();
+            vec![-a, 0.0, a]
+        }
+        _ => {
+            let a = ((3.0 - 2.0 * (1.2 as Real).sqrt()) / 7.0).sqrt();
+            let b = ((3.0 + 2.0 * (1.2 as Real).sqrt()) / 7.0).sqrt();
+            vec![-b, -a, a, b]
+        }
+    }
+}
+
+impl Model {
+    /// Whether face `f` (into `HEX_FACES`) of hex `e` is free: on the block's boundary,
+    /// or its cohesive face failed, or (without fracture) its neighbour eroded.
+    pub(super) fn face_is_free(&self, e: usize, f: usize) -> bool {
+        match (&self.cohesive, &self.face_neighbours) {
+            (Some(c), _) => {
+                let q = c.hex_faces[e][f];
+                q == u32::MAX || !c.state[q as usize].alive
+            }
+            (None, Some(nb)) => {
+                let o = nb[e][f];
+                o == u32::MAX || !self.hex[o as usize].alive
+            }
+            (None, None) => true,
+        }
+    }
+
+    /// Add n x n contact points on every free ice face (see the module's notes).
+    pub fn add_face_points(&mut self, n: usize) {
+        assert!((1..=4).contains(&n), "face points per edge: 1 to 4");
+        if self.cohesive.is_none() && self.face_neighbours.is_none() {
+            self.face_neighbours = Some(crate::solve::ice_contact::face_neighbours(&self.conn));
+        }
+        let mut fp = FacePoints::new(n, self.conn.len(), self.x.len());
+        if let Some(p) = &self.propeller {
+            fp.state.load_sum = vec![[0.0; contact::LOAD_FIELDS]; p.blades as usize + 1];
+        }
+        self.face_points = Some(fp);
+    }
+
+    /// List the free faces again, after erosion or a crack: the points of a face that has
+    /// become free are fresh, the masses follow the new faces, and the candidates are
+    /// rebuilt at once.
+    fn list_free_faces(&mut self, fp: &mut FacePoints) {
+        let np = fp.per_face();
+        let old = std::mem::take(&mut fp.free);
+        let mut free = std::mem::take(&mut fp.spare_free);
+        free.clear();
+        for e in 0..self.conn.len() {
+            if !self.hex[e].alive {
+                continue;
+            }
+            for f in 0..6 {
+                if self.face_is_free(e, f) {
+                    free.push((6 * e + f) as u32);
+                }
+            }
+        }
+        // Faces no longer free (their hex eroded) lose their points' mass, and the penalty
+        // energy their points held leaves with the hex, as eroded; new faces are fresh.
+        for &q in &old {
+            let q = q as usize;
+            if free.binary_search(&(q as u32)).is_err() {
+                for p in q * np..(q + 1) * np {
+                    if let Ok(j) = fp.state.nodes.binary_search(&(p as u32))
+                        && fp.state.hits[j].active
+                    {
+                        self.eroded_energy += fp.state.hits[j].stored;
+                        fp.state.hits[j] = Default::default();
+                        fp.state.tangential[j] = [0.0; 3];
+                    }
+                }
+            }
+            fp.m[q * np..(q + 1) * np].fill(0.0);
+        }
+        let mut j = 0;
+        for &q in &free {
+            while j < old.len() && old[j] < q {
+                j += 1;
+            }
+            let was = j < old.len() && old[j] == q;
+            if !was {
+                let q = q as usize;
+                fp.flag[q * np..(q + 1) * np].fill(FRESH);
+            }
+        }
+        fp.faces_of_node.fill(0);
+        for &q in &free {
+            let (e, f) = (q as usize / 6, q as usize % 6);
+            for c in HEX_FACES[f] {
+                let node = self.conn[e][c] as usize;
+                fp.faces_of_node[node] = fp.faces_of_node[node].saturating_add(1);
+            }
+        }
+        let share = 4.0 / np as Real;
+        for &q in &free {
+            let (e, f) = (q as usize / 6, q as usize % 6);
+            let nodes = HEX_FACES[f].map(|c| self.conn[e][c] as usize);
+            for k in 0..np {
+                let w = &fp.weights[k];
+                fp.m[q as usize * np + k] = (0..4)
+                    .map(|i| {
+                        w[i] * self.mass[nodes[i]] * share / fp.faces_of_node[nodes[i]] as Real
+                    })
+                    .sum();
+            }
+        }
+        fp.spare_free = old;
+        fp.free = free;
+        fp.topology = self.counters.eroded_hexes + self.counters.deleted_cohesive;
+        fp.state.next_rebuild = self.step;
+    }
+
+    /// The face points as a checkpoint left them: the free faces and masses of the model
+    /// as read, then the points' candidates, stick forces, flags and next rebuild.
+    pub(crate) fn restore_face_points(
+        &mut self,
+        nodes: Vec<u32>,
+        tangential: Vec<Vec3>,
+        flag: Vec<u8>,
+        next_rebuild: u64,
+    ) {
+        let Some(mut fp) = self.face_points.take() else {
+            return;
+        };
+        fp.free.clear();
+        self.list_free_faces(&mut fp);
+        fp.flag = flag;
+        fp.state.hits = vec![Default::default(); nodes.len()];
+        fp.state.nodes = nodes;
+        fp.state.tangential = tangential;
+        fp.state.next_rebuild = next_rebuild;
+        self.face_points = Some(fp);
+    }
+
+    /// Step 3b for the face points (after the nodes' contact, with the same `dt`): their
+    /// forces go to the face nodes, their energies and loads to the propeller contact's.
+    pub(super) fn face_points_update(&mut self, dt: Real) {
+        let Some(mut fp) = self.face_points.take() else {
+            return;
+        };
+        let topology = self.counters.eroded_hexes + self.counters.deleted_cohesive;
+        if topology != fp.topology {
+            self.list_free_faces(&mut fp);
+        }
+        let np = fp.per_face();
+        let prop = self
+            .propeller
+            .as_ref()
+            .expect("face points need the propeller");
+        // The points' positions and velocities from their faces' nodes.
+        {
+            let FacePoints {
+                x,
+                v,
+                held,
+                weights,
+                free,
+                ..
+            } = &mut fp;
+            let (xs, vs, conn) = (&self.x, &self.v, &self.conn);
+            let sleep_held = self.sleep.as_ref().map(|s| &s.held_mask[..]);
+            for &q in free.iter() {
+                let (e, f) = (q as usize / 6, q as usize % 6);
+                let nodes = HEX_FACES[f].map(|c| conn[e][c] as usize);
+                let h = sleep_held.is_some_and(|s| nodes.iter().any(|&n| s[n]));
+                for k in 0..np {
+                    let w = &weights[k];
+                    let p = q as usize * np + k;
+                    let (mut xp, mut vp) = ([0.0; 3], [0.0; 3]);
+                    for i in 0..4 {
+                        for d in 0..3 {
+                            xp[d] += w[i] * xs[nodes[i]][d];
+                            vp[d] += w[i] * vs[nodes[i]][d];
+                        }
+                    }
+                    x[p] = xp;
+                    v[p] = vp;
+                    held[p] = h;
+                }
+            }
+        }
+        if self.step >= fp.state.next_rebuild {
+            contact::rebuild_candidates(
+                prop,
+                &mut fp.state,
+                &fp.x,
+                &fp.m,
+                &fp.held,
+                self.time,
+                dt,
+                self.step,
+            );
+            // A fresh point out of every blade's reach is outside: armed.
+            let mut j = 0;
+            for &q in &fp.free {
+                for p in q as usize * np..(q as usize + 1) * np {
+                    while j < fp.state.nodes.len() && (fp.state.nodes[j] as usize) < p {
+                        j += 1;
+                    }
+                    let listed = j < fp.state.nodes.len() && fp.state.nodes[j] as usize == p;
+                    if !listed && fp.flag[p] == FRESH {
+                        fp.flag[p] = ARMED;
+                    }
+                }
+            }
+        }
+        for &p in &fp.state.nodes {
+            fp.f[p as usize] = [0.0; 3];
+        }
+        contact::propeller_contact(
+            prop,
+            &mut fp.state,
+            &fp.x,
+            &fp.v,
+            &fp.m,
+            &mut fp.f,
+            self.time,
+            dt,
+            self.friction_mu,
+        );
+        // Fresh points found inside are buried, and buried ones take no force until outside.
+        let (mut stored, mut fric, mut work, mut active) = (0.0, 0.0, 0.0, 0u64);
+        {
+            let FacePoints {
+                state,
+                flag,
+                weights,
+                ..
+            } = &mut fp;
+            let ContactState {
+                nodes,
+                hits,
+                tangential,
+                ..
+            } = state;
+            for ((hit, ft), &p) in hits.iter_mut().zip(tangential.iter_mut()).zip(nodes.iter()) {
+                let p = p as usize;
+                match (flag[p], hit.active) {
+                    (ARMED, _) => {}
+                    (_, true) => {
+                        flag[p] = BURIED;
+                        *hit = Default::default();
+                        *ft = [0.0; 3];
+                    }
+                    (_, false) => flag[p] = ARMED,
+                }
+                if hit.active {
+                    stored += hit.stored;
+                    fric += hit.friction;
+                    work += hit.work;
+                    active += 1;
+                    let (e, f) = (p / np / 6, p / np % 6);
+                    let w = &weights[p % np];
+                    for (i, c) in HEX_FACES[f].iter().enumerate() {
+                        let node = &mut self.f[self.conn[e][*c] as usize];
+                        for d in 0..3 {
+                            node[d] += w[i] * hit.force[d];
+                        }
+                    }
+                }
+            }
+        }
+        self.contact_energy += stored;
+        self.friction_energy += fric;
+        self.propeller_work += work;
+        self.counters.face_points_active = active;
+        // The points' loads go to the propeller contact's sums (the time is counted there).
+        if let Some(c) = &mut self.contact {
+            let saved = c.load_time;
+            std::mem::swap(&mut c.hits, &mut fp.state.hits);
+            c.add_loads(prop, self.time, dt);
+            std::mem::swap(&mut c.hits, &mut fp.state.hits);
+            c.load_time = saved;
+        }
+        self.face_points = Some(fp);
+    }
+}
