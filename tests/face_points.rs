@@ -6,41 +6,8 @@
 mod common;
 
 use common::*;
-use icemill::mesh::surface::TriSurface;
 use icemill::scene::Hand;
 use icemill::solve::contact::Propeller;
-
-/// A closed, outward box [min, max] as a triangle surface.
-fn box_surface(min: [f64; 3], max: [f64; 3]) -> TriSurface {
-    let c = |i: usize| -> [f64; 3] {
-        [
-            if i & 1 == 0 { min[0] } else { max[0] },
-            if i & 2 == 0 { min[1] } else { max[1] },
-            if i & 4 == 0 { min[2] } else { max[2] },
-        ]
-    };
-    let vertices: Vec<[f64; 3]> = (0..8).map(c).collect();
-    let mut triangles = Vec::new();
-    for q in [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ] {
-        triangles.push([q[0], q[1], q[2]]);
-        triangles.push([q[0], q[2], q[3]]);
-    }
-    let mut s = TriSurface {
-        vertices,
-        part: vec![0; triangles.len()],
-        triangles,
-    };
-    let n = s.triangles.len();
-    s.orient_outward(0..n);
-    s
-}
 
 const H: f64 = 0.01;
 /// The punch's speed along -x (m/s).

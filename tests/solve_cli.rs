@@ -18,6 +18,21 @@ const SETS: [&str; 8] = [
     "post.window_s=[0, 4.0e-3]",
 ];
 
+/// `icemill run` of the baseline into `dir`, quiet, with `--set` for each of `sets`.
+fn run_args(dir: &std::path::Path, sets: &[&str]) -> Vec<String> {
+    let mut a = vec![
+        "run".to_string(),
+        "assets/scenes/baseline.yaml".into(),
+        "-o".into(),
+        dir.display().to_string(),
+        "--quiet".into(),
+    ];
+    for s in sets {
+        a.extend(["--set".into(), s.to_string()]);
+    }
+    a
+}
+
 fn solve(dir: &std::path::Path, extra: &[&str]) -> Output {
     common::solve_baseline(dir, &SETS, extra)
 }
@@ -313,16 +328,7 @@ fn a_run_directory_has_one_writer_and_one_scene() {
 fn a_finished_run_resumed_to_a_later_end_is_the_longer_run() {
     let tmp = tempfile::tempdir().unwrap();
     let run = |dir: &std::path::Path, end: &str, extra: &[&str]| {
-        let mut a = vec![
-            "run".to_string(),
-            "assets/scenes/baseline.yaml".into(),
-            "-o".into(),
-            dir.display().to_string(),
-            "--quiet".into(),
-        ];
-        for s in &SETS[..SETS.len() - 1] {
-            a.extend(["--set".into(), s.to_string()]);
-        }
+        let mut a = run_args(dir, &SETS[..SETS.len() - 1]);
         a.extend([
             "--set".into(),
             format!("time.end_s={end}"),
@@ -396,16 +402,7 @@ fn a_finished_run_resumed_to_a_later_end_is_the_longer_run() {
 fn a_signal_stops_a_run_with_a_checkpoint_it_resumes_from_bitwise() {
     let tmp = tempfile::tempdir().unwrap();
     let args = |dir: &std::path::Path| {
-        let mut a = vec![
-            "run".to_string(),
-            "assets/scenes/baseline.yaml".into(),
-            "-o".into(),
-            dir.display().to_string(),
-            "--quiet".into(),
-        ];
-        for s in SETS {
-            a.extend(["--set".into(), s.to_string()]);
-        }
+        let mut a = run_args(dir, &SETS);
         a.extend(["--set".into(), "time.checkpoint_interval_s=1.0".into()]);
         a
     };

@@ -18,7 +18,13 @@ const SMALL: [&str; 4] = [
 ];
 
 fn study(kind: &str, dir: &Path, extra: &[&str]) -> std::process::Output {
-    let mut a = vec![
+    let a = study_args(kind, dir, extra);
+    icemill(&a.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// The arguments of [`study`].
+fn study_args(kind: &str, dir: &Path, extra: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = [
         "study",
         kind,
         "assets/scenes/quick.yaml",
@@ -26,13 +32,14 @@ fn study(kind: &str, dir: &Path, extra: &[&str]) -> std::process::Output {
         dir.to_str().unwrap(),
         "--cutoff",
         "1000",
-    ];
+    ]
+    .map(String::from)
+    .to_vec();
     for s in SMALL {
-        a.push("--set");
-        a.push(s);
+        a.extend(["--set".into(), s.into()]);
     }
-    a.extend_from_slice(extra);
-    icemill(&a)
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
 }
 
 /// `icemill study sweep` of `assets/scenes/SCENE.yaml` into `dir`, each of `sets` a
@@ -891,14 +898,7 @@ fn a_window_during_the_blades_entry_is_named_before_the_study_runs() {
 fn a_signal_stops_a_study_and_the_same_command_resumes_it() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("s");
-    let mut a = vec![
-        "study",
-        "sweep",
-        "assets/scenes/quick.yaml",
-        "-o",
-        dir.to_str().unwrap(),
-        "--cutoff",
-        "1000",
+    let sweep = [
         "--jobs",
         "1",
         "--set",
@@ -906,10 +906,8 @@ fn a_signal_stops_a_study_and_the_same_command_resumes_it() {
         "--set",
         "time.checkpoint_interval_s=1.0",
     ];
-    for s in SMALL {
-        a.push("--set");
-        a.push(s);
-    }
+    let args = study_args("sweep", &dir, &sweep);
+    let a: Vec<&str> = args.iter().map(String::as_str).collect();
     let first = dir.join("cases/advance_mps=0.3");
     let mut child = common::spawn_icemill(&a);
     common::wait_for_rows(&mut child, &first.join("energy.csv"), 5);
