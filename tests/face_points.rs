@@ -168,3 +168,38 @@ fn faces_that_become_free_inside_the_punch_do_not_spring() {
     assert!(!m.hex()[outer].alive);
     assert!(seen, "no face point was near the punch");
 }
+
+/// A slab held at its back whose face is 0.5 mm inside the punch at t = 0, the punch
+/// pressing on at 0.5 m/s: the face's points are buried at their first depth, so the
+/// first steps push nothing (no spring out of the punch), and from then on they resist
+/// the penetration past it, with the stored energy of that alone: the ledger closes.
+#[test]
+fn a_buried_face_resists_penetration_past_its_first() {
+    let mut m = punched(1, 2, false, true, -5e-4, SPEED);
+    let end = 1.0e-3;
+    let (mut first, mut last, mut worst) = (None, 0.0f64, 0.0f64);
+    while m.time() < end {
+        let l = m.step_with_ledger().unwrap();
+        let (loads, _) = m.contact_mut().unwrap().take_mean_loads().unwrap();
+        first.get_or_insert(loads[0][0]);
+        last = loads[0][0];
+        if m.time() > 0.9 * end {
+            worst = worst.max(l.balance_error().abs());
+        }
+    }
+    assert_eq!(first, Some(0.0), "the buried face sprang at the first step");
+    // 0.5 mm more of travel against the penalty of the face's points: a force of the
+    // order of the same punch's from outside over the same travel (1054 N at 0.4 mm).
+    assert!(last > 100.0, "the buried face does not resist: {last:.1} N");
+    let hits = &m.face_point_contact().unwrap().hits;
+    let past = hits
+        .iter()
+        .filter(|h| h.active)
+        .map(|h| h.depth)
+        .fold(0.0, f64::max);
+    assert!(
+        past > 5e-4,
+        "the points are inside by their offset and more: {past:.2e}"
+    );
+    assert!(worst < 0.01, "balance error up to {worst:.3e}");
+}

@@ -1,7 +1,7 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! Format (little endian): the magic `ICEMILL-CKPT-13\n`, a fingerprint of the resolved
+//! Format (little endian): the magic `ICEMILL-CKPT-14\n`, a fingerprint of the resolved
 //! scene and mesh (so a checkpoint is never applied to another model), then every field
 //! as a length-prefixed array of f64 (integers and flags are stored as f64, exactly), and
 //! last a checksum (FNV-1a, 64 bits) of everything before it, so that a checkpoint
@@ -15,7 +15,7 @@ use crate::solve::model::{CohState, HexState, Model};
 
 /// The format's name and version: `PREFIX`, the version, a newline.
 const PREFIX: &[u8] = b"ICEMILL-CKPT-";
-const MAGIC: &[u8] = b"ICEMILL-CKPT-13\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-14\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -257,7 +257,7 @@ pub fn write(
             .collect::<Vec<_>>()
             .into_iter(),
     );
-    // The face points: their candidates and stick forces, each point's flag, and when
+    // The face points: their candidates and stick forces, each point's flag and offset, and when
     // the candidates are rebuilt next (the free faces and masses follow from the model).
     match &model.face_points {
         Some(fp) => {
@@ -277,10 +277,11 @@ pub fn write(
                     .collect::<Vec<_>>()
                     .into_iter(),
             );
+            o.arr(fp.offset.clone().into_iter());
             o.arr([fp.state.next_rebuild as f64].into_iter());
         }
         None => {
-            for _ in 0..4 {
+            for _ in 0..5 {
                 o.arr(Vec::new().into_iter());
             }
         }
@@ -425,6 +426,10 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         "face point flags",
         Some(model.face_points.as_ref().map_or(0, |f| f.flag.len())),
     )?;
+    let fp_offsets = arr(
+        "face point offsets",
+        Some(model.face_points.as_ref().map_or(0, |f| f.offset.len())),
+    )?;
     let fp_next = arr(
         "face point rebuild",
         Some(model.face_points.as_ref().map_or(0, |_| 1)),
@@ -553,6 +558,7 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
                 .map(|t| [t[0], t[1], t[2]])
                 .collect(),
             fp_flags.iter().map(|&f| f as u8).collect(),
+            fp_offsets,
             next as u64,
         );
     }

@@ -28,10 +28,16 @@
 //! # A face that erosion or a crack exposes inside the blade
 //! A face becomes free when its neighbour erodes or its cohesive face fails, which under
 //! the blade is when the blade is already through it: its points would be found deep
-//! inside and pushed out at once, a force no motion caused. Such a point is *buried*: it
-//! takes no force until it is found outside the propeller, then it contacts as any other
-//! (LS-DYNA's treatment of initial penetrations, IGNORE = 1, in its simplest form). A point
-//! of a newly free face that is outside is armed at once.
+//! inside and pushed out at once, a force no motion caused. Such a point is *buried*, with
+//! the depth it was found at as its offset $g_0$: it is pushed back along the normal by
+//! $k\,(g - g_0)$ only for penetration past the offset, and the offset follows the depth
+//! down whenever the point comes out ($g_0 \leftarrow \min(g_0, g)$), until it is outside
+//! and contacts as any other (LS-DYNA's tracking of initial penetrations, IGNORE = 1). Its
+//! stored energy is $\tfrac12 k (g - g_0)^2$, so a face exposed inside does not spring, and
+//! one the blade presses on further resists (a buried point without that resistance, no
+//! force at all until outside, let the exposed faces under a blade pressing along the shaft
+//! resist through their nodes alone: `docs/validation.md`, 2026-12-24). A buried point
+//! carries no friction. A point of a newly free face that is outside is armed at once.
 
 use super::*;
 use crate::mesh::ice::HEX_FACES;
@@ -41,7 +47,8 @@ use crate::solve::contact::{self, ContactState};
 const ARMED: u8 = 0;
 /// Its face has just become free: not yet seen by the contact.
 const FRESH: u8 = 1;
-/// Its face became free with the point inside the propeller: no force until it is outside.
+/// Its face became free with the point inside the propeller: pushed back only on its
+/// penetration past the least it has had since, until it is outside.
 const BURIED: u8 = 2;
 
 /// The face points and their contact state.
@@ -60,6 +67,8 @@ pub(crate) struct FacePoints {
     held: Vec<bool>,
     /// Per point: [`ARMED`], [`FRESH`] or [`BURIED`].
     pub(crate) flag: Vec<u8>,
+    /// Per buried point: the least penetration it has had since its face was exposed (m).
+    pub(crate) offset: Vec<Real>,
     /// The free faces (6 hex + face), ascending.
     free: Vec<u32>,
     spare_free: Vec<u32>,
@@ -98,6 +107,7 @@ impl FacePoints {
             f: vec![[0.0; 3]; np],
             held: vec![false; np],
             flag: vec![ARMED; np],
+            offset: vec![0.0; np],
             free: Vec::new(),
             spare_free: Vec::new(),
             faces_of_node: vec![0; nodes],
@@ -236,12 +246,13 @@ impl Model {
     }
 
     /// The face points as a checkpoint left them: the free faces and masses of the model
-    /// as read, then the points' candidates, stick forces, flags and next rebuild.
+    /// as read, then the points' candidates, stick forces, flags, offsets and next rebuild.
     pub(crate) fn restore_face_points(
         &mut self,
         nodes: Vec<u32>,
         tangential: Vec<Vec3>,
         flag: Vec<u8>,
+        offset: Vec<Real>,
         next_rebuild: u64,
     ) {
         let Some(mut fp) = self.face_points.take() else {
@@ -250,6 +261,7 @@ impl Model {
         fp.free.clear();
         self.list_free_faces(&mut fp);
         fp.flag = flag;
+        fp.offset = offset;
         fp.state.hits = vec![Default::default(); nodes.len()];
         fp.state.nodes = nodes;
         fp.state.tangential = tangential;
@@ -343,15 +355,19 @@ impl Model {
             dt,
             self.friction_mu,
         );
-        // Fresh points found inside are buried, and buried ones take no force until outside.
+        // Fresh points found inside are buried, and buried ones are pushed back only on
+        // their penetration past the least they have had (see the module's notes).
         let (mut stored, mut fric, mut work, mut active) = (0.0, 0.0, 0.0, 0u64);
         {
             let FacePoints {
                 state,
                 flag,
+                offset,
                 weights,
+                m: mass,
                 ..
             } = &mut fp;
+            let time = self.time;
             let ContactState {
                 nodes,
                 hits,
@@ -362,12 +378,41 @@ impl Model {
                 let p = p as usize;
                 match (flag[p], hit.active) {
                     (ARMED, _) => {}
-                    (_, true) => {
+                    (FRESH, true) => {
                         flag[p] = BURIED;
+                        offset[p] = hit.depth;
                         *hit = Default::default();
                         *ft = [0.0; 3];
                     }
-                    (_, false) => flag[p] = ARMED,
+                    (_, true) => {
+                        // Buried: pushed back on its penetration past the least it has had
+                        // since it was exposed, along the normal, without friction.
+                        *ft = [0.0; 3];
+                        let g = hit.depth;
+                        if g <= offset[p] {
+                            offset[p] = g;
+                            *hit = Default::default();
+                        } else {
+                            let past = g - offset[p];
+                            let s = past / g;
+                            let normal = crate::math::sub(hit.force, hit.friction_force);
+                            let force = normal.map(|c| c * s);
+                            let k = contact::PENALTY_SCALE * mass[p] / (dt * dt);
+                            let vp = prop.velocity_at(hit.point, time);
+                            *hit = contact::ContactHit {
+                                force,
+                                friction_force: [0.0; 3],
+                                stored: 0.5 * k * past * past,
+                                friction: 0.0,
+                                work: crate::math::dot(force, vp) * dt,
+                                ..*hit
+                            };
+                        }
+                    }
+                    (_, false) => {
+                        flag[p] = ARMED;
+                        offset[p] = 0.0;
+                    }
                 }
                 if hit.active {
                     stored += hit.stored;
