@@ -466,22 +466,32 @@ fn a_signal_stops_a_run_with_a_checkpoint_it_resumes_from_bitwise() {
     }
 }
 
-/// With contact points on the ice's faces (`contact.ice_face_points`), a run killed after
-/// its checkpoint resumes to the same bits: the points' candidates, stick forces and
-/// burial flags are in the checkpoint.
+/// With contact points on the ice's faces (`contact.ice_face_points`), a run on one
+/// thread and the same run on two, killed after its checkpoint and resumed, have the same
+/// bits: the points' candidates, stick forces, flags and offsets are in the checkpoint,
+/// and their pass sums in a fixed order.
 #[test]
 fn a_run_with_face_points_resumes_to_the_same_bits() {
     let tmp = tempfile::tempdir().unwrap();
     let fp = ["--set", "contact.ice_face_points=2"];
     let whole = tmp.path().join("whole");
-    let o = solve(&whole, &fp);
+    let mut extra = fp.to_vec();
+    extra.extend(["--threads", "1"]);
+    let o = solve(&whole, &extra);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let cut = tmp.path().join("cut");
     let mut extra = fp.to_vec();
-    extra.extend(["--abort-at-step", "1700"]);
+    extra.extend(["--threads", "2", "--abort-at-step", "1700"]);
     let o = solve(&cut, &extra);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
-    let o = icemill(&["solve", "--resume", cut.to_str().unwrap(), "--quiet"]);
+    let o = icemill(&[
+        "solve",
+        "--resume",
+        cut.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "2",
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     for f in ["energy.csv", "loads.csv"] {
         assert_eq!(
