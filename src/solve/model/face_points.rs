@@ -284,7 +284,10 @@ impl Model {
             .propeller
             .as_ref()
             .expect("face points need the propeller");
-        // The points' positions and velocities from their faces' nodes.
+        // The points' positions and velocities from their faces' nodes: of every free
+        // face when the candidates are rebuilt, else of the candidates alone (the others
+        // are not read until the next rebuild).
+        let rebuild = self.step >= fp.state.next_rebuild;
         {
             let FacePoints {
                 x,
@@ -292,31 +295,42 @@ impl Model {
                 held,
                 weights,
                 free,
+                state,
                 ..
             } = &mut fp;
             let (xs, vs, conn) = (&self.x, &self.v, &self.conn);
-            let sleep_held = self.sleep.as_ref().map(|s| &s.held_mask[..]);
-            for &q in free.iter() {
-                let (e, f) = (q as usize / 6, q as usize % 6);
-                let nodes = HEX_FACES[f].map(|c| conn[e][c] as usize);
-                let h = sleep_held.is_some_and(|s| nodes.iter().any(|&n| s[n]));
-                for k in 0..np {
-                    let w = &weights[k];
-                    let p = q as usize * np + k;
-                    let (mut xp, mut vp) = ([0.0; 3], [0.0; 3]);
-                    for i in 0..4 {
-                        for d in 0..3 {
-                            xp[d] += w[i] * xs[nodes[i]][d];
-                            vp[d] += w[i] * vs[nodes[i]][d];
-                        }
+            let at = |p: usize| -> (Vec3, Vec3) {
+                let q = p / np;
+                let (e, f) = (q / 6, q % 6);
+                let w = &weights[p % np];
+                let (mut xp, mut vp) = ([0.0; 3], [0.0; 3]);
+                for (i, c) in HEX_FACES[f].iter().enumerate() {
+                    let n = conn[e][*c] as usize;
+                    for d in 0..3 {
+                        xp[d] += w[i] * xs[n][d];
+                        vp[d] += w[i] * vs[n][d];
                     }
-                    x[p] = xp;
-                    v[p] = vp;
-                    held[p] = h;
+                }
+                (xp, vp)
+            };
+            if rebuild {
+                let sleep_held = self.sleep.as_ref().map(|s| &s.held_mask[..]);
+                for &q in free.iter() {
+                    let (e, f) = (q as usize / 6, q as usize % 6);
+                    let h = sleep_held
+                        .is_some_and(|s| HEX_FACES[f].iter().any(|&c| s[conn[e][c] as usize]));
+                    for p in q as usize * np..(q as usize + 1) * np {
+                        (x[p], v[p]) = at(p);
+                        held[p] = h;
+                    }
+                }
+            } else {
+                for &p in &state.nodes {
+                    (x[p as usize], v[p as usize]) = at(p as usize);
                 }
             }
         }
-        if self.step >= fp.state.next_rebuild {
+        if rebuild {
             contact::rebuild_candidates(
                 prop,
                 &mut fp.state,
