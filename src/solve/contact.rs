@@ -459,18 +459,7 @@ pub fn propeller_contact(
 impl ContactState {
     /// Add this step's hits, at time `t`, held for `dt`, to the impulse sums.
     pub fn add_loads(&mut self, prop: &Propeller, t: Real, dt: Real) {
-        let (_, c) = prop.pose(t);
-        for h in self.hits.iter().filter(|h| h.active) {
-            let fb = [-h.force[0], -h.force[1], -h.force[2]];
-            let m = cross(sub(h.point, c), fb);
-            let l = &mut self.load_sum[h.blade as usize];
-            for k in 0..3 {
-                l[k] += fb[k] * dt;
-                l[3 + k] += m[k] * dt;
-                l[6 + k] -= h.friction_force[k] * dt;
-            }
-            l[CONTACT_NODES] += dt;
-        }
+        add_impulses(&mut self.load_sum, &self.hits, prop, t, dt);
         self.load_time += dt;
     }
 
@@ -487,6 +476,30 @@ impl ContactState {
             .for_each(|l| *l = [0.0; LOAD_FIELDS]);
         self.load_time = 0.0;
         Some((mean, span))
+    }
+}
+
+/// Add `hits`, at time `t`, held for `dt`, to the impulse sums `load_sum` (one per part):
+/// [`ContactState::add_loads`], and other contacts' hits on the same propeller (the face
+/// points') into its sums, whose time that call counts.
+pub fn add_impulses(
+    load_sum: &mut [[Real; LOAD_FIELDS]],
+    hits: &[ContactHit],
+    prop: &Propeller,
+    t: Real,
+    dt: Real,
+) {
+    let (_, c) = prop.pose(t);
+    for h in hits.iter().filter(|h| h.active) {
+        let fb = [-h.force[0], -h.force[1], -h.force[2]];
+        let m = cross(sub(h.point, c), fb);
+        let l = &mut load_sum[h.blade as usize];
+        for k in 0..3 {
+            l[k] += fb[k] * dt;
+            l[3 + k] += m[k] * dt;
+            l[6 + k] -= h.friction_force[k] * dt;
+        }
+        l[CONTACT_NODES] += dt;
     }
 }
 

@@ -5,16 +5,22 @@
 use super::*;
 
 impl Model {
-    /// Step 3b: penalty contact with the propeller (positions x_n, time t_n).
-    pub(super) fn contact_update(&mut self) {
-        let (Some(prop), Some(state)) = (&self.propeller, &mut self.contact) else {
-            return;
-        };
-        // Soft constraint with the current step (SPEC §6).
-        let dt = if self.dt_prev > 0.0 {
+    /// The step the contacts' penalties are scaled with: the one that led to the current
+    /// positions ($\Delta t_{n-1/2}$), or before the first, the first.
+    pub(super) fn penalty_dt(&self) -> Real {
+        if self.dt_prev > 0.0 {
             self.dt_prev
         } else {
             self.dt
+        }
+    }
+
+    /// Step 3b: penalty contact with the propeller (positions x_n, time t_n).
+    pub(super) fn contact_update(&mut self) {
+        // Soft constraint with the current step (SPEC §6).
+        let dt = self.penalty_dt();
+        let (Some(prop), Some(state)) = (&self.propeller, &mut self.contact) else {
+            return;
         };
         if self.step >= state.next_rebuild {
             // Nodes held by sleeping ice are out of reach (see `model::sleep`).
@@ -51,29 +57,15 @@ impl Model {
 
     /// Step 3c: ice-ice contact (positions x_n).
     pub(super) fn ice_contact_update(&mut self) {
+        let dt = self.penalty_dt();
         let Some(ic) = &mut self.ice_contact else {
             return;
-        };
-        let dt = if self.dt_prev > 0.0 {
-            self.dt_prev
-        } else {
-            self.dt
         };
         let hex = &self.hex;
         let alive = |e: usize| hex[e].alive;
         let coh = self.cohesive.as_ref();
         let nb = self.face_neighbours.as_deref();
-        let free = |e: usize, f: usize| match (coh, nb) {
-            (Some(c), _) => {
-                let q = c.hex_faces[e][f];
-                q == u32::MAX || !c.state[q as usize].alive
-            }
-            (None, Some(nb)) => {
-                let o = nb[e][f];
-                o == u32::MAX || !hex[o as usize].alive
-            }
-            (None, None) => true,
-        };
+        let free = |e: usize, f: usize| super::face_points::face_is_free(coh, nb, hex, e, f);
         // With fracture, node n's hex is n / 8 and its bonded neighbours are the other
         // sides of its cohesive faces. Without, nodes are shared: no crack faces.
         let shared_face = |n: usize, e: usize| -> Option<usize> {

@@ -142,21 +142,39 @@ fn gauss_abscissae(n: usize) -> Vec<Real> {
     }
 }
 
-impl Model {
-    /// Whether face `f` (into `HEX_FACES`) of hex `e` is free: on the block's boundary,
-    /// or its cohesive face failed, or (without fracture) its neighbour eroded.
-    pub(super) fn face_is_free(&self, e: usize, f: usize) -> bool {
-        match (&self.cohesive, &self.face_neighbours) {
-            (Some(c), _) => {
-                let q = c.hex_faces[e][f];
-                q == u32::MAX || !c.state[q as usize].alive
-            }
-            (None, Some(nb)) => {
-                let o = nb[e][f];
-                o == u32::MAX || !self.hex[o as usize].alive
-            }
-            (None, None) => true,
+/// Whether face `f` (into `HEX_FACES`) of hex `e` is free: on the block's boundary, or its
+/// cohesive face failed, or (without fracture, `nb` the face neighbours) its neighbour
+/// eroded. The face points' and the ice-ice contact's test.
+pub(super) fn face_is_free(
+    coh: Option<&CohesiveModel>,
+    nb: Option<&[[u32; 6]]>,
+    hex: &[HexState],
+    e: usize,
+    f: usize,
+) -> bool {
+    match (coh, nb) {
+        (Some(c), _) => {
+            let q = c.hex_faces[e][f];
+            q == u32::MAX || !c.state[q as usize].alive
         }
+        (None, Some(nb)) => {
+            let o = nb[e][f];
+            o == u32::MAX || !hex[o as usize].alive
+        }
+        (None, None) => true,
+    }
+}
+
+impl Model {
+    /// Whether face `f` (into `HEX_FACES`) of hex `e` is free ([`face_is_free`]).
+    pub(super) fn face_is_free(&self, e: usize, f: usize) -> bool {
+        face_is_free(
+            self.cohesive.as_ref(),
+            self.face_neighbours.as_deref(),
+            &self.hex,
+            e,
+            f,
+        )
     }
 
     /// Add n x n contact points on every free ice face (see the module's notes).
@@ -165,11 +183,7 @@ impl Model {
         if self.cohesive.is_none() && self.face_neighbours.is_none() {
             self.face_neighbours = Some(crate::solve::ice_contact::face_neighbours(&self.conn));
         }
-        let mut fp = FacePoints::new(n, self.conn.len(), self.x.len());
-        if let Some(p) = &self.propeller {
-            fp.state.load_sum = vec![[0.0; contact::LOAD_FIELDS]; p.blades as usize + 1];
-        }
-        self.face_points = Some(fp);
+        self.face_points = Some(FacePoints::new(n, self.conn.len(), self.x.len()));
     }
 
     /// List the free faces again, after erosion or a crack: the points of a face that has
@@ -450,11 +464,7 @@ impl Model {
         self.counters.face_points_active = active;
         // The points' loads go to the propeller contact's sums (the time is counted there).
         if let Some(c) = &mut self.contact {
-            let saved = c.load_time;
-            std::mem::swap(&mut c.hits, &mut fp.state.hits);
-            c.add_loads(prop, self.time, dt);
-            std::mem::swap(&mut c.hits, &mut fp.state.hits);
-            c.load_time = saved;
+            contact::add_impulses(&mut c.load_sum, &fp.state.hits, prop, self.time, dt);
         }
         self.face_points = Some(fp);
     }

@@ -761,12 +761,7 @@ impl Model {
         if self.contact.is_some() {
             self.contact_update();
             if self.face_points.is_some() {
-                let dt = if self.dt_prev > 0.0 {
-                    self.dt_prev
-                } else {
-                    self.dt
-                };
-                self.face_points_update(dt);
+                self.face_points_update(self.penalty_dt());
             }
         }
         let t3b = Instant::now();
