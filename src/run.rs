@@ -133,6 +133,11 @@ pub struct RunSummary {
     pub ice_contact_rebuilds: u64,
     pub ice_contact_pairs: u64,
     pub ice_contact_active: u64,
+    /// Thin ice (`model::thin`): share of the wall time, patches estimated, and the steps
+    /// whose step a thin hex set.
+    pub thin_share: f64,
+    pub thin_patches: u64,
+    pub thin_steps: u64,
     pub eroded_hexes: u64,
     /// Eroded at the failure strain, for inversion, for a collapsed time step.
     pub eroded_by_cause: [u64; 3],
@@ -711,6 +716,9 @@ fn run_in_pool(
         ice_contact_rebuilds: c.ice_contact_rebuilds,
         ice_contact_pairs: c.ice_contact_pairs,
         ice_contact_active: c.ice_contact_active,
+        thin_share: c.thin.as_secs_f64() / wall_s.max(1e-12),
+        thin_patches: c.thin_patches,
+        thin_steps: c.thin_steps,
         eroded_hexes: c.eroded_hexes,
         eroded_by_cause: [c.eroded_failed, c.eroded_inverted, c.eroded_dt],
         deleted_cohesive: c.deleted_cohesive,

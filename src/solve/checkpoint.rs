@@ -549,6 +549,7 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         model.restore_sleep(&asleep, s[29], s[30]);
     }
     model.rebuild_extrinsic();
+    model.rebuild_thin();
     model.refresh_sleep_skips();
     if let Some(&next) = fp_next.first() {
         model.restore_face_points(

@@ -102,6 +102,7 @@ impl Model {
             }
         }
         self.recut_eroded(e);
+        self.thin_after(&[e as u32], None);
         let taken = self.eroded_energy - before.0;
         let mean = before.0 / before.1.max(1) as Real;
         if before.1 >= NOTE_AFTER && taken > NOTE_FACTOR * mean {

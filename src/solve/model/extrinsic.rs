@@ -430,7 +430,7 @@ fn refresh_hexes(
             let e = (n / 8) as usize;
             let c = &mut hex_const[e];
             c.omega2_cohesive = active_omega2(coh, e, c.corner_mass);
-            c.detached = detached(ties, e, mass, c.corner_mass, loose);
+            c.detached = detached(ties, e, mass, c.corner_mass, loose).max(c.thin);
             if let Some(pass) = pass.as_deref_mut().filter(|_| hex[e].alive) {
                 *pass = Pass::join(
                     *pass,
@@ -477,8 +477,44 @@ impl Model {
             bc: &self.bc,
             asleep: self.sleep.as_ref().map_or(&[][..], |s| &s.asleep[..]),
         };
+        let before = ext.activated;
         activate(&mut ext, coh, parts, pass);
-        coh.ext = Some(ext);
+        if ext.activated != before {
+            // The hexes at the cut points: their patches and thinness may have changed.
+            if let (Some(thin), Some(ties)) = (self.thin.as_mut(), coh.ties.as_ref()) {
+                thin.changed.clear();
+                for &p in &ext.points {
+                    for n in ties.point_copies(p) {
+                        if n != NONE {
+                            thin.changed.push(n / 8);
+                        }
+                    }
+                }
+            }
+            coh.ext = Some(ext);
+            self.thin_after_changed(Some(pass));
+        } else {
+            coh.ext = Some(ext);
+        }
+    }
+
+    /// The factor of a loose hex on hex `e`'s bulk omega^2 ("The step of a loose hex"; 1
+    /// without tied copies).
+    pub(super) fn loose_factor(&self, e: usize) -> Real {
+        match self.cohesive.as_ref() {
+            Some(CohesiveModel {
+                ties: Some(ties),
+                ext: Some(ext),
+                ..
+            }) => detached(
+                ties,
+                e,
+                &self.mass,
+                self.hex_const[e].corner_mass,
+                ext.loose,
+            ),
+            _ => 1.0,
+        }
     }
 
     /// After erosion removed hex `e`: cut the copies at its corners again, booking the

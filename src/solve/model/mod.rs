@@ -88,6 +88,7 @@ mod face_points;
 mod ledger;
 mod nodes;
 mod sleep;
+mod thin;
 mod ties;
 
 pub use bulk::StepTimes;
@@ -225,9 +226,11 @@ pub struct HexConst {
     pub density: Real,
     /// omega^2 of the cohesive springs on its nodes (mass scaling included).
     pub omega2_cohesive: Real,
-    /// Factor on the bulk omega^2 of a hex whose corners extrinsic fracture has cut
-    /// loose (1 otherwise; see `model::extrinsic`, "The step of a loose hex").
+    /// Factor on the bulk omega^2: the larger of a loose hex's (`model::extrinsic`, "The
+    /// step of a loose hex") and a thin one's (`thin`); 1 for a hex in thick ice.
     pub detached: Real,
+    /// The thin-ice factor $F$ of `model::thin` (1 unless the hex is thin).
+    pub thin: Real,
     /// Initial stable step of the hex alone.
     pub dt0: Real,
     /// Initial volume and its cube root (for the hourglass coefficient).
@@ -268,6 +271,11 @@ pub struct Counters {
     pub contact_active: u64,
     /// Face points in contact with the propeller at the last evaluation.
     pub face_points_active: u64,
+    /// Thin ice (`model::thin`): time, patches estimated, and steps whose step a thin
+    /// hex set.
+    pub thin: Duration,
+    pub thin_patches: u64,
+    pub thin_steps: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -310,6 +318,8 @@ pub struct Model {
     /// it needs to tell free faces.
     pub(crate) ice_contact: Option<crate::solve::ice_contact::IceContact>,
     pub(crate) face_neighbours: Option<Vec<[u32; 6]>>,
+    /// The thin-ice step estimate (`model::thin`; none for the intrinsic fractured mesh).
+    pub(crate) thin: Option<thin::Thin>,
     /// Contact points on the free ice faces (scene `contact.ice_face_points`).
     pub(crate) face_points: Option<face_points::FacePoints>,
     /// Coulomb coefficient propeller-ice when `friction` is named.
@@ -395,6 +405,7 @@ impl Model {
                 density: material.density,
                 omega2_cohesive: 0.0,
                 detached: 1.0,
+                thin: 1.0,
                 dt0: 0.0,
                 volume0: vol,
                 cbrt_volume0: vol.cbrt(),
@@ -595,6 +606,7 @@ impl Model {
             ice_contact: None,
             face_neighbours: None,
             face_points: None,
+            thin: None,
             friction_mu: None,
             friction_energy: 0.0,
             propeller_work: 0.0,
@@ -617,6 +629,7 @@ impl Model {
             scratch: vec![0.0; nn.max(ne)],
             chunk_sums: vec![0.0; nn.max(ne).div_ceil(CHUNK)],
         };
+        m.rebuild_thin();
         m.dt = m.stable_dt().0;
         m
     }
@@ -789,6 +802,9 @@ impl Model {
         }
         self.dt = dt;
         self.dt_element = e;
+        if self.hex_const[e].thin > 1.0 {
+            self.counters.thin_steps += 1;
+        }
         if let Some(ic) = &mut self.ice_contact {
             ic.advance(dt);
         }

@@ -1,0 +1,658 @@
+//! The step of thin ice: the highest frequency of a sliver, a rod or a small fragment,
+//! estimated on its own patch of the mesh.
+//!
+//! # Why the hexes' estimate is not enough there
+//! Each hex's stable frequency, $\omega = 2c/l$ (with the bulk viscosity's factor), is that
+//! of a hex among neighbours that share its nodes, and it is what LS-DYNA takes
+//! ($\Delta t = L_e/c$). It holds where the ice is thick: the highest mode of a free block of
+//! 6 x 6 x 6 hexes has $\omega\Delta t/2 = 0.92$ at the 0.9 safety factor, of 2 x 2 x 2 0.96. It
+//! does not where the ice is one hex thin, because the nodes there carry the mass of fewer
+//! hexes. Measured by power iteration on the model's own step (fully integrated hex, no
+//! bulk viscosity, cubes of SPEC's ice; unstable above 1):
+//!
+//! | free block (hexes) | 1 x 1 x 1 | 1 x 1 x 2 | 1 x 1 x 8 | 1 x 2 x 2 | 1 x 3 x 3 | 1 x 8 x 8 | 2 x 2 x 2 |
+//! |---|---:|---:|---:|---:|---:|---:|---:|
+//! | $\omega\Delta t/2$ | 1.23 | 1.14 | 1.11 | 1.03 | 1.03 | 1.00 | 0.96 |
+//!
+//! and a rod of one hex's section standing on a fixed base, 2 to 4 hexes tall, 1.09 to
+//! 1.11. The single hex is the element bound, $\omega^2 = r\,(2c/l)^2$ with
+//! $r = 3K/(\lambda + 2G)$ (its breathing mode), which no mesh exceeds; the rod's lateral
+//! breathing is in phase along it, so it keeps most of that. With the default bulk
+//! viscosity the rods and the small plates grow without bound within a few thousand steps
+//! (`tests/thin_ice.rs`). Milling makes such ice: the cut's edge at d/40 holds tens of
+//! hexes one hex thin and a few one hex wide both ways once the blades are in.
+//!
+//! # The estimate
+//! A hex is *thin* when along some axis neither of its two faces is joined to a live hex
+//! (no neighbour, an eroded one, or, with extrinsic fracture, an activated face: the
+//! copies there are cut). For a thin hex $e$ the patch is the live hexes within two rings
+//! of it through shared nodes (tied groups), and the patch's highest frequency is found by
+//! power iteration on $\mathbf M^{-1}\mathbf K$: $\mathbf K$ the patch's elastic stiffness
+//! (the fully integrated hex at the reference positions, which is at least the one-point
+//! hex's and the selectively reduced hex's), $\mathbf M$ the nodes' (groups') whole
+//! lumped masses, boundary conditions left out. Leaving out the stiffness of the hexes
+//! around the patch and the supports can only lower the patch's frequencies, keeping the
+//! masses can only raise them, so for a mode that lives in the sliver the patch gives it
+//! (the power iteration from below, converged to $10^{-4}$). Hex $e$'s bulk $\omega^2$ is
+//! then taken times $F_e = \max(1, \omega_p^2 l_e^2 / 4 c_e^2)$, its reference length
+//! $l_e$ and wave speed $c_e$: the sliver's mode has the same safety factor as every hex.
+//! Thick ice is never thin, so its step is as before.
+//!
+//! # When
+//! At the build, for every hex; then, after each change of the topology (a hex eroded, the
+//! copies at a point cut by an activated face), for the live hexes within two rings of the
+//! change: the hexes whose patch or thinness it can have changed. $F$ is a function of the
+//! topology alone (reference positions, live hexes, cut faces), so a model read from a
+//! checkpoint computes the same factors and steps the same bits.
+
+use super::*;
+use crate::solve::full::{
+    add_force_modes, cofactors, jacobian, modes, nodal, point, rate_times_volume,
+};
+use crate::solve::hex8::Lanes;
+
+/// No hex, node or local index.
+const NONE: u32 = u32::MAX;
+/// Power iterations: at most, and the relative change of the Rayleigh quotient to stop at.
+const MAX_ITERATIONS: usize = 400;
+const TOLERANCE: Real = 1e-4;
+
+/// The thin-ice estimate's scratch and counters (see the module's doc).
+#[derive(Debug, Clone)]
+pub(crate) struct Thin {
+    lambda: Real,
+    shear: Real,
+    /// Per hex: the last round that reached it.
+    seen: Vec<u32>,
+    round: u32,
+    /// The hexes of a patch, and per patch hex its corners' local indices.
+    patch: Vec<u32>,
+    corners: Vec<[u32; 8]>,
+    /// Per node (plain mesh) or group (tied copies): its local index in the patch.
+    local: Vec<u32>,
+    dofs: Vec<u32>,
+    mass: Vec<Real>,
+    u: Vec<Vec3>,
+    w: Vec<Vec3>,
+    /// Hexes whose topology changed, hexes to judge again, and a ring's frontier and
+    /// the next.
+    pub(crate) changed: Vec<u32>,
+    todo: Vec<u32>,
+    front: Vec<u32>,
+    next: Vec<u32>,
+    /// Patches estimated, and their power iterations.
+    pub(crate) patches: u64,
+    pub(crate) iterations: u64,
+}
+
+impl Thin {
+    pub(crate) fn new(ne: usize, material: &BulkMaterial) -> Self {
+        Thin {
+            lambda: material.lambda,
+            shear: material.shear,
+            seen: vec![0; ne],
+            round: 0,
+            patch: Vec::new(),
+            corners: Vec::new(),
+            local: Vec::new(),
+            dofs: Vec::new(),
+            mass: Vec::new(),
+            u: Vec::new(),
+            w: Vec::new(),
+            changed: Vec::new(),
+            todo: Vec::new(),
+            front: Vec::new(),
+            next: Vec::new(),
+            patches: 0,
+            iterations: 0,
+        }
+    }
+
+    fn next_round(&mut self) -> u32 {
+        self.round = self.round.wrapping_add(1);
+        if self.round == 0 {
+            self.seen.fill(0);
+            self.round = 1;
+        }
+        self.round
+    }
+}
+
+/// $\mathbf K_e\mathbf u$ of the fully integrated elastic hex at positions `x`.
+pub(crate) fn elastic_apply(x: &[Vec3; 8], u: &[Vec3; 8], lambda: Real, shear: Real) -> [Vec3; 8] {
+    let comp = |p: &[Vec3; 8], r: usize| -> [Lanes<1>; 8] { std::array::from_fn(|i| [p[i][r]]) };
+    let mx = [0, 1, 2].map(|r| modes(&comp(x, r)));
+    let mu = [0, 1, 2].map(|r| modes(&comp(u, r)));
+    let mut fm = [[[0.0; 1]; 8]; 3];
+    for g in 0..8 {
+        let p = point(g);
+        let (cof, det) = cofactors(&jacobian(&mx, p));
+        let t = rate_times_volume(&jacobian(&mu, p), &cof);
+        let inv = 1.0 / det[0];
+        let e = |r: usize, c: usize| 0.5 * (t[r][c][0] + t[c][r][0]) * inv;
+        let tr = e(0, 0) + e(1, 1) + e(2, 2);
+        let s = [
+            [lambda * tr + 2.0 * shear * e(0, 0)],
+            [lambda * tr + 2.0 * shear * e(1, 1)],
+            [lambda * tr + 2.0 * shear * e(2, 2)],
+            [2.0 * shear * e(0, 1)],
+            [2.0 * shear * e(1, 2)],
+            [2.0 * shear * e(0, 2)],
+        ];
+        add_force_modes(&mut fm, &s, &cof, p);
+    }
+    let f = fm.map(|m| nodal(&m.map(|a| [0.125 * a[0]])));
+    std::array::from_fn(|i| [f[0][i][0], f[1][i][0], f[2][i][0]])
+}
+
+/// How the hexes hang together: through shared nodes, or through tied copies.
+struct Topology<'a> {
+    conn: &'a [[u32; 8]],
+    hex: &'a [HexState],
+    mass: &'a [Real],
+    /// Plain mesh: per node, its corners `8e + c`.
+    node_corner_start: &'a [u32],
+    node_corners: &'a [u32],
+    face_neighbours: Option<&'a [[u32; 6]]>,
+    coh: Option<&'a CohesiveModel>,
+}
+
+impl Topology<'_> {
+    fn ties(&self) -> Option<&ties::Ties> {
+        self.coh.and_then(|c| c.ties.as_ref())
+    }
+
+    /// The node or group that corner `c` of hex `e` moves with.
+    fn dof(&self, e: usize, c: usize) -> u32 {
+        match self.ties() {
+            Some(t) => t.group_of[8 * e + c],
+            None => self.conn[e][c],
+        }
+    }
+
+    fn dof_mass(&self, e: usize, c: usize) -> Real {
+        match self.ties() {
+            Some(t) => t.group_mass_of((8 * e + c) as u32, self.mass),
+            None => self.mass[self.conn[e][c] as usize],
+        }
+    }
+
+    /// Every hex, live or not, with a corner at the grid point of corner `c` of hex `e`.
+    fn around(&self, e: usize, c: usize, mut f: impl FnMut(usize)) {
+        match self.ties() {
+            Some(t) => {
+                for n in t.point_copies(t.point_of((8 * e + c) as u32)) {
+                    if n != NONE {
+                        f((n / 8) as usize);
+                    }
+                }
+            }
+            None => {
+                let n = self.conn[e][c] as usize;
+                let (a, b) = (self.node_corner_start[n], self.node_corner_start[n + 1]);
+                for &k in &self.node_corners[a as usize..b as usize] {
+                    f((k / 8) as usize);
+                }
+            }
+        }
+    }
+
+    /// The live hexes that share corner `c`'s node (group) of hex `e`.
+    fn joined_at(&self, e: usize, c: usize, mut f: impl FnMut(usize)) {
+        let d = self.dof(e, c);
+        if d == NONE {
+            return;
+        }
+        self.around(e, c, |h| {
+            if self.hex[h].alive && (0..8).any(|k| self.dof(h, k) == d) {
+                f(h);
+            }
+        });
+    }
+
+    /// Whether face `f` (into `HEX_FACES`) of hex `e` is joined to a live hex.
+    fn face_joined(&self, e: usize, f: usize) -> bool {
+        if let Some(coh) = self.coh {
+            let q = coh.hex_faces[e][f];
+            return q != NONE && {
+                let s = &coh.state[q as usize];
+                let [a, b] = coh.hexes[q as usize];
+                s.alive && !s.active && self.hex[a as usize].alive && self.hex[b as usize].alive
+            };
+        }
+        self.face_neighbours
+            .is_some_and(|nb| nb[e][f] != NONE && self.hex[nb[e][f] as usize].alive)
+    }
+
+    /// Whether live hex `e` is thin: along some axis neither face is joined.
+    fn thin(&self, e: usize) -> bool {
+        (0..3).any(|a| !self.face_joined(e, 2 * a) && !self.face_joined(e, 2 * a + 1))
+    }
+}
+
+impl Model {
+    /// Whether this model's step takes the thin-ice estimate: every model but the
+    /// intrinsic fractured mesh (each hex on its own nodes, its springs holding the step).
+    fn thin_topology(&self) -> Option<Topology<'_>> {
+        let coh = self.cohesive.as_ref();
+        if self.disjoint && coh.is_none_or(|c| c.ties.is_none()) {
+            return None;
+        }
+        Some(Topology {
+            conn: &self.conn,
+            hex: &self.hex,
+            mass: &self.mass,
+            node_corner_start: &self.node_corner_start,
+            node_corners: &self.node_corners,
+            face_neighbours: self.face_neighbours.as_deref(),
+            coh,
+        })
+    }
+
+    /// Set up the thin-ice estimate and judge every hex (at the build, and after a
+    /// checkpoint was read).
+    pub(crate) fn rebuild_thin(&mut self) {
+        if self.disjoint && self.cohesive.as_ref().is_none_or(|c| c.ties.is_none()) {
+            return;
+        }
+        // A plain mesh's faces from their neighbours; one that cannot erode keeps its
+        // topology, so it keeps neither them nor the scratch after this.
+        let plain = self.cohesive.is_none();
+        let once = plain && !self.effects.erosion && self.face_neighbours.is_none();
+        if plain && self.face_neighbours.is_none() {
+            self.face_neighbours = Some(crate::solve::ice_contact::face_neighbours(&self.conn));
+        }
+        let mut thin = self
+            .thin
+            .take()
+            .unwrap_or_else(|| Thin::new(self.conn.len(), &self.material));
+        thin.todo.clear();
+        thin.todo
+            .extend((0..self.conn.len() as u32).filter(|&e| self.hex[e as usize].alive));
+        self.judge_thin(&mut thin, None);
+        if once {
+            self.face_neighbours = None;
+        } else {
+            self.thin = Some(thin);
+        }
+    }
+
+    /// After a change of the topology at hexes `changed`: judge again the live hexes within
+    /// two rings of them, folding the new factors into `pass` if given.
+    pub(super) fn thin_after(&mut self, changed: &[u32], pass: Option<&mut Pass>) {
+        if let Some(thin) = self.thin.as_mut() {
+            thin.changed.clear();
+            thin.changed.extend_from_slice(changed);
+            self.thin_after_changed(pass);
+        }
+    }
+
+    /// [`Model::thin_after`] of the hexes in `thin.changed`.
+    pub(super) fn thin_after_changed(&mut self, pass: Option<&mut Pass>) {
+        let Some(mut thin) = self.thin.take() else {
+            return;
+        };
+        let changed = std::mem::take(&mut thin.changed);
+        let Some(topo) = self.thin_topology() else {
+            self.thin = Some(thin);
+            return;
+        };
+        let round = thin.next_round();
+        thin.todo.clear();
+        thin.front.clear();
+        for &e in &changed {
+            if thin.seen[e as usize] != round {
+                thin.seen[e as usize] = round;
+                thin.front.push(e);
+                thin.todo.push(e);
+            }
+        }
+        for _ in 0..2 {
+            let front = std::mem::take(&mut thin.front);
+            let mut next = std::mem::take(&mut thin.next);
+            next.clear();
+            for &e in &front {
+                for c in 0..8 {
+                    topo.around(e as usize, c, |h| {
+                        if thin.seen[h] != round {
+                            thin.seen[h] = round;
+                            next.push(h as u32);
+                            thin.todo.push(h as u32);
+                        }
+                    });
+                }
+            }
+            thin.next = front;
+            thin.front = next;
+        }
+        thin.changed = changed;
+        let hex = &self.hex;
+        thin.todo.retain(|&e| hex[e as usize].alive);
+        thin.todo.sort_unstable();
+        self.judge_thin(&mut thin, pass);
+        self.thin = Some(thin);
+    }
+
+    /// Judge the hexes of `thin.todo`: each one's factor $F$ (1 unless thin), then its
+    /// hex's step factor.
+    fn judge_thin(&mut self, thin: &mut Thin, mut pass: Option<&mut Pass>) {
+        let start = Instant::now();
+        let patches = thin.patches;
+        let todo = std::mem::take(&mut thin.todo);
+        for &e in &todo {
+            let e = e as usize;
+            let factor = {
+                let Some(topo) = self.thin_topology() else {
+                    break;
+                };
+                if topo.thin(e) {
+                    let w2 = patch_omega2(&topo, thin, e, &self.x0);
+                    let xe = self.conn[e].map(|n| self.x0[n as usize]);
+                    let b = hex8::b_vectors(&xe);
+                    let l = hex8::characteristic_length(&xe, hex8::volume_from_b(&xe, &b));
+                    let c = self.hex_const[e].wave_speed;
+                    (w2 * l * l / (4.0 * c * c)).max(1.0)
+                } else {
+                    1.0
+                }
+            };
+            let loose = self.loose_factor(e);
+            let hc = &mut self.hex_const[e];
+            hc.thin = factor;
+            hc.detached = loose.max(factor);
+            if let Some(pass) = pass.as_deref_mut() {
+                *pass = Pass::join(
+                    *pass,
+                    Pass {
+                        flagged: 0,
+                        omega2: self.hex[e].omega2 * hc.detached + hc.omega2_cohesive,
+                        element: e,
+                    },
+                );
+            }
+        }
+        thin.todo = todo;
+        self.counters.thin += start.elapsed();
+        self.counters.thin_patches += thin.patches - patches;
+    }
+}
+
+/// The highest $\omega^2$ of the patch of thin hex `e` (see the module's doc).
+fn patch_omega2(topo: &Topology, thin: &mut Thin, e: usize, x0: &[Vec3]) -> Real {
+    // The patch: live hexes within two rings through shared nodes, in hex order.
+    let round = thin.next_round();
+    thin.patch.clear();
+    thin.front.clear();
+    thin.seen[e] = round;
+    thin.patch.push(e as u32);
+    thin.front.push(e as u32);
+    for _ in 0..2 {
+        let front = std::mem::take(&mut thin.front);
+        let mut next = std::mem::take(&mut thin.next);
+        next.clear();
+        for &h in &front {
+            for c in 0..8 {
+                topo.joined_at(h as usize, c, |k| {
+                    if thin.seen[k] != round {
+                        thin.seen[k] = round;
+                        thin.patch.push(k as u32);
+                        next.push(k as u32);
+                    }
+                });
+            }
+        }
+        thin.next = front;
+        thin.front = next;
+    }
+    thin.patch.sort_unstable();
+    // Local indices of the patch's nodes (groups), in order of first appearance.
+    thin.dofs.clear();
+    thin.mass.clear();
+    thin.corners.clear();
+    for &h in &thin.patch {
+        let h = h as usize;
+        let mut local = [NONE; 8];
+        for c in 0..8 {
+            let d = topo.dof(h, c) as usize;
+            if thin.local.len() <= d {
+                thin.local.resize(d + 1, NONE);
+            }
+            if thin.local[d] == NONE {
+                thin.local[d] = thin.dofs.len() as u32;
+                thin.dofs.push(d as u32);
+                thin.mass.push(topo.dof_mass(h, c));
+            }
+            local[c] = thin.local[d];
+        }
+        thin.corners.push(local);
+    }
+    let n = thin.dofs.len();
+    // A start with every kind of motion in it, the same for every run.
+    thin.u.clear();
+    let mut s = 0x9e37_79b9_7f4a_7c15u64;
+    for _ in 0..n {
+        let mut r = [0.0; 3];
+        for c in r.iter_mut() {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            *c = (s >> 11) as Real / (1u64 << 53) as Real - 0.5;
+        }
+        thin.u.push(r);
+    }
+    thin.w.clear();
+    thin.w.resize(n, [0.0; 3]);
+    let mut rq_prev = 0.0;
+    let mut rq = 0.0;
+    for it in 0..MAX_ITERATIONS {
+        // u normalised in the mass norm.
+        let norm: Real = (0..n)
+            .map(|i| thin.mass[i] * crate::math::dot(thin.u[i], thin.u[i]))
+            .sum();
+        let inv = 1.0 / norm.sqrt();
+        for u in thin.u.iter_mut() {
+            *u = u.map(|c| c * inv);
+        }
+        thin.w.fill([0.0; 3]);
+        for (k, &h) in thin.patch.iter().enumerate() {
+            let h = h as usize;
+            let xe = topo.conn[h].map(|m| x0[m as usize]);
+            let ue = thin.corners[k].map(|i| thin.u[i as usize]);
+            let f = elastic_apply(&xe, &ue, thin.lambda, thin.shear);
+            for c in 0..8 {
+                let w = &mut thin.w[thin.corners[k][c] as usize];
+                for d in 0..3 {
+                    w[d] += f[c][d];
+                }
+            }
+        }
+        rq = (0..n)
+            .map(|i| crate::math::dot(thin.u[i], thin.w[i]))
+            .sum::<Real>();
+        for i in 0..n {
+            let m = 1.0 / thin.mass[i];
+            thin.u[i] = thin.w[i].map(|c| c * m);
+        }
+        thin.iterations += 1;
+        if it > 10 && (rq - rq_prev).abs() <= TOLERANCE * rq {
+            break;
+        }
+        rq_prev = rq;
+    }
+    for &d in &thin.dofs {
+        thin.local[d as usize] = NONE;
+    }
+    thin.patches += 1;
+    rq
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::ice::{Block, mesh_block};
+    use crate::scene::Materials;
+    use crate::solve::hex8::tests::distorted;
+    use crate::solve::model::Element;
+
+    /// The elastic hex's forces: none for a rigid motion (translation, small rotation),
+    /// and for a uniform strain the traction on each face, a quarter on each of its nodes.
+    #[test]
+    fn the_elastic_hex_gives_the_tractions_of_a_uniform_strain_and_nothing_for_rigid_motion() {
+        let (lambda, shear) = (2.0e9, 1.5e9);
+        let l = 0.01;
+        let cube: [Vec3; 8] = crate::mesh::ice::HEX_CORNERS.map(|o| o.map(|c| c as Real * l));
+        for x in [cube, distorted()] {
+            let rigid: [Vec3; 8] = x.map(|p| [1e-3 - 2e-4 * p[1], 3e-3 + 2e-4 * p[0], -1e-3]);
+            let f = elastic_apply(&x, &rigid, lambda, shear);
+            let scale = (lambda + 2.0 * shear) * 1e-3 * l;
+            assert!(f.iter().flatten().all(|c| c.abs() < 1e-9 * scale), "{f:?}");
+        }
+        // u = eps x along x: sigma_xx = (lambda + 2G) eps, sigma_yy = sigma_zz = lambda eps.
+        let eps = 1e-4;
+        let u = cube.map(|p| [eps * p[0], 0.0, 0.0]);
+        let f = elastic_apply(&cube, &u, lambda, shear);
+        for (i, p) in cube.iter().enumerate() {
+            let sx = if p[0] > 0.0 { 1.0 } else { -1.0 };
+            let sy = if p[1] > 0.0 { 1.0 } else { -1.0 };
+            let sz = if p[2] > 0.0 { 1.0 } else { -1.0 };
+            let want = [
+                sx * (lambda + 2.0 * shear) * eps * l * l / 4.0,
+                sy * lambda * eps * l * l / 4.0,
+                sz * lambda * eps * l * l / 4.0,
+            ];
+            for d in 0..3 {
+                assert!(
+                    (f[i][d] - want[d]).abs() < 1e-9 * want[0].abs(),
+                    "node {i}: {:?} against {want:?}",
+                    f[i]
+                );
+            }
+        }
+    }
+
+    /// A lone hex is the element bound: its patch's highest mode is the breathing mode,
+    /// $\omega^2 = 12K/(\rho l^2)$, so its factor is $r = 3K/(\lambda + 2G)$; a hex inside a
+    /// block of 3 x 3 x 3 is not thin (factor 1), nor is any hex of it.
+    #[test]
+    fn a_lone_hex_takes_the_element_bound_and_thick_ice_none() {
+        let mats = Materials::spec_defaults();
+        let b = BulkMaterial::new(&mats.ice, false);
+        let r = 3.0 * b.bulk / (b.lambda + 2.0 * b.shear);
+        for n in [1usize, 3] {
+            let mesh = mesh_block(
+                Block {
+                    min: [0.0; 3],
+                    max: [n as Real * 0.01; 3],
+                },
+                0.01,
+                false,
+            );
+            let m = Model::new(&mesh, &mats, Effects::default(), SolverOptions::default());
+            for c in &m.hex_const {
+                let want = if n == 1 { r } else { 1.0 };
+                assert!(
+                    (c.thin - want).abs() < 1e-3 * want,
+                    "{n}: {} against {want}",
+                    c.thin
+                );
+            }
+        }
+    }
+
+    /// $\omega\Delta t/2$ of the highest mode of a block of `dims` hexes (fixed at z = 0 if
+    /// `base`) at the model's own step, by power iteration on the model's step (no bulk
+    /// viscosity or hourglass damping, so that two steps from a velocity $\mathbf u$ change it
+    /// by $-\Delta t^2\mathbf M^{-1}\mathbf K\mathbf u$).
+    fn highest_mode(dims: [usize; 3], element: Element, base: bool) -> Real {
+        let h = 0.01;
+        let mesh = mesh_block(
+            Block {
+                min: [0.0; 3],
+                max: dims.map(|d| d as Real * h),
+            },
+            h,
+            false,
+        );
+        let effects = Effects {
+            gravity: false,
+            ..Effects::default()
+        };
+        let opts = SolverOptions {
+            element,
+            bulk_viscosity: (0.0, 0.0),
+            hourglass_qh: 0.0,
+            ..SolverOptions::default()
+        };
+        let mut m0 = Model::new(&mesh, &Materials::spec_defaults(), effects, opts);
+        let fixed: Vec<u32> = (0..m0.x.len() as u32)
+            .filter(|&i| base && m0.x0[i as usize][2] < 1e-9)
+            .collect();
+        m0.fix_nodes(&fixed);
+        let n = m0.x.len();
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as Real / (1u64 << 53) as Real - 0.5
+        };
+        let mut u: Vec<Vec3> = (0..n).map(|_| [rnd(), rnd(), rnd()]).collect();
+        let norm = |u: &[Vec3]| -> Real {
+            (0..n)
+                .map(|i| m0.mass[i] * crate::math::dot(u[i], u[i]))
+                .sum()
+        };
+        let (mut lam, mut dt) = (0.0, 0.0);
+        for _ in 0..300 {
+            let k = 1e-6 / norm(&u).sqrt();
+            u.iter_mut().for_each(|w| *w = w.map(|c| c * k));
+            for &i in &fixed {
+                u[i as usize] = [0.0; 3];
+            }
+            let mut m = m0.clone();
+            m.v.copy_from_slice(&u);
+            m.step().unwrap();
+            dt = m.dt_prev();
+            m.step().unwrap();
+            let w: Vec<Vec3> = (0..n).map(|i| crate::math::sub(u[i], m.v[i])).collect();
+            let uw: Real = (0..n)
+                .map(|i| m0.mass[i] * crate::math::dot(u[i], w[i]))
+                .sum();
+            lam = uw / norm(&u) / (dt * dt);
+            u = w;
+        }
+        lam.max(0.0).sqrt() * dt / 2.0
+    }
+
+    /// At the model's step the highest mode of ice one hex thin has the safety factor
+    /// (0.9; without the thin estimate 1.0 to 1.23: unstable), and thick ice stays below
+    /// the stability limit (0.92 to 0.97 with the hexes' own estimate).
+    #[test]
+    fn the_highest_mode_of_thin_ice_has_the_safety_factor() {
+        for element in [Element::Full, Element::Reduced] {
+            for (dims, base, thin) in [
+                ([1, 1, 1], false, true),
+                ([1, 1, 4], false, true),
+                ([1, 2, 2], false, true),
+                ([1, 3, 3], false, true),
+                ([1, 6, 6], false, true),
+                ([1, 1, 4], true, true),
+                ([2, 2, 2], false, false),
+                ([3, 3, 3], false, false),
+            ] {
+                let w = highest_mode(dims, element, base);
+                let bound = if thin { 0.905 } else { 0.975 };
+                assert!(
+                    w <= bound,
+                    "{element:?} {dims:?} (on a base: {base}): omega dt / 2 = {w:.4}"
+                );
+                if thin {
+                    assert!(
+                        w > 0.85,
+                        "{element:?} {dims:?}: omega dt / 2 = {w:.4}, far below the safety factor"
+                    );
+                }
+            }
+        }
+    }
+}
