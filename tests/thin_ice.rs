@@ -176,3 +176,67 @@ fn erosion_that_leaves_a_rod_shortens_the_step_and_the_rod_stays_bounded() {
         }
     }
 }
+
+/// The thin factors follow from the topology alone: a checkpoint written with the rod
+/// standing resumes to the same bits and the same steps.
+#[test]
+fn a_checkpoint_with_thin_ice_resumes_to_the_same_bits() {
+    use icemill::solve::checkpoint::{Schedule, read, write};
+    for fracture in [false, true] {
+        let mut names = vec!["erosion"];
+        if fracture {
+            names.push("fracture");
+        }
+        let make = || {
+            let opts = SolverOptions {
+                gravity: [0.0; 3],
+                ..SolverOptions::default()
+            };
+            let mut m = Model::new(
+                &block([3, 3, 3], H, fracture),
+                &materials(),
+                effects(&names),
+                opts,
+            );
+            let fixed = nodes_at(&m, 2, 0.0);
+            m.fix_nodes(&fixed);
+            (m, fixed)
+        };
+        let (mut a, fixed) = make();
+        let thick = a.dt();
+        for e in 0..a.hex_count() {
+            let c = (0..8)
+                .map(|k| a.x0()[a.conn()[e][k] as usize])
+                .fold([0.0; 3], |s, p| {
+                    [s[0] + p[0] / 8.0, s[1] + p[1] / 8.0, s[2] + p[2] / 8.0]
+                });
+            if c[2] > H && !((c[0] - 1.5 * H).abs() < 1e-9 && (c[1] - 1.5 * H).abs() < 1e-9) {
+                a.erode_hex(e);
+            }
+        }
+        shake(&mut a, &fixed);
+        for _ in 0..100 {
+            a.step().unwrap();
+        }
+        assert!(a.dt() < 0.9 * thick, "the rod sets the step");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("checkpoint.bin");
+        write(&path, &a, &Schedule::default(), 3).unwrap();
+        let (mut b, _) = make();
+        read(&path, &mut b, &[3]).unwrap();
+        for _ in 0..500 {
+            a.step().unwrap();
+            b.step().unwrap();
+            assert_eq!(
+                a.dt().to_bits(),
+                b.dt().to_bits(),
+                "fracture {fracture}: the step"
+            );
+        }
+        assert!(
+            a.x() == b.x() && a.v() == b.v(),
+            "fracture {fracture}: nodal state"
+        );
+        assert_eq!(a.ledger(), b.ledger());
+    }
+}
