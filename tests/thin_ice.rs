@@ -124,43 +124,55 @@ fn thick_ice_keeps_the_hexes_step() {
     }
 }
 
-/// Erosion that leaves a rod: the step follows the rod at once, and the rod rings down.
-/// A 3 x 3 x 3 block on a fixed base; every hex above the base but the middle column is
-/// eroded, which leaves a rod of two hexes standing on the base layer.
+/// A 3 x 3 x 3 block with `erosion` (and `fracture`) on a fixed base (z = 0), and its
+/// fixed nodes.
+fn block_on_base(element: Element, fracture: bool) -> (Model, Vec<u32>) {
+    let mut names = vec!["erosion"];
+    if fracture {
+        names.push("fracture");
+    }
+    let opts = SolverOptions {
+        element,
+        gravity: [0.0; 3],
+        ..SolverOptions::default()
+    };
+    let mut m = Model::new(
+        &block([3, 3, 3], H, fracture),
+        &materials(),
+        effects(&names),
+        opts,
+    );
+    let fixed = nodes_at(&m, 2, 0.0);
+    m.fix_nodes(&fixed);
+    (m, fixed)
+}
+
+/// Erode every hex above the base layer but the middle column: a rod of two hexes is
+/// left standing on the base.
+fn leave_a_rod(m: &mut Model) {
+    for e in 0..m.hex_count() {
+        let c = (0..8)
+            .map(|k| m.x0()[m.conn()[e][k] as usize])
+            .fold([0.0; 3], |s, p| {
+                [s[0] + p[0] / 8.0, s[1] + p[1] / 8.0, s[2] + p[2] / 8.0]
+            });
+        let middle = (c[0] - 1.5 * H).abs() < 1e-9 && (c[1] - 1.5 * H).abs() < 1e-9;
+        if c[2] > H && !middle {
+            m.erode_hex(e);
+        }
+    }
+}
+
+/// Erosion that leaves a rod (`leave_a_rod`): the step follows the rod at once, and the
+/// rod rings down.
 #[test]
 fn erosion_that_leaves_a_rod_shortens_the_step_and_the_rod_stays_bounded() {
     for element in ELEMENTS {
         for fracture in [false, true] {
-            let mut names = vec!["erosion"];
-            if fracture {
-                names.push("fracture");
-            }
-            let opts = SolverOptions {
-                element,
-                gravity: [0.0; 3],
-                ..SolverOptions::default()
-            };
-            let mut m = Model::new(
-                &block([3, 3, 3], H, fracture),
-                &materials(),
-                effects(&names),
-                opts,
-            );
-            let fixed = nodes_at(&m, 2, 0.0);
-            m.fix_nodes(&fixed);
+            let (mut m, fixed) = block_on_base(element, fracture);
             m.step().unwrap();
             let thick = m.dt();
-            for e in 0..m.hex_count() {
-                let c = (0..8)
-                    .map(|k| m.x0()[m.conn()[e][k] as usize])
-                    .fold([0.0; 3], |a, p| {
-                        [a[0] + p[0] / 8.0, a[1] + p[1] / 8.0, a[2] + p[2] / 8.0]
-                    });
-                let middle = (c[0] - 1.5 * H).abs() < 1e-9 && (c[1] - 1.5 * H).abs() < 1e-9;
-                if c[2] > H && !middle {
-                    m.erode_hex(e);
-                }
-            }
+            leave_a_rod(&mut m);
             shake(&mut m, &fixed);
             m.step().unwrap();
             let rod = m.dt();
@@ -183,37 +195,9 @@ fn erosion_that_leaves_a_rod_shortens_the_step_and_the_rod_stays_bounded() {
 fn a_checkpoint_with_thin_ice_resumes_to_the_same_bits() {
     use icemill::solve::checkpoint::{Schedule, read, write};
     for fracture in [false, true] {
-        let mut names = vec!["erosion"];
-        if fracture {
-            names.push("fracture");
-        }
-        let make = || {
-            let opts = SolverOptions {
-                gravity: [0.0; 3],
-                ..SolverOptions::default()
-            };
-            let mut m = Model::new(
-                &block([3, 3, 3], H, fracture),
-                &materials(),
-                effects(&names),
-                opts,
-            );
-            let fixed = nodes_at(&m, 2, 0.0);
-            m.fix_nodes(&fixed);
-            (m, fixed)
-        };
-        let (mut a, fixed) = make();
+        let (mut a, fixed) = block_on_base(Element::Full, fracture);
         let thick = a.dt();
-        for e in 0..a.hex_count() {
-            let c = (0..8)
-                .map(|k| a.x0()[a.conn()[e][k] as usize])
-                .fold([0.0; 3], |s, p| {
-                    [s[0] + p[0] / 8.0, s[1] + p[1] / 8.0, s[2] + p[2] / 8.0]
-                });
-            if c[2] > H && !((c[0] - 1.5 * H).abs() < 1e-9 && (c[1] - 1.5 * H).abs() < 1e-9) {
-                a.erode_hex(e);
-            }
-        }
+        leave_a_rod(&mut a);
         shake(&mut a, &fixed);
         for _ in 0..100 {
             a.step().unwrap();
@@ -222,7 +206,7 @@ fn a_checkpoint_with_thin_ice_resumes_to_the_same_bits() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("checkpoint.bin");
         write(&path, &a, &Schedule::default(), 3).unwrap();
-        let (mut b, _) = make();
+        let (mut b, _) = block_on_base(Element::Full, fracture);
         read(&path, &mut b, &[3]).unwrap();
         for _ in 0..500 {
             a.step().unwrap();

@@ -108,6 +108,35 @@ impl Thin {
         }
     }
 
+    /// Grow two rings from the hexes of `front` (marked with `round`): each hex that
+    /// `reach(e, corner, f)` gives from a hex of a ring, not marked yet, is marked and
+    /// pushed onto `out`.
+    fn two_rings(
+        &mut self,
+        round: u32,
+        out: &mut Vec<u32>,
+        reach: impl Fn(usize, usize, &mut dyn FnMut(usize)),
+    ) {
+        for _ in 0..2 {
+            let front = std::mem::take(&mut self.front);
+            let mut next = std::mem::take(&mut self.next);
+            next.clear();
+            for &e in &front {
+                for c in 0..8 {
+                    reach(e as usize, c, &mut |h| {
+                        if self.seen[h] != round {
+                            self.seen[h] = round;
+                            next.push(h as u32);
+                            out.push(h as u32);
+                        }
+                    });
+                }
+            }
+            self.next = front;
+            self.front = next;
+        }
+    }
+
     fn next_round(&mut self) -> u32 {
         self.round = self.round.wrapping_add(1);
         if self.round == 0 {
@@ -307,24 +336,9 @@ impl Model {
                 thin.todo.push(e);
             }
         }
-        for _ in 0..2 {
-            let front = std::mem::take(&mut thin.front);
-            let mut next = std::mem::take(&mut thin.next);
-            next.clear();
-            for &e in &front {
-                for c in 0..8 {
-                    topo.around(e as usize, c, |h| {
-                        if thin.seen[h] != round {
-                            thin.seen[h] = round;
-                            next.push(h as u32);
-                            thin.todo.push(h as u32);
-                        }
-                    });
-                }
-            }
-            thin.next = front;
-            thin.front = next;
-        }
+        let mut todo = std::mem::take(&mut thin.todo);
+        thin.two_rings(round, &mut todo, |e, c, f| topo.around(e, c, f));
+        thin.todo = todo;
         thin.changed = changed;
         let hex = &self.hex;
         thin.todo.retain(|&e| hex[e as usize].alive);
@@ -386,24 +400,9 @@ fn patch_omega2(topo: &Topology, thin: &mut Thin, e: usize, x0: &[Vec3]) -> Real
     thin.seen[e] = round;
     thin.patch.push(e as u32);
     thin.front.push(e as u32);
-    for _ in 0..2 {
-        let front = std::mem::take(&mut thin.front);
-        let mut next = std::mem::take(&mut thin.next);
-        next.clear();
-        for &h in &front {
-            for c in 0..8 {
-                topo.joined_at(h as usize, c, |k| {
-                    if thin.seen[k] != round {
-                        thin.seen[k] = round;
-                        thin.patch.push(k as u32);
-                        next.push(k as u32);
-                    }
-                });
-            }
-        }
-        thin.next = front;
-        thin.front = next;
-    }
+    let mut patch = std::mem::take(&mut thin.patch);
+    thin.two_rings(round, &mut patch, |h, c, f| topo.joined_at(h, c, f));
+    thin.patch = patch;
     thin.patch.sort_unstable();
     // Local indices of the patch's nodes (groups), in order of first appearance.
     thin.dofs.clear();
