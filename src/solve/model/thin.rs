@@ -7,8 +7,8 @@
 //! ($\Delta t = L_e/c$). It holds where the ice is thick: the highest mode of a free block of
 //! 6 x 6 x 6 hexes has $\omega\Delta t/2 = 0.92$ at the 0.9 safety factor, of 2 x 2 x 2 0.96. It
 //! does not where the ice is one hex thin, because the nodes there carry the mass of fewer
-//! hexes. Measured by power iteration on the model's own step (fully integrated hex, no
-//! bulk viscosity, cubes of SPEC's ice; unstable above 1):
+//! hexes. Measured at the hexes' step by power iteration on the model's own step (fully
+//! integrated hex, no bulk viscosity, cubes of SPEC's ice; unstable above 1):
 //!
 //! | free block (hexes) | 1 x 1 x 1 | 1 x 1 x 2 | 1 x 1 x 8 | 1 x 2 x 2 | 1 x 3 x 3 | 1 x 8 x 8 | 2 x 2 x 2 |
 //! |---|---:|---:|---:|---:|---:|---:|---:|
@@ -16,7 +16,7 @@
 //!
 //! and a rod of one hex's section standing on a fixed base, 2 to 4 hexes tall, 1.09 to
 //! 1.11. The single hex is the element bound, $\omega^2 = r\,(2c/l)^2$ with
-//! $r = 3K/(\lambda + 2G)$ (its breathing mode), which no mesh exceeds; the rod's lateral
+//! $r = 3K/(\lambda + 2G)$ (its breathing mode), which no mesh of such cubes exceeds; the rod's lateral
 //! breathing is in phase along it, so it keeps most of that. With the default bulk
 //! viscosity the rods and the small plates grow without bound within a few thousand steps
 //! (`tests/thin_ice.rs`). Milling makes such ice: the cut's edge at d/40 holds tens of
@@ -30,11 +30,13 @@
 //! power iteration on $\mathbf M^{-1}\mathbf K$: $\mathbf K$ the patch's elastic stiffness
 //! (the fully integrated hex at the reference positions, which is at least the one-point
 //! hex's and the selectively reduced hex's), $\mathbf M$ the nodes' (groups') whole
-//! lumped masses, boundary conditions left out. Leaving out the stiffness of the hexes
-//! around the patch and the supports can only lower the patch's frequencies, keeping the
-//! masses can only raise them, so for a mode that lives in the sliver the patch gives it
-//! (the power iteration from below, converged to $10^{-4}$). Hex $e$'s bulk $\omega^2$ is
-//! then taken times $F_e = \max(1, \omega_p^2 l_e^2 / 4 c_e^2)$, its reference length
+//! lumped masses, boundary conditions left out. With the whole masses and only the
+//! patch's stiffness, no Rayleigh quotient of the patch exceeds the model's, so the patch
+//! finds no frequency the model does not have (but for the supports, left out to the safe
+//! side), and a mode that lives in the sliver, dying out within two rings, it finds
+//! (power iteration, from below, stopped once an iteration changes the Rayleigh quotient
+//! by less than $10^{-4}$: the blocks above then come to 0.89-0.90 at the model's step).
+//! Hex $e$'s bulk $\omega^2$ is then taken times $F_e = \max(1, \omega_p^2 l_e^2 / 4 c_e^2)$, its reference length
 //! $l_e$ and wave speed $c_e$: the sliver's mode has the same safety factor as every hex.
 //! Thick ice is never thin, so its step is as before.
 //!
@@ -80,9 +82,8 @@ pub(crate) struct Thin {
     todo: Vec<u32>,
     front: Vec<u32>,
     next: Vec<u32>,
-    /// Patches estimated, and their power iterations.
+    /// Patches estimated.
     pub(crate) patches: u64,
-    pub(crate) iterations: u64,
 }
 
 impl Thin {
@@ -104,7 +105,6 @@ impl Thin {
             front: Vec::new(),
             next: Vec::new(),
             patches: 0,
-            iterations: 0,
         }
     }
 
@@ -472,7 +472,6 @@ fn patch_omega2(topo: &Topology, thin: &mut Thin, e: usize, x0: &[Vec3]) -> Real
             let m = 1.0 / thin.mass[i];
             thin.u[i] = thin.w[i].map(|c| c * m);
         }
-        thin.iterations += 1;
         if it > 10 && (rq - rq_prev).abs() <= TOLERANCE * rq {
             break;
         }
