@@ -258,24 +258,14 @@ pub fn element_size_m(mesh: &serde_json::Value) -> Vec<f64> {
         .collect()
 }
 
-/// A closed, outward box [min, max] as a triangle surface.
+/// A closed, outward box [min, max] as a triangle surface: a hex's corners and faces.
 pub fn box_surface(min: [f64; 3], max: [f64; 3]) -> icemill::mesh::surface::TriSurface {
-    let c = |i: usize| -> [f64; 3] {
-        [
-            if i & 1 == 0 { min[0] } else { max[0] },
-            if i & 2 == 0 { min[1] } else { max[1] },
-            if i & 4 == 0 { min[2] } else { max[2] },
-        ]
-    };
-    let vertices: Vec<[f64; 3]> = (0..8).map(c).collect();
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
+    use icemill::mesh::ice::{HEX_CORNERS, HEX_FACES};
+    let vertices: Vec<[f64; 3]> = HEX_CORNERS
+        .iter()
+        .map(|o| std::array::from_fn(|a| if o[a] == 0 { min[a] } else { max[a] }))
+        .collect();
+    let quads = HEX_FACES.map(|f| f.map(|c| c as u32));
     let mut triangles = Vec::new();
     for q in quads {
         triangles.push([q[0], q[1], q[2]]);

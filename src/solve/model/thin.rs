@@ -281,7 +281,7 @@ impl Model {
     /// Set up the thin-ice estimate and judge every hex (at the build, and after a
     /// checkpoint was read).
     pub(crate) fn rebuild_thin(&mut self) {
-        if self.disjoint && self.cohesive.as_ref().is_none_or(|c| c.ties.is_none()) {
+        if self.thin_topology().is_none() {
             return;
         }
         // A plain mesh's faces from their neighbours; one that cannot erode keeps its
@@ -322,10 +322,9 @@ impl Model {
             return;
         };
         let changed = std::mem::take(&mut thin.changed);
-        let Some(topo) = self.thin_topology() else {
-            self.thin = Some(thin);
-            return;
-        };
+        let topo = self
+            .thin_topology()
+            .expect("the thin estimate has a topology");
         let round = thin.next_round();
         thin.todo.clear();
         thin.front.clear();
@@ -356,9 +355,9 @@ impl Model {
         for &e in &todo {
             let e = e as usize;
             let factor = {
-                let Some(topo) = self.thin_topology() else {
-                    break;
-                };
+                let topo = self
+                    .thin_topology()
+                    .expect("the thin estimate has a topology");
                 if topo.thin(e) {
                     let w2 = patch_omega2(&topo, thin, e, &self.x0);
                     let xe = self.conn[e].map(|n| self.x0[n as usize]);
