@@ -359,6 +359,12 @@ pub(crate) enum BenchCommand {
         /// machine's timings vary by a third from run to run).
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
         repeat: u64,
+        /// Time the step from the last checkpoint of the run in DIR, with its scene: a
+        /// real milling state (e.g. `icemill solve assets/scenes/baseline.yaml --set
+        /// mesh.size=S4 --set time.end_s=0.012 -o DIR`), instead of the loaded block;
+        /// --size, --element and --fracture are the run's then.
+        #[arg(long, value_name = "DIR")]
+        from: Option<PathBuf>,
     },
 }
 

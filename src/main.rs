@@ -234,6 +234,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 element,
                 fracture,
                 repeat,
+                from,
             } => {
                 let mut cases = Vec::new();
                 for e in element {
@@ -249,6 +250,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     repeat,
                     threads: &threads,
                     cases,
+                    from: from.as_deref(),
                 };
                 icemill::bench::solve(&b, baseline, &mut |l| say!("{l}"))?;
                 Ok(())

@@ -142,8 +142,14 @@ pub struct RunSummary {
     /// Eroded at the failure strain, for inversion, for a collapsed time step.
     pub eroded_by_cause: [u64; 3],
     pub deleted_cohesive: u64,
+    /// Mass scaling (`solve::model::mass_scaling`): the added mass still in live hexes, as
+    /// a share of the ice's mass at the start, the most one hex took, the live hexes that
+    /// carry some, and the target step (null without).
     pub added_mass_kg: f64,
+    pub added_mass_share: f64,
     pub max_added_mass_kg: f64,
+    pub scaled_hexes: u64,
+    pub mass_scaling_target_s: Option<f64>,
     /// The hex that set the last time step.
     pub dt_element: usize,
     /// Field frames in the series; the mean time the time loop spent on one (gathering
@@ -185,6 +191,8 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
     let options = SolverOptions {
         dt_safety: scene.time.dt_safety,
         mass_scaling_dt: scene.time.mass_scaling_dt,
+        mass_scaling_ratio: scene.time.mass_scaling_ratio,
+        mass_scaling_max_share: scene.time.mass_scaling_max_share,
         hourglass: scene.numerics.hourglass,
         hourglass_qh: scene.numerics.hourglass_qh,
         element: scene.numerics.element,
@@ -296,6 +304,29 @@ pub fn loads_row(m: &mut Model, scene: &Scene, t: f64) -> Option<String> {
     }
     row.push(format!("{:.6e}", total[nodes]));
     Some(row.join(","))
+}
+
+/// The scene a run directory holds and its mesh (`icemill bench solve --from`).
+pub fn scene_of_run(dir: &Path) -> Result<(Scene, MeshSet), crate::error::Error> {
+    let scene = Scene::load(&dir.join("scene.yaml"), &[])?;
+    let set = mesh::build(&scene)?;
+    Ok((scene, set))
+}
+
+/// The model of `scene` at the last checkpoint of the run in `dir` (written by this
+/// scene's physics).
+pub fn model_at_checkpoint(
+    scene: &Scene,
+    set: &MeshSet,
+    dir: &Path,
+) -> Result<Model, crate::error::Error> {
+    let mut model = build_model(scene, set)?;
+    let accept = [
+        fingerprint(&scene.physics_yaml(), &model),
+        fingerprint(&scene.resolved_yaml(), &model),
+    ];
+    checkpoint::read(&dir.join("checkpoint.bin"), &mut model, &accept).map_err(RunError::from)?;
+    Ok(model)
 }
 
 fn fingerprint(scene_yaml: &str, m: &Model) -> u64 {
@@ -471,12 +502,14 @@ fn run_in_pool(
             if p.exists() {
                 // Rows printed with 10 digits: rows before the checkpoint started a step
                 // earlier, so half a step separates them from the checkpoint's time.
-                truncate_rows(p, model.time - 0.5 * model.dt_prev).map_err(|e| {
-                    RunError::Resume {
+                let header = (p == &energy_path)
+                    .then(|| format!("{},{}", Ledger::CSV_HEADER, Health::CSV_HEADER));
+                truncate_rows(p, model.time - 0.5 * model.dt_prev, header.as_deref()).map_err(
+                    |e| RunError::Resume {
                         dir: dir.display().to_string(),
                         message: format!("{}: {e}", p.display()),
-                    }
-                })?;
+                    },
+                )?;
             }
         }
         wall_before = column_sum(&timing_path, 1).map_err(|e| RunError::Resume {
@@ -560,16 +593,14 @@ fn run_in_pool(
         if let Some(line) = scene.materials.ice.crushed_layer_note() {
             note(&mut log, opts.quiet, &line)?;
         }
-        if model.added_mass > 0.0 {
+        if let Some(target) = model.mass_scaling_target() {
             note(
                 &mut log,
                 opts.quiet,
                 &format!(
-                    "mass scaling to dt {:.3e} s adds {:.4e} kg ({:.2}% of the ice), at most {:.4e} kg to one hex",
-                    scene.time.mass_scaling_dt.unwrap_or(0.0),
-                    model.added_mass,
-                    100.0 * model.added_mass / (model.mass.iter().sum::<f64>() - model.added_mass),
-                    model.max_added_mass
+                    "mass scaling: every hex whose step falls below {target:.3e} s takes the mass that brings it up to it (at most {:.1}% of the ice's {:.4e} kg; the added mass over time in energy.csv)",
+                    100.0 * scene.time.mass_scaling_max_share,
+                    model.ice_mass()
                 ),
             )?;
         }
@@ -723,7 +754,10 @@ fn run_in_pool(
         eroded_by_cause: [c.eroded_failed, c.eroded_inverted, c.eroded_dt],
         deleted_cohesive: c.deleted_cohesive,
         added_mass_kg: model.added_mass,
+        added_mass_share: model.added_mass / model.ice_mass().max(f64::MIN_POSITIVE),
         max_added_mass_kg: model.max_added_mass,
+        scaled_hexes: model.scaled_hexes,
+        mass_scaling_target_s: model.mass_scaling_target(),
         dt_element: model.dt_element,
         frames: frames.count(),
         frame_ms: if frames.written > 0 {
@@ -876,8 +910,10 @@ pub fn write_mesh(set: &MeshSet, scene: &Scene, dir: &Path) -> Result<(), Output
 }
 
 /// Keep the header and the rows with time < `t` (rows written after the checkpoint are
-/// recomputed on resume). Rewritten atomically.
-fn truncate_rows(path: &Path, t: f64) -> Result<(), String> {
+/// recomputed on resume). Rewritten atomically. With `header`, a file written with fewer
+/// columns (an earlier icemill) takes this header, its rows 0 in the columns it lacked
+/// (the columns added since are 0 in such a run: mass scaling's).
+fn truncate_rows(path: &Path, t: f64, header: Option<&str>) -> Result<(), String> {
     let f = File::open(path).map_err(|e| e.to_string())?;
     let mut keep = Vec::new();
     for (i, line) in BufReader::new(f).lines().enumerate() {
@@ -893,6 +929,30 @@ fn truncate_rows(path: &Path, t: f64) -> Result<(), String> {
             .ok_or_else(|| format!("line {}: no time", i + 1))?;
         if time < t {
             keep.push(line);
+        }
+    }
+    if let Some(new) = header
+        && keep.first().is_some_and(|h| h != new)
+    {
+        let old: Vec<String> = keep[0].split(',').map(str::to_string).collect();
+        let names: Vec<&str> = new.split(',').collect();
+        if let Some(lost) = old.iter().find(|c| !names.contains(&c.as_str())) {
+            return Err(format!(
+                "its column `{lost}` is not one this icemill writes: resume with the icemill that wrote it"
+            ));
+        }
+        let at: Vec<Option<usize>> = names
+            .iter()
+            .map(|n| old.iter().position(|c| c == n))
+            .collect();
+        keep[0] = new.to_string();
+        for row in keep.iter_mut().skip(1) {
+            let v: Vec<&str> = row.split(',').collect();
+            *row = at
+                .iter()
+                .map(|i| i.and_then(|i| v.get(i).copied()).unwrap_or("0"))
+                .collect::<Vec<_>>()
+                .join(",");
         }
     }
     io::write_atomic(path, |w| {

@@ -94,10 +94,26 @@ fn stiffness_hourglass_forces_survive_a_checkpoint() {
 /// the two go on stepping to the same bits.
 #[test]
 fn every_field_of_a_milling_model_survives_a_checkpoint() {
+    every_field_survives(false);
+}
+
+/// The same with mass scaling on: the hexes' mass terms and the books survive (the tied
+/// groups' masses of extrinsic fracture: `tests/mass_scaling.rs` resumes the quick scene).
+#[test]
+fn every_field_of_a_mass_scaled_milling_model_survives_a_checkpoint() {
+    every_field_survives(true);
+}
+
+fn every_field_survives(scaled: bool) {
     // Intrinsic fracture: its cohesive elements are damaged this early in the milling
     // (extrinsic faces are not; `tests/extrinsic.rs` resumes after activations).
     let mut scene = early_milling();
     scene.numerics.cohesive = icemill::scene::CohesiveForm::Intrinsic;
+    if scaled {
+        // Intrinsic springs hold the step 5x below the hexes': a target above theirs.
+        scene.time.mass_scaling_ratio = Some(0.3);
+        scene.time.mass_scaling_max_share = 10.0;
+    }
     let set = icemill::mesh::build(&scene).unwrap();
     let new = || icemill::run::build_model(&scene, &set).unwrap();
     let mut a = new();
@@ -112,6 +128,7 @@ fn every_field_of_a_milling_model_survives_a_checkpoint() {
     let coh = a.cohesive().unwrap();
     assert!(coh.state.iter().any(|c| c.damage.iter().any(|&d| d > 0.0)));
     assert!(a.ice_contact().unwrap().rebuilds > 0);
+    assert_eq!(scaled, a.scaled_hexes() > 0, "mass added");
     // What is not state: the stage timers and kernel call counts (the checkpointed
     // counters, erosion and deletions, are compared).
     let state = |m: &icemill::solve::Model| {

@@ -37,12 +37,18 @@ pub(super) fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, 
             }
         }
     }
-    let supplied: Option<Vec<f64>> = match (energy.col("external_work_J"), energy.col("initial_J"))
-    {
-        (Some(w), Some(i)) => Some(w.iter().zip(i).map(|(a, b)| a + b).collect()),
-        (Some(w), None) => Some(w.to_vec()),
-        _ => None,
-    };
+    let mut supplied: Option<Vec<f64>> =
+        match (energy.col("external_work_J"), energy.col("initial_J")) {
+            (Some(w), Some(i)) => Some(w.iter().zip(i).map(|(a, b)| a + b).collect()),
+            (Some(w), None) => Some(w.to_vec()),
+            _ => None,
+        };
+    // Mass scaling's kinetic energy (`energy.csv` of runs since its column was added).
+    if let (Some(s), Some(ms)) = (supplied.as_mut(), energy.col("mass_scaling_J")) {
+        for (a, b) in s.iter_mut().zip(ms) {
+            *a += b;
+        }
+    }
     let mut curves: Vec<Curve> = terms
         .iter()
         .enumerate()

@@ -331,6 +331,8 @@ pub struct TimeSpec {
     pub checkpoint_interval: Real,
     pub dt_safety: Real,
     pub mass_scaling_dt: Option<Real>,
+    pub mass_scaling_ratio: Option<Real>,
+    pub mass_scaling_max_share: Real,
 }
 
 /// The bulk hexahedron (`numerics.element`).
@@ -452,13 +454,28 @@ impl Scene {
     }
 
     /// The resolved scene without what only says how long to run and what to analyse
-    /// (`time.end_s`, `post`): the part a checkpoint belongs to, so that a run resumed with
-    /// another end (`run --resume --set time.end_s=...`) goes on from its checkpoint.
+    /// (`time.end_s`, `post`), nor how much mass scaling may add from here on (as
+    /// LS-DYNA's restart may change DT2MS): the part a checkpoint belongs to, so that a
+    /// run resumed with another end (`run --resume --set time.end_s=...`) or another
+    /// mass scaling goes on from its checkpoint.
     pub fn physics_yaml(&self) -> String {
         let mut s = self.clone();
         s.raw.time.end_s = None;
         s.raw.post = raw::RawPost::default();
+        s.raw.time.mass_scaling_dt_s = None;
+        // Without the keys that came with dynamic scaling, so that a checkpoint written
+        // before them still belongs to its scene.
         s.resolved_yaml()
+            .lines()
+            .filter(|l| {
+                !(l.starts_with("  mass_scaling_ratio:")
+                    || l.starts_with("  mass_scaling_max_share:"))
+            })
+            .fold(String::new(), |mut y, l| {
+                y.push_str(l);
+                y.push('\n');
+                y
+            })
     }
 
     /// Read, override and validate a scene file.

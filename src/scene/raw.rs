@@ -399,8 +399,18 @@ pub struct RawTime {
     pub checkpoint_interval_s: f64,
     /// Safety factor on the stable time step. Default 0.9.
     pub dt_safety: f64,
-    /// Target time step for mass scaling in s; off (null) by default.
+    /// Selective, dynamic mass scaling (LS-DYNA's negative DT2MS): every step, a hex
+    /// whose stable step falls below this target (s) takes the mass that brings it up to
+    /// it. Off (null) by default; or give `mass_scaling_ratio`.
     pub mass_scaling_dt_s: Option<f64>,
+    /// The mass-scaling target as a multiple of the intact ice's stable step at the start
+    /// (`icemill mesh --sizes`' dt bulk), instead of `mass_scaling_dt_s`. 1.0 holds the
+    /// step of intact ice while crushed hexes shorten (docs/validation.md: the loads it
+    /// moves and the steps it saves). Off (null) by default.
+    pub mass_scaling_ratio: Option<f64>,
+    /// The most mass that mass scaling may add, as a share of the ice's: past it the run
+    /// stops with an error. Default 0.05.
+    pub mass_scaling_max_share: f64,
 }
 
 /// The stable step's safety factor unless the scene says otherwise (SPEC §7: 0.9 is
@@ -416,6 +426,8 @@ impl Default for RawTime {
             checkpoint_interval_s: 0.01,
             dt_safety: DT_SAFETY_DEFAULT,
             mass_scaling_dt_s: None,
+            mass_scaling_ratio: None,
+            mass_scaling_max_share: 0.05,
         }
     }
 }

@@ -642,6 +642,31 @@ pub fn resolve(
             "s (or null for no mass scaling)",
         )
     });
+    let mass_scaling_ratio = t.mass_scaling_ratio.map(|r| {
+        c.range(
+            "time.mass_scaling_ratio",
+            r,
+            0.0,
+            10.0,
+            true,
+            "times the intact ice's step (or null for no mass scaling)",
+        )
+    });
+    if let (Some(_), Some(r)) = (t.mass_scaling_dt_s, t.mass_scaling_ratio) {
+        c.fail(
+            "time.mass_scaling_ratio",
+            r,
+            "give the target once: `time.mass_scaling_dt_s` (a step) or `time.mass_scaling_ratio` (a multiple of the intact step), not both",
+        );
+    }
+    let mass_scaling_max_share = c.range(
+        "time.mass_scaling_max_share",
+        t.mass_scaling_max_share,
+        0.0,
+        1.0,
+        true,
+        "(a share of the ice's mass)",
+    );
 
     // --- numerics
     let nm = &raw.numerics;
@@ -826,6 +851,8 @@ pub fn resolve(
             checkpoint_interval,
             dt_safety,
             mass_scaling_dt,
+            mass_scaling_ratio,
+            mass_scaling_max_share,
         },
         numerics,
         post: PostSpec { window },

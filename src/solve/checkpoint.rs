@@ -15,7 +15,10 @@ use crate::solve::model::{CohState, HexState, Model};
 
 /// The format's name and version: `PREFIX`, the version, a newline.
 const PREFIX: &[u8] = b"ICEMILL-CKPT-";
-const MAGIC: &[u8] = b"ICEMILL-CKPT-14\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-15\n";
+/// The format before, read too: without the thin estimate's factors and queue (judged
+/// again at once when read).
+const MAGIC_14: &[u8] = b"ICEMILL-CKPT-14\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -328,6 +331,37 @@ pub fn write(
         sleep.map_or(0.0, |s| s.slept),
     ];
     o.arr(scalars.into_iter());
+    // The thin estimate's factors and queue (`model::thin`: a hex waiting for its patch
+    // has its bound).
+    let (factors, queue) = model.thin_state();
+    o.arr(factors.into_iter());
+    o.arr(queue.into_iter().map(|e| e as f64));
+    // Mass scaling: each hex's mass terms (they change as it takes mass), and the books.
+    o.arr(
+        model
+            .hex_const
+            .iter()
+            .flat_map(|c| {
+                [
+                    c.corner_mass,
+                    c.density,
+                    c.wave_speed,
+                    c.omega2_cohesive,
+                    c.dt0,
+                ]
+            })
+            .collect::<Vec<_>>()
+            .into_iter(),
+    );
+    o.arr(
+        [
+            model.added_mass,
+            model.max_added_mass,
+            model.scaled_hexes as f64,
+            model.mass_scaling_energy,
+        ]
+        .into_iter(),
+    );
     let sum = fingerprint(&o.0);
     o.0.extend_from_slice(&sum.to_le_bytes());
     write_atomic(path, |w| w.write_all(&o.0))
@@ -345,7 +379,8 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         path: p.clone(),
         what,
     };
-    if !bytes.starts_with(MAGIC) {
+    let v14 = bytes.starts_with(MAGIC_14);
+    if !bytes.starts_with(MAGIC) && !v14 {
         if let Some(rest) = bytes.strip_prefix(PREFIX) {
             let version = |b: &[u8]| {
                 let end = b.iter().position(|&c| c == b'\n').unwrap_or(b.len()).min(8);
@@ -435,6 +470,30 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         Some(model.face_points.as_ref().map_or(0, |_| 1)),
     )?;
     let s = arr("scalars", Some(SCALARS))?;
+    let thin = if v14 {
+        None
+    } else {
+        let factors = arr("thin factors", None)?;
+        if !(factors.is_empty() || factors.len() == ne) {
+            return Err(corrupt("thin factors"));
+        }
+        let queue = arr("thin queue", None)?;
+        if queue.iter().any(|&e| !(e >= 0.0 && (e as usize) < ne)) {
+            return Err(corrupt("thin queue"));
+        }
+        Some((
+            factors,
+            queue.iter().map(|&e| e as u32).collect::<Vec<u32>>(),
+        ))
+    };
+    let scaling = if v14 {
+        None
+    } else {
+        Some((
+            arr("hex masses", Some(5 * ne))?,
+            arr("mass scaling", Some(4))?,
+        ))
+    };
     for i in 0..nn {
         model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
         model.v[i] = [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
@@ -467,6 +526,34 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         h.bv_ev = f[26];
         h.alive = f[27] != 0.0;
         h.flag = f[28] as u8;
+    }
+    match &scaling {
+        Some((hm, books)) => {
+            for (c, f) in model.hex_const.iter_mut().zip(hm.chunks_exact(5)) {
+                [
+                    c.corner_mass,
+                    c.density,
+                    c.wave_speed,
+                    c.omega2_cohesive,
+                    c.dt0,
+                ] = f.try_into().unwrap();
+            }
+            model.added_mass = books[0];
+            model.max_added_mass = books[1];
+            model.scaled_hexes = books[2] as u64;
+            model.mass_scaling_energy = books[3];
+        }
+        // Format 14 kept no hex masses: they are the build's, so its node masses must be
+        // their sums (a run of that format with mass scaling is refused).
+        None => {
+            if !model.masses_are_the_hexes() {
+                return Err(CheckpointError::Version {
+                    path: p.clone(),
+                    found: "14 with mass scaling".into(),
+                    expected: "15 (or 14 without mass scaling)".into(),
+                });
+            }
+        }
     }
     if let Some(c) = &mut model.cohesive {
         for (q, st) in c.state.iter_mut().enumerate() {
@@ -549,7 +636,10 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         model.restore_sleep(&asleep, s[29], s[30]);
     }
     model.rebuild_extrinsic();
-    model.rebuild_thin();
+    match thin {
+        Some((factors, queue)) if !factors.is_empty() => model.restore_thin(&factors, &queue),
+        _ => model.rebuild_thin(),
+    }
     model.refresh_sleep_skips();
     if let Some(&next) = fp_next.first() {
         model.restore_face_points(

@@ -6,8 +6,10 @@
 //! hexes and cohesive elements, $D_p$ plastic (crushing), $D_f$ fracture, $D_{hg}$
 //! hourglass, $D_{bv}$ bulk-viscosity and $D_\mu$ friction dissipation, and $E_{er}$ the
 //! energy that left with eroded elements, $E_{sl}$ the kinetic energy that nodes gave up
-//! as they fell asleep (`numerics.sleep`, see `solve::model::sleep`; 0 without). The balance error is the difference of the two
-//! sides over the larger of their magnitudes.
+//! as they fell asleep (`numerics.sleep`, see `solve::model::sleep`; 0 without). With mass
+//! scaling, the kinetic energy its added mass was given, $E_{ms}$, is supplied too (see
+//! `solve::model::mass_scaling`). The balance error is the difference of the two sides over
+//! the larger of their magnitudes.
 
 use serde::Serialize;
 
@@ -30,8 +32,14 @@ pub struct Ledger {
     pub slept: Real,
     pub external_work: Real,
     pub initial: Real,
-    /// Added mass of mass scaling, kg (0 without).
+    /// Added mass of mass scaling still in live hexes, kg (0 without).
     pub added_mass: Real,
+    /// The kinetic energy the added mass was given when it was added (supplied).
+    pub mass_scaling: Real,
+    /// The added mass as a share of the ice's mass at the start, and the live hexes that
+    /// carry some.
+    pub added_mass_share: Real,
+    pub scaled_hexes: u64,
 }
 
 impl Ledger {
@@ -56,7 +64,7 @@ impl Ledger {
     }
 
     pub fn supplied(&self) -> Real {
-        self.initial + self.external_work
+        self.initial + self.external_work + self.mass_scaling
     }
 
     /// Signed relative balance error.
@@ -69,11 +77,11 @@ impl Ledger {
         }
     }
 
-    pub const CSV_HEADER: &'static str = "time_s,kinetic_J,elastic_bulk_J,elastic_cohesive_J,plastic_J,fracture_J,hourglass_J,bulk_viscosity_J,friction_J,contact_J,eroded_J,slept_J,external_work_J,initial_J,balance_error,added_mass_kg";
+    pub const CSV_HEADER: &'static str = "time_s,kinetic_J,elastic_bulk_J,elastic_cohesive_J,plastic_J,fracture_J,hourglass_J,bulk_viscosity_J,friction_J,contact_J,eroded_J,slept_J,external_work_J,initial_J,balance_error,added_mass_kg,mass_scaling_J,added_mass_share,scaled_hexes";
 
     pub fn csv_row(&self) -> String {
         format!(
-            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e}",
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.9e},{:.6e},{}",
             self.time,
             self.kinetic,
             self.elastic_bulk,
@@ -89,7 +97,10 @@ impl Ledger {
             self.external_work,
             self.initial,
             self.balance_error(),
-            self.added_mass
+            self.added_mass,
+            self.mass_scaling,
+            self.added_mass_share,
+            self.scaled_hexes
         )
     }
 

@@ -176,6 +176,26 @@ impl Model {
         self.max_added_mass
     }
 
+    /// Mass scaling's target step, if it is on (`model::mass_scaling`).
+    pub fn mass_scaling_target(&self) -> Option<Real> {
+        self.mass_scaling_target
+    }
+
+    /// The ice's mass at the build (kg).
+    pub fn ice_mass(&self) -> Real {
+        self.ice_mass
+    }
+
+    /// Live hexes that carry added mass.
+    pub fn scaled_hexes(&self) -> u64 {
+        self.scaled_hexes
+    }
+
+    /// The kinetic energy the added mass was given (J, supplied in the ledger).
+    pub fn mass_scaling_energy(&self) -> Real {
+        self.mass_scaling_energy
+    }
+
     /// Stage times and event counts.
     pub fn counters(&self) -> &Counters {
         &self.counters

@@ -32,6 +32,7 @@ impl Model {
             bv,
             times: dt,
             erosion,
+            scale_w2: self.scale_w2(),
             simd,
         };
         // Batches that sleep whole are skipped (see `model::sleep`): their nodes are held,
@@ -190,6 +191,8 @@ pub(super) struct BulkParams<'a> {
     pub(super) bv: (Real, Real),
     pub(super) times: StepTimes,
     pub(super) erosion: bool,
+    /// The $\omega^2$ above which a hex is mass-scaled (infinite without).
+    pub(super) scale_w2: Real,
     pub(super) simd: simd::Isa,
 }
 
@@ -199,6 +202,8 @@ pub(super) struct BulkParams<'a> {
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Pass {
     pub(super) flagged: usize,
+    /// Hexes flagged for mass scaling (`model::mass_scaling`).
+    pub(super) scaled: usize,
     pub(super) omega2: Real,
     pub(super) element: usize,
 }
@@ -207,6 +212,7 @@ impl Default for Pass {
     fn default() -> Self {
         Pass {
             flagged: 0,
+            scaled: 0,
             omega2: 0.0,
             element: usize::MAX,
         }
@@ -223,6 +229,7 @@ impl Pass {
         };
         Pass {
             flagged: a.flagged + b.flagged,
+            scaled: a.scaled + b.scaled,
             omega2,
             element,
         }
@@ -368,7 +375,8 @@ pub(super) fn stable_steps<const N: usize>(omega2: &Lanes<N>, c: &[HexConst]) ->
 }
 
 /// After its update: flag hex `e` for erosion (non-finite stress, failure strain, collapsed
-/// step `dt_e`, see [`stable_steps`]), or count it in the pass's stiffest hex.
+/// step `dt_e`, see [`stable_steps`]) or for mass scaling (its $\omega^2$ above
+/// `scale_w2`), or count it in the pass's stiffest hex.
 #[inline(always)]
 pub(super) fn judge(
     h: &mut HexState,
@@ -377,6 +385,7 @@ pub(super) fn judge(
     erosion: bool,
     mat: &BulkMaterial,
     dt_e: Real,
+    scale_w2: Real,
     pass: &mut Pass,
 ) {
     if !h.stress.iter().all(|v| v.is_finite()) {
@@ -399,6 +408,11 @@ pub(super) fn judge(
         }
     }
     let w2 = h.omega2 * c.detached + c.omega2_cohesive;
+    if w2 > scale_w2 {
+        h.flag = FLAG_SCALE;
+        pass.scaled += 1;
+        return;
+    }
     if w2 > pass.omega2 || pass.element == usize::MAX {
         pass.omega2 = w2;
         pass.element = e;

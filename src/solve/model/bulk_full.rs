@@ -72,6 +72,7 @@ pub(super) fn full_batch(
         mat,
         times,
         erosion,
+        scale_w2,
         ..
     } = *p;
     let n = h.len();
@@ -237,7 +238,7 @@ pub(super) fn full_batch(
             o[i] = [fc[0][i][l], fc[1][i][l], fc[2][i][l]];
         }
         h.omega2 = omega2[l];
-        judge(h, &c[l], e0 + l, erosion, mat, dt_e[l], &mut pass);
+        judge(h, &c[l], e0 + l, erosion, mat, dt_e[l], scale_w2, &mut pass);
     }
     pass
 }

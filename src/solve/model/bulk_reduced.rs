@@ -76,6 +76,7 @@ pub(super) fn hex_batch(
         hg: (hg_form, qh),
         times,
         erosion,
+        scale_w2,
         ..
     } = *p;
     let n = h.len();
@@ -256,7 +257,7 @@ pub(super) fn hex_batch(
         h.hourglass = hourglass[l];
         h.hg_power = power[l];
         h.omega2 = omega2[l];
-        judge(h, &c[l], e0 + l, erosion, mat, dt_e[l], &mut pass);
+        judge(h, &c[l], e0 + l, erosion, mat, dt_e[l], scale_w2, &mut pass);
     }
     #[cfg(target_arch = "x86_64")]
     if avx2 {

@@ -9,6 +9,8 @@ pub const FLAG_FAILED: u8 = 1;
 pub const FLAG_INVERTED: u8 = 2;
 pub const FLAG_DT: u8 = 3;
 pub const FLAG_NONFINITE: u8 = 4;
+/// Not erosion: the hex takes mass (`model::mass_scaling`).
+pub const FLAG_SCALE: u8 = 5;
 
 /// An erosion is noted in the run's log once this many hexes have eroded, when it takes
 /// more than this many times the mean eroded hex's energy.
@@ -20,7 +22,7 @@ impl Model {
     pub(super) fn process_erosion(&mut self) -> Result<(), SolveError> {
         for e in 0..self.hex.len() {
             let flag = self.hex[e].flag;
-            if flag == FLAG_NONE {
+            if flag == FLAG_NONE || flag == FLAG_SCALE {
                 continue;
             }
             match flag {
@@ -66,6 +68,7 @@ impl Model {
             let v = self.v[n as usize];
             speed = speed.max((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
         }
+        self.unscale_eroded(e);
         let dm = self.hex_const[e].corner_mass;
         let g = if self.effects.gravity {
             self.options.gravity

@@ -436,6 +436,7 @@ fn refresh_hexes(
                     *pass,
                     Pass {
                         flagged: 0,
+                        scaled: 0,
                         omega2: hex[e].omega2 * c.detached + c.omega2_cohesive,
                         element: e,
                     },
@@ -496,6 +497,27 @@ impl Model {
         } else {
             coh.ext = Some(ext);
         }
+    }
+
+    /// After hex `e`'s corners took mass: refresh the springs and loose factors of the
+    /// hexes at its corners' points, folding them into `pass`.
+    pub(super) fn refresh_at_corners(&mut self, e: usize, pass: &mut Pass) {
+        let Some(coh) = &self.cohesive else {
+            return;
+        };
+        let (Some(ties), Some(ext)) = (coh.ties.as_ref(), coh.ext.as_ref()) else {
+            return;
+        };
+        let points: [u32; 8] = std::array::from_fn(|c| ties.point_of((8 * e + c) as u32));
+        refresh_hexes(
+            coh,
+            &self.hex,
+            &mut self.hex_const,
+            &self.mass,
+            ext.loose,
+            &points,
+            Some(pass),
+        );
     }
 
     /// The factor of a loose hex on hex `e`'s bulk omega^2 ("The step of a loose hex"; 1

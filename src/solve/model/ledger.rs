@@ -134,6 +134,9 @@ impl Model {
                 + self.cohesive.as_ref().map_or(0.0, |c| c.activated().1),
             initial: self.initial_energy,
             added_mass: self.added_mass,
+            mass_scaling: self.mass_scaling_energy,
+            added_mass_share: self.added_mass / self.ice_mass.max(Real::MIN_POSITIVE),
+            scaled_hexes: self.scaled_hexes,
         }
     }
 }

@@ -86,6 +86,7 @@ mod erosion;
 mod extrinsic;
 mod face_points;
 mod ledger;
+mod mass_scaling;
 mod nodes;
 mod sleep;
 mod thin;
@@ -97,7 +98,7 @@ use bulk_full::*;
 pub use bulk_reduced::LANES;
 use bulk_reduced::*;
 pub use cohesive_pass::{CohState, CohesiveModel};
-pub use erosion::{FLAG_DT, FLAG_FAILED, FLAG_INVERTED, FLAG_NONE, FLAG_NONFINITE};
+pub use erosion::{FLAG_DT, FLAG_FAILED, FLAG_INVERTED, FLAG_NONE, FLAG_NONFINITE, FLAG_SCALE};
 pub use ledger::Health;
 pub use sleep::{mean_awake_share, rebuild_interval};
 
@@ -140,14 +141,31 @@ pub enum SolveError {
         step: u64,
         time: Real,
     },
+    #[error(
+        "mass scaling added {:.3}% of the ice's mass ({hexes} hexes) by step {step}, t = {time:.6e} s, over `time.mass_scaling_max_share` = {:.3}%: a smaller target step (`time.mass_scaling_dt_s`, `time.mass_scaling_ratio`) adds less, or raise the bound if the loads allow it", 100.0 * share, 100.0 * limit
+    )]
+    MassScaling {
+        time: Real,
+        step: u64,
+        share: Real,
+        limit: Real,
+        hexes: u64,
+    },
 }
+
+/// The default bound on the mass that mass scaling adds, as a share of the ice's.
+pub const MASS_SCALING_MAX_SHARE: Real = 0.05;
 
 /// Options of the solver that are not physics.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverOptions {
     pub dt_safety: Real,
-    /// Mass-scale every hex whose stable step is below this (s).
+    /// Selective, dynamic mass scaling (`model::mass_scaling`): the target step (s), or
+    /// the target as a multiple of the intact hexes' step at the build; and the largest
+    /// share of the ice's mass it may add.
     pub mass_scaling_dt: Option<Real>,
+    pub mass_scaling_ratio: Option<Real>,
+    pub mass_scaling_max_share: Real,
     /// Hourglass form and coefficient Q_hg (default viscous, 0.1).
     pub hourglass: hourglass::HourglassForm,
     pub hourglass_qh: Real,
@@ -170,6 +188,8 @@ impl Default for SolverOptions {
         SolverOptions {
             dt_safety: crate::scene::raw::DT_SAFETY_DEFAULT,
             mass_scaling_dt: None,
+            mass_scaling_ratio: None,
+            mass_scaling_max_share: MASS_SCALING_MAX_SHARE,
             hourglass: hourglass::HourglassForm::Viscous,
             hourglass_qh: hourglass::QH_DEFAULT,
             element: Element::Full,
@@ -348,9 +368,15 @@ pub struct Model {
     /// run's log (drained by the caller; not part of the state).
     pub(crate) erosion_notes: Vec<String>,
     pub(crate) gravity_work_eroded: Real,
+    /// Mass scaling (`model::mass_scaling`): its target step, the ice's mass at the build,
+    /// the mass added that is still in live hexes, the largest one hex took, the live hexes
+    /// that carry some, and the kinetic energy the added mass was given.
+    pub(crate) mass_scaling_target: Option<Real>,
+    pub(crate) ice_mass: Real,
     pub(crate) added_mass: Real,
-    /// Largest mass added to one hex by mass scaling (kg).
     pub(crate) max_added_mass: Real,
+    pub(crate) scaled_hexes: u64,
+    pub(crate) mass_scaling_energy: Real,
     pub(crate) counters: Counters,
     /// Sleeping ice (`numerics.sleep`, see `model::sleep`).
     pub(crate) sleep: Option<sleep::Sleep>,
@@ -518,26 +544,13 @@ impl Model {
                     extrinsic::faces_omega2(coh, e, hex_const[e].corner_mass, |_| true);
             }
         }
-        // Mass scaling: scale each hex's density so that its stable step reaches the target.
-        let mut added_mass = 0.0;
-        let mut max_added: Real = 0.0;
-        if let Some(target) = options.mass_scaling_dt {
-            for e in 0..ne {
-                let w2 = hex[e].omega2 + hex_const[e].omega2_cohesive;
-                let dt = timestep::stable_dt(w2, options.dt_safety);
-                if dt < target {
-                    let s = (target / dt).powi(2);
-                    let dm = (s - 1.0) * 8.0 * hex_const[e].corner_mass;
-                    added_mass += dm;
-                    max_added = max_added.max(dm);
-                    hex_const[e].corner_mass *= s;
-                    hex_const[e].density *= s;
-                    hex_const[e].omega2_cohesive /= s;
-                    hex_const[e].wave_speed /= s.sqrt();
-                    hex[e].omega2 /= s;
-                }
-            }
-        }
+        // Mass scaling's target: given, or a multiple of the intact hexes' step.
+        let mass_scaling_target = options.mass_scaling_dt.or_else(|| {
+            options.mass_scaling_ratio.map(|r| {
+                let w2 = hex.iter().map(|h| h.omega2).fold(0.0, Real::max);
+                r * timestep::stable_dt(w2, options.dt_safety)
+            })
+        });
         for e in 0..ne {
             hex_const[e].dt0 =
                 timestep::stable_dt(hex[e].omega2 + hex_const[e].omega2_cohesive, 1.0);
@@ -622,13 +635,18 @@ impl Model {
             eroded_energy: 0.0,
             erosion_notes: Vec::new(),
             gravity_work_eroded: 0.0,
-            added_mass,
-            max_added_mass: max_added,
+            mass_scaling_target,
+            ice_mass: 0.0,
+            added_mass: 0.0,
+            max_added_mass: 0.0,
+            scaled_hexes: 0,
+            mass_scaling_energy: 0.0,
             counters: Counters::default(),
             sleep: None,
             scratch: vec![0.0; nn.max(ne)],
             chunk_sums: vec![0.0; nn.max(ne).div_ceil(CHUNK)],
         };
+        m.ice_mass = m.mass.iter().sum();
         m.rebuild_thin();
         m.dt = m.stable_dt().0;
         m
@@ -724,6 +742,7 @@ impl Model {
             .filter(|(_, (h, _))| h.alive)
             .map(|(e, (h, c))| Pass {
                 flagged: 0,
+                scaled: 0,
                 omega2: h.omega2 * c.detached + c.omega2_cohesive,
                 element: e,
             })
@@ -750,12 +769,16 @@ impl Model {
         if self.sleep_due() {
             self.sleep_rebuild();
         }
+        self.thin_tick();
         let t0 = Instant::now();
         let mut pass = self.bulk_update();
         let t1 = Instant::now();
         self.counters.bulk += t1 - t0;
         if pass.flagged > 0 {
             self.process_erosion()?;
+        }
+        if pass.scaled > 0 {
+            self.scale_masses(&mut pass)?;
         }
         let t2 = Instant::now();
         self.counters.erosion += t2 - t1;

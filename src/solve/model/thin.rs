@@ -43,9 +43,30 @@
 //! # When
 //! At the build, for every hex; then, after each change of the topology (a hex eroded, the
 //! copies at a point cut by an activated face), for the live hexes within two rings of the
-//! change: the hexes whose patch or thinness it can have changed. $F$ is a function of the
-//! topology alone (reference positions, live hexes, cut faces), so a model read from a
-//! checkpoint computes the same factors and steps the same bits.
+//! change: the hexes whose patch or thinness it can have changed.
+//!
+//! # What it costs: a bound first, the patch within a budget
+//! Whether a hex is thin is a look at its six faces; its patch's power iteration is a few
+//! hundred stiffness products over a hundred hexes (about a millisecond). Ice that breaks
+//! in many places at once makes thousands of hexes thin in a few steps, and judging each
+//! at once made such a step hundreds of times dearer than the step itself. So a hex that
+//! turns thin (or whose patch changed) first takes an upper bound,
+//! $F^+_e = \max(1, \lambda^+ l_e^2/4c_e^2)$, with $\lambda^+$ the largest $\omega^2$ of any
+//! lone hex of the mesh (its stiffness' largest eigenvalue over its corner mass at the
+//! reference positions and masses; one per shape of hex, so once for the block's bricks).
+//! No patch exceeds it: with the whole masses, $\mathbf u^T\mathbf K\mathbf u =
+//! \sum_e \mathbf u_e^T\mathbf K_e\mathbf u_e \le \lambda^+\sum_e \mathbf u_e^T\mathbf M_e
+//! \mathbf u_e \le \lambda^+\,\mathbf u^T\mathbf M\mathbf u$ (masses only grow with mass
+//! scaling, and a node keeps the shares of its live hexes). The hex then waits in a queue
+//! for its patch, and at most one patch per [`HEXES_PER_PATCH`] hexes of the mesh
+//! (and [`MIN_PATCHES_PER_STEP`]) is estimated per step (first
+//! come, first served; a hex judged again while it waits keeps its place). So the
+//! estimate costs in proportion to what changed: each change is a walk of two rings and a
+//! look at their faces, and each thin hex one patch, however many break in one step.
+//! While it waits a hex's step is shorter than its patch asks, never longer (for a cube,
+//! $F^+ = r$, the lone hex's 1.86 with SPEC's ice); thick ice never waits, and a step with
+//! no more than the budget of new thin hexes gives the same bits as judging them at once.
+//! A checkpoint keeps the factors and the queue, so a resumed run steps the same bits.
 
 use super::*;
 use crate::solve::full::{
@@ -58,6 +79,11 @@ const NONE: u32 = u32::MAX;
 /// Power iterations: at most, and the relative change of the Rayleigh quotient to stop at.
 const MAX_ITERATIONS: usize = 400;
 const TOLERANCE: Real = 1e-4;
+/// Patches estimated per step at most: one per this many hexes of the mesh (a patch costs
+/// about as much as the step of a few thousand hexes), and never fewer than
+/// [`MIN_PATCHES_PER_STEP`]; the other thin hexes wait with their bound.
+pub(crate) const HEXES_PER_PATCH: usize = 8192;
+pub(crate) const MIN_PATCHES_PER_STEP: usize = 2;
 
 /// The thin-ice estimate's scratch and counters (see the module's doc).
 #[derive(Debug, Clone)]
@@ -84,6 +110,17 @@ pub(crate) struct Thin {
     next: Vec<u32>,
     /// Patches estimated.
     pub(crate) patches: u64,
+    /// Hexes judged (thin or not) after changes of the topology.
+    pub(crate) judged: u64,
+    /// $\lambda^+$: the largest $\omega^2$ of a lone hex of the mesh (see the module's doc).
+    bound_omega2: Real,
+    /// Thin hexes waiting for their patch, first come first served; a hex taken off
+    /// (judged not thin, eroded) is skipped when its turn comes.
+    pub(crate) queue: std::collections::VecDeque<u32>,
+    pub(crate) waiting: Vec<bool>,
+    /// Patches per step, and those left to this one.
+    per_step: usize,
+    budget: usize,
 }
 
 impl Thin {
@@ -105,6 +142,12 @@ impl Thin {
             front: Vec::new(),
             next: Vec::new(),
             patches: 0,
+            judged: 0,
+            bound_omega2: 0.0,
+            queue: std::collections::VecDeque::new(),
+            waiting: vec![false; ne],
+            per_step: (ne / HEXES_PER_PATCH).max(MIN_PATCHES_PER_STEP),
+            budget: 0,
         }
     }
 
@@ -278,32 +321,132 @@ impl Model {
         })
     }
 
-    /// Set up the thin-ice estimate and judge every hex (at the build, and after a
-    /// checkpoint was read).
+    /// Set up the thin-ice estimate and judge every hex at once (at the build, and after a
+    /// checkpoint without the estimate's state was read).
     pub(crate) fn rebuild_thin(&mut self) {
-        if self.thin_topology().is_none() {
-            return;
+        if let Some(mut thin) = self.setup_thin() {
+            thin.todo.clear();
+            thin.todo
+                .extend((0..self.conn.len() as u32).filter(|&e| self.hex[e as usize].alive));
+            self.judge_thin(&mut thin, None, true);
+            self.keep_thin(thin);
         }
-        // A plain mesh's faces from their neighbours; one that cannot erode keeps its
-        // topology, so it keeps neither them nor the scratch after this.
-        let plain = self.cohesive.is_none();
-        let once = plain && !self.effects.erosion && self.face_neighbours.is_none();
-        if plain && self.face_neighbours.is_none() {
+    }
+
+    /// Set up the thin-ice estimate with the factors and the queue a checkpoint kept
+    /// (`factors` per hex; `queue` in its order).
+    pub(crate) fn restore_thin(&mut self, factors: &[Real], queue: &[u32]) {
+        let Some(mut thin) = self.setup_thin() else {
+            return;
+        };
+        for (e, &f) in factors.iter().enumerate() {
+            let loose = self.loose_factor(e);
+            let c = &mut self.hex_const[e];
+            c.thin = f;
+            c.detached = loose.max(f);
+        }
+        thin.queue.clear();
+        thin.waiting.fill(false);
+        for &e in queue {
+            thin.queue.push_back(e);
+            thin.waiting[e as usize] = true;
+        }
+        self.keep_thin(thin);
+    }
+
+    /// The factors and the queue, for a checkpoint (empty without the estimate).
+    pub(crate) fn thin_state(&self) -> (Vec<Real>, Vec<u32>) {
+        match &self.thin {
+            Some(t) => (
+                self.hex_const.iter().map(|c| c.thin).collect(),
+                t.queue
+                    .iter()
+                    .copied()
+                    .filter(|&e| t.waiting[e as usize])
+                    .collect(),
+            ),
+            None => (Vec::new(), Vec::new()),
+        }
+    }
+
+    /// The estimate's scratch with its bound, or None for a model that does not take it.
+    fn setup_thin(&mut self) -> Option<Thin> {
+        self.thin_topology()?;
+        // A plain mesh's faces from their neighbours.
+        if self.cohesive.is_none() && self.face_neighbours.is_none() {
             self.face_neighbours = Some(crate::solve::ice_contact::face_neighbours(&self.conn));
         }
         let mut thin = self
             .thin
             .take()
             .unwrap_or_else(|| Thin::new(self.conn.len(), &self.material));
-        thin.todo.clear();
-        thin.todo
-            .extend((0..self.conn.len() as u32).filter(|&e| self.hex[e as usize].alive));
-        self.judge_thin(&mut thin, None);
+        thin.bound_omega2 = self.lone_hex_bound();
+        Some(thin)
+    }
+
+    /// Keep the scratch; a plain mesh that cannot erode keeps its topology, so it keeps
+    /// neither the faces nor the scratch.
+    fn keep_thin(&mut self, thin: Thin) {
+        let once = self.cohesive.is_none() && !self.effects.erosion && self.ice_contact.is_none();
         if once {
             self.face_neighbours = None;
         } else {
             self.thin = Some(thin);
         }
+    }
+
+    /// $\lambda^+$ (see the module's doc): the largest eigenvalue of each shape of hex's
+    /// elastic stiffness at the reference positions over its corner mass there, over the
+    /// mesh, with a margin of $10^{-6}$ for the shapes' rounding.
+    fn lone_hex_bound(&self) -> Real {
+        let mut shapes: std::collections::HashMap<[i64; 21], Real> =
+            std::collections::HashMap::new();
+        let mut bound: Real = 0.0;
+        for (e, nodes) in self.conn.iter().enumerate() {
+            let x = nodes.map(|n| self.x0[n as usize]);
+            let mut d = [0.0; 21];
+            for c in 1..8 {
+                for k in 0..3 {
+                    d[3 * (c - 1) + k] = x[c][k] - x[0][k];
+                }
+            }
+            let scale = d.iter().fold(0.0 as Real, |a, v| a.max(v.abs()));
+            if !(scale > 0.0) {
+                continue;
+            }
+            let key = d.map(|v| (v / scale * (1u64 << 30) as Real).round() as i64);
+            // The stiffness is linear in the size of a shape.
+            let unit = *shapes.entry(key).or_insert_with(|| {
+                let xs: [Vec3; 8] = std::array::from_fn(|c| {
+                    if c == 0 {
+                        [0.0; 3]
+                    } else {
+                        std::array::from_fn(|k| d[3 * (c - 1) + k] / scale)
+                    }
+                });
+                stiffness_max_eigenvalue(&xs, self.material.lambda, self.material.shear)
+            });
+            let mass0 = self.material.density * self.hex_const[e].volume0 / 8.0;
+            bound = bound.max(unit * scale / mass0);
+        }
+        bound * (1.0 + 1e-6)
+    }
+
+    /// At the start of a step: this step's budget of patches, the first of it spent on
+    /// the hexes waiting (their factors only fall, so the coming pass takes them).
+    pub(super) fn thin_tick(&mut self) {
+        let Some(mut thin) = self.thin.take() else {
+            return;
+        };
+        thin.budget = thin.per_step;
+        if !thin.queue.is_empty() {
+            let start = Instant::now();
+            let patches = thin.patches;
+            self.serve_queue(&mut thin);
+            self.counters.thin += start.elapsed();
+            self.counters.thin_patches += thin.patches - patches;
+        }
+        self.thin = Some(thin);
     }
 
     /// After a change of the topology at hexes `changed`: judge again the live hexes within
@@ -342,42 +485,51 @@ impl Model {
         let hex = &self.hex;
         thin.todo.retain(|&e| hex[e as usize].alive);
         thin.todo.sort_unstable();
-        self.judge_thin(&mut thin, pass);
+        self.judge_thin(&mut thin, pass, false);
         self.thin = Some(thin);
     }
 
-    /// Judge the hexes of `thin.todo`: each one's factor $F$ (1 unless thin), then its
-    /// hex's step factor.
-    fn judge_thin(&mut self, thin: &mut Thin, mut pass: Option<&mut Pass>) {
+    /// Judge the hexes of `thin.todo`: each one's factor $F$ (1 unless thin; `now`: its
+    /// patch at once, else its bound and a place in the queue, which this step's budget
+    /// then serves), then its hex's step factor, folded into `pass` if given.
+    fn judge_thin(&mut self, thin: &mut Thin, pass: Option<&mut Pass>, now: bool) {
         let start = Instant::now();
         let patches = thin.patches;
         let todo = std::mem::take(&mut thin.todo);
+        thin.judged += todo.len() as u64;
         for &e in &todo {
             let e = e as usize;
-            let factor = {
-                let topo = self
-                    .thin_topology()
-                    .expect("the thin estimate has a topology");
-                if topo.thin(e) {
-                    let w2 = patch_omega2(&topo, thin, e, &self.x0);
-                    let xe = self.conn[e].map(|n| self.x0[n as usize]);
-                    let b = hex8::b_vectors(&xe);
-                    let l = hex8::characteristic_length(&xe, hex8::volume_from_b(&xe, &b));
-                    let c = self.hex_const[e].wave_speed;
-                    (w2 * l * l / (4.0 * c * c)).max(1.0)
-                } else {
-                    1.0
+            let is_thin = self
+                .thin_topology()
+                .expect("the thin estimate has a topology")
+                .thin(e);
+            let factor = if !is_thin {
+                thin.waiting[e] = false;
+                1.0
+            } else if now {
+                thin.waiting[e] = false;
+                self.thin_factor(thin, e)
+            } else {
+                if !thin.waiting[e] {
+                    thin.waiting[e] = true;
+                    thin.queue.push_back(e as u32);
                 }
+                self.thin_upper(thin, e)
             };
-            let loose = self.loose_factor(e);
-            let hc = &mut self.hex_const[e];
-            hc.thin = factor;
-            hc.detached = loose.max(factor);
-            if let Some(pass) = pass.as_deref_mut() {
+            self.set_thin(e, factor);
+        }
+        if !now {
+            self.serve_queue(thin);
+        }
+        if let Some(pass) = pass {
+            for &e in &todo {
+                let e = e as usize;
+                let hc = &self.hex_const[e];
                 *pass = Pass::join(
                     *pass,
                     Pass {
                         flagged: 0,
+                        scaled: 0,
                         omega2: self.hex[e].omega2 * hc.detached + hc.omega2_cohesive,
                         element: e,
                     },
@@ -388,6 +540,72 @@ impl Model {
         self.counters.thin += start.elapsed();
         self.counters.thin_patches += thin.patches - patches;
     }
+
+    /// Estimate the patches of the hexes waiting, first come first served, while this
+    /// step's budget lasts.
+    fn serve_queue(&mut self, thin: &mut Thin) {
+        while thin.budget > 0 {
+            let Some(e) = thin.queue.pop_front() else {
+                break;
+            };
+            let e = e as usize;
+            if !thin.waiting[e] {
+                continue;
+            }
+            thin.waiting[e] = false;
+            if !self.hex[e].alive {
+                continue;
+            }
+            let f = self.thin_factor(thin, e);
+            self.set_thin(e, f);
+            thin.budget -= 1;
+        }
+    }
+
+    fn set_thin(&mut self, e: usize, factor: Real) {
+        let loose = self.loose_factor(e);
+        let hc = &mut self.hex_const[e];
+        hc.thin = factor;
+        hc.detached = loose.max(factor);
+    }
+
+    /// $l_e^2/4c_e^2$ of hex `e`: its reference length and its wave speed.
+    fn thin_scale(&self, e: usize) -> Real {
+        let xe = self.conn[e].map(|n| self.x0[n as usize]);
+        let b = hex8::b_vectors(&xe);
+        let l = hex8::characteristic_length(&xe, hex8::volume_from_b(&xe, &b));
+        let c = self.hex_const[e].wave_speed;
+        l * l / (4.0 * c * c)
+    }
+
+    /// The factor of thin hex `e` from its patch.
+    fn thin_factor(&self, thin: &mut Thin, e: usize) -> Real {
+        let topo = self
+            .thin_topology()
+            .expect("the thin estimate has a topology");
+        let w2 = patch_omega2(&topo, thin, e, &self.x0);
+        (w2 * self.thin_scale(e)).max(1.0)
+    }
+
+    /// The bound $F^+_e$ of thin hex `e` while it waits.
+    fn thin_upper(&self, thin: &Thin, e: usize) -> Real {
+        (thin.bound_omega2 * self.thin_scale(e)).max(1.0)
+    }
+}
+
+/// The largest eigenvalue of the fully integrated elastic hex's stiffness at positions `x`.
+fn stiffness_max_eigenvalue(x: &[Vec3; 8], lambda: Real, shear: Real) -> Real {
+    let mut k = nalgebra::SMatrix::<Real, 24, 24>::zeros();
+    for j in 0..24 {
+        let mut u = [[0.0; 3]; 8];
+        u[j / 3][j % 3] = 1.0;
+        let f = elastic_apply(x, &u, lambda, shear);
+        for i in 0..24 {
+            k[(i, j)] = f[i / 3][i % 3];
+        }
+    }
+    let k = (k + k.transpose()) * 0.5;
+    k.symmetric_eigenvalues().max()
 }
 
 /// The highest $\omega^2$ of the patch of thin hex `e` (see the module's doc).
@@ -553,6 +771,109 @@ mod tests {
                     c.thin
                 );
             }
+        }
+    }
+
+    /// The bound of a waiting hex is the lone hex's: for a cube, $F^+ = r$ (to the margin).
+    #[test]
+    fn the_bound_of_a_cube_is_the_lone_hexs_factor() {
+        let mats = Materials::spec_defaults();
+        let b = BulkMaterial::new(&mats.ice, false);
+        let r = 3.0 * b.bulk / (b.lambda + 2.0 * b.shear);
+        let mesh = mesh_block(
+            Block {
+                min: [0.0; 3],
+                max: [0.03; 3],
+            },
+            0.01,
+            false,
+        );
+        let m = Model::new(&mesh, &mats, Effects::default(), SolverOptions::default());
+        let thin = Thin {
+            bound_omega2: m.lone_hex_bound(),
+            ..Thin::new(m.conn.len(), &m.material)
+        };
+        for e in 0..m.conn.len() {
+            let f = m.thin_upper(&thin, e);
+            assert!((f / r - 1.0).abs() < 1e-5, "hex {e}: bound {f}, r = {r}");
+        }
+    }
+
+    /// Many changes at once cost a walk each and a budget of patches per step: a block
+    /// eroded to a checkerboard (every hex left one hex thin every way) judges two rings
+    /// per erosion and estimates no patch until a step gives it a budget; each step then
+    /// estimates at most its budget, each thin hex once, never more than the hexes that
+    /// changed, and once the queue is served the factors are those of judging every hex at
+    /// once, bit for bit, each below the bound it waited with.
+    #[test]
+    fn many_changes_cost_a_walk_each_and_a_budget_of_patches_per_step() {
+        let n = 6;
+        let mesh = mesh_block(
+            Block {
+                min: [0.0; 3],
+                max: [n as Real * 0.01; 3],
+            },
+            0.01,
+            false,
+        );
+        let effects = Effects {
+            erosion: true,
+            gravity: false,
+            ..Effects::default()
+        };
+        let mut m = Model::new(
+            &mesh,
+            &Materials::spec_defaults(),
+            effects,
+            SolverOptions::default(),
+        );
+        let per_step = m.thin.as_ref().unwrap().per_step;
+        let odd: Vec<usize> = (0..m.conn.len())
+            .filter(|&e| (e % n + e / n % n + e / (n * n)) % 2 == 1)
+            .collect();
+        let (patches0, judged0) = (m.counters.thin_patches, m.thin.as_ref().unwrap().judged);
+        for &e in &odd {
+            m.erode_hex(e);
+        }
+        let judged = m.thin.as_ref().unwrap().judged - judged0;
+        assert!(
+            judged <= 125 * odd.len() as u64,
+            "{judged} hexes judged for {} erosions",
+            odd.len()
+        );
+        assert_eq!(m.counters.thin_patches, patches0, "patches outside a step");
+        let live: Vec<usize> = (0..m.conn.len()).filter(|&e| m.hex[e].alive).collect();
+        let bounds: Vec<Real> = live.iter().map(|&e| m.hex_const[e].thin).collect();
+        let waiting = m.thin.as_ref().unwrap().queue.len();
+        assert_eq!(waiting, live.len(), "every hex left is thin and waits");
+        let mut steps = 0;
+        while !m.thin.as_ref().unwrap().queue.is_empty() {
+            let before = m.counters.thin_patches;
+            m.step().unwrap();
+            let spent = m.counters.thin_patches - before;
+            assert!(spent as usize <= per_step, "{spent} patches in one step");
+            steps += 1;
+            assert!(steps <= live.len(), "the queue is not served");
+        }
+        assert_eq!(
+            (m.counters.thin_patches - patches0) as usize,
+            live.len(),
+            "each thin hex once"
+        );
+        let mut eager = m.clone();
+        eager.rebuild_thin();
+        for (k, &e) in live.iter().enumerate() {
+            let (lazy, now) = (m.hex_const[e].thin, eager.hex_const[e].thin);
+            assert_eq!(
+                lazy.to_bits(),
+                now.to_bits(),
+                "hex {e}: {lazy} against {now}"
+            );
+            assert!(
+                bounds[k] >= now && now > 1.0,
+                "hex {e}: bound {} below {now}",
+                bounds[k]
+            );
         }
     }
 

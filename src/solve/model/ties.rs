@@ -169,6 +169,21 @@ impl Ties {
         self.point_nodes.len()
     }
 
+    /// Node `n`'s mass changed (mass scaling): its group's mass is its members' sum again,
+    /// as [`Ties::regroup`] makes it (so that a model read from a checkpoint has the same
+    /// bits).
+    pub(crate) fn refresh_mass(&mut self, n: u32, mass: &[Real]) {
+        let g = self.group_of[n as usize];
+        if g != NONE {
+            let gi = g as usize;
+            let len = self.len[gi] as usize;
+            self.mass[gi] = self.members[gi][..len]
+                .iter()
+                .map(|&n| mass[n as usize])
+                .sum();
+        }
+    }
+
     /// The mass of node `n`'s group (its own for a node in none).
     pub(crate) fn group_mass_of(&self, n: u32, mass: &[Real]) -> Real {
         match self.group_of[n as usize] {
