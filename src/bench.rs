@@ -234,12 +234,12 @@ fn report_line(
 /// `icemill bench solve --from DIR`: the step of the run in `DIR` from its last
 /// checkpoint, with its scene (milling as it is there: contact, fracture, sleeping ice).
 fn solve_from(b: &BenchSolve, dir: &Path, out: &mut dyn FnMut(String)) -> Result<(), Error> {
+    let (scene, set) = crate::run::scene_of_run(dir)?;
     let cal = crate::solve::calibrate::calibrate();
     out(format!(
         "machine: {} ({} CPUs); calibration {:.1} ns per hex-step (the reference step on one thread; figures below divided by it are this machine's cost ratios)",
         cal.cpu, cal.cpus, cal.ns_per_hex_step
     ));
-    let (scene, set) = crate::run::scene_of_run(dir)?;
     let effects = format!("[{}]", scene.effects.names().join(", "));
     for &n in b.threads {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build()?;

@@ -319,3 +319,50 @@ fn sizes_table_costs_only_the_awake_ice_when_it_sleeps() {
         );
     }
 }
+
+/// `icemill bench solve --from DIR` times the step from a run's last checkpoint with its
+/// scene: the quick scene stopped with the blade in the ice, its steps then counted on
+/// from there (the bench reads the state, it does not start afresh), every stage named.
+#[test]
+fn bench_solve_from_a_runs_checkpoint_times_that_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let o = icemill(&[
+        "solve",
+        "assets/scenes/quick.yaml",
+        "-o",
+        run.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        "time.end_s=0.004",
+        "--set",
+        "time.checkpoint_interval_s=0.004",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("run.json")).unwrap()).unwrap();
+    let steps = summary["steps"].as_u64().unwrap();
+    let o = icemill(&[
+        "bench",
+        "solve",
+        "--from",
+        run.to_str().unwrap(),
+        "--steps",
+        "5",
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains(&format!("(step {steps})")),
+        "the bench starts from the checkpoint's step {steps}:\n{out}"
+    );
+    for stage in ["bulk", "cohesive", "contact", "ice-ice", "thin", "ns/hex"] {
+        assert!(out.contains(stage), "no {stage} in:\n{out}");
+    }
+    // A directory without a checkpoint is named in the error.
+    let o = icemill(&["bench", "solve", "--from", dir.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("scene.yaml"));
+}

@@ -162,9 +162,10 @@ pub fn estimate(
 }
 
 /// The estimate of a scene's ice mesh: its materials, effects, bulk viscosity, safety
-/// factor and end time.
+/// factor and end time; with mass scaling, no step below its target (the model's: the
+/// target given, or its ratio times the intact step `dt_bulk_s`).
 pub fn for_scene(scene: &Scene, ice: &IceMesh) -> Estimate {
-    estimate(
+    let mut e = estimate(
         ice.h,
         &scene.materials.ice,
         scene
@@ -177,5 +178,17 @@ pub fn for_scene(scene: &Scene, ice: &IceMesh) -> Estimate {
         (ice.node_count(), ice.hex_count(), ice.cohesive_count()),
         (scene.effects.crushing && scene.effects.propeller_contact)
             .then_some(scene.materials.ice.failure_strain),
-    )
+    );
+    let t = &scene.time;
+    let target = t
+        .mass_scaling_dt
+        .or(t.mass_scaling_ratio.map(|r| r * e.dt_bulk_s));
+    if let Some(target) = target {
+        let per_step = e.element_updates / e.steps.max(1) as f64;
+        e.dt_s = e.dt_s.max(target);
+        e.dt_milling_s = e.dt_milling_s.map(|d| d.max(target));
+        e.steps = (t.end / e.dt_milling_s.unwrap_or(e.dt_s)).ceil() as u64;
+        e.element_updates = per_step * e.steps as f64;
+    }
+    e
 }
