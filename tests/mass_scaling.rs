@@ -221,3 +221,57 @@ fn the_quick_scene_with_mass_scaling_closes_its_ledger_and_repeats_its_bits() {
     assert!(summary["scaled_hexes"].as_u64().unwrap() > 0);
     assert!(summary["mass_scaling_target_s"].as_f64().unwrap() > 0.0);
 }
+
+/// A thin hex that took mass keeps the thin factor of its topology: judged again after a
+/// change nearby, its patch is taken without the added mass, so its factor is the one an
+/// unscaled model of the same topology gives (taken with the heavier hex against its
+/// lighter patch, the factor grew with the mass and asked for more without end).
+#[test]
+fn a_scaled_thin_hex_keeps_its_topologys_factor() {
+    let h = 0.01;
+    let mesh = block([1, 1, 3], h, false);
+    let build = |ratio: Option<f64>| {
+        let opts = SolverOptions {
+            mass_scaling_ratio: ratio,
+            mass_scaling_max_share: 10.0,
+            ..SolverOptions::default()
+        };
+        let mut m = Model::new(&mesh, &materials(), effects(&["erosion"]), opts);
+        let top = nodes_at(&m, 2, 3.0 * h);
+        let bottom = nodes_at(&m, 2, 0.0);
+        m.prescribe_velocity(&top, [0.0, 0.0, -1.0], [true; 3]);
+        m.prescribe_velocity(&bottom, [0.0; 3], [true; 3]);
+        m
+    };
+    let top_hex = (0..3)
+        .find(|&e| {
+            let m = build(None);
+            m.conn()[e].iter().all(|&n| m.x0()[n as usize][2] > 0.5 * h)
+                && m.conn()[e].iter().any(|&n| m.x0()[n as usize][2] > 2.5 * h)
+        })
+        .unwrap();
+    let bottom_hex = (0..3)
+        .find(|&e| {
+            let m = build(None);
+            m.conn()[e].iter().all(|&n| m.x0()[n as usize][2] < 1.5 * h)
+        })
+        .unwrap();
+    let mut m = build(Some(0.6));
+    let base = m.hex_const()[top_hex].corner_mass;
+    while m.hex_const()[top_hex].corner_mass < 2.0 * base {
+        m.step().unwrap();
+        assert!(m.steps() < 100_000, "the top hex never took twice its mass");
+    }
+    // The same topology unscaled: the bottom hex eroded, every hex judged.
+    let mut fresh = build(None);
+    fresh.erode_hex(bottom_hex);
+    fresh.step().unwrap();
+    m.erode_hex(bottom_hex);
+    m.step().unwrap();
+    let (scaled, own) = (m.hex_const()[top_hex].thin, fresh.hex_const()[top_hex].thin);
+    assert!(own > 1.0, "the rod is thin: {own}");
+    assert!(
+        (scaled / own - 1.0).abs() < 1e-6,
+        "the scaled hex's factor {scaled} against its topology's {own}"
+    );
+}

@@ -362,6 +362,7 @@ pub fn write(
         ]
         .into_iter(),
     );
+    o.arr(model.added_node.iter().copied());
     let sum = fingerprint(&o.0);
     o.0.extend_from_slice(&sum.to_le_bytes());
     write_atomic(path, |w| w.write_all(&o.0))
@@ -492,6 +493,7 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         Some((
             arr("hex masses", Some(5 * ne))?,
             arr("mass scaling", Some(4))?,
+            arr("added node masses", Some(model.added_node.len()))?,
         ))
     };
     for i in 0..nn {
@@ -528,7 +530,8 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         h.flag = f[28] as u8;
     }
     match &scaling {
-        Some((hm, books)) => {
+        Some((hm, books, added)) => {
+            model.added_node.copy_from_slice(added);
             for (c, f) in model.hex_const.iter_mut().zip(hm.chunks_exact(5)) {
                 [
                     c.corner_mass,

@@ -66,6 +66,7 @@ impl Model {
                 let v = self.v[n];
                 self.mass_scaling_energy += 0.5 * dm * crate::math::dot(v, v);
                 self.mass[n] += dm;
+                self.added_node[n] += dm;
             }
             if let Some(t) = self.cohesive.as_mut().and_then(|c| c.ties.as_mut()) {
                 for &n in &self.conn[e] {
@@ -120,7 +121,12 @@ impl Model {
         let c = &self.hex_const[e];
         let base = self.material.density * c.volume0 / 8.0;
         if c.corner_mass > base {
-            self.added_mass -= 8.0 * (c.corner_mass - base);
+            let added = c.corner_mass - base;
+            for &n in &self.conn[e] {
+                let a = &mut self.added_node[n as usize];
+                *a = (*a - added).max(0.0);
+            }
+            self.added_mass -= 8.0 * added;
             self.scaled_hexes -= 1;
             if self.scaled_hexes == 0 {
                 self.added_mass = 0.0;

@@ -377,6 +377,9 @@ pub struct Model {
     pub(crate) max_added_mass: Real,
     pub(crate) scaled_hexes: u64,
     pub(crate) mass_scaling_energy: Real,
+    /// Per node, the mass that mass scaling added and that is still there (empty without
+    /// scaling; see `model::thin`'s patches).
+    pub(crate) added_node: Vec<Real>,
     pub(crate) counters: Counters,
     /// Sleeping ice (`numerics.sleep`, see `model::sleep`).
     pub(crate) sleep: Option<sleep::Sleep>,
@@ -641,6 +644,11 @@ impl Model {
             max_added_mass: 0.0,
             scaled_hexes: 0,
             mass_scaling_energy: 0.0,
+            added_node: if mass_scaling_target.is_some() {
+                vec![0.0; nn]
+            } else {
+                Vec::new()
+            },
             counters: Counters::default(),
             sleep: None,
             scratch: vec![0.0; nn.max(ne)],

@@ -222,6 +222,9 @@ struct Topology<'a> {
     conn: &'a [[u32; 8]],
     hex: &'a [HexState],
     mass: &'a [Real],
+    /// Per node, the mass that mass scaling added (empty without): the patch takes the
+    /// masses without it.
+    added: &'a [Real],
     /// Plain mesh: per node, its corners `8e + c`.
     node_corner_start: &'a [u32],
     node_corners: &'a [u32],
@@ -243,10 +246,22 @@ impl Topology<'_> {
     }
 
     fn dof_mass(&self, e: usize, c: usize) -> Real {
-        match self.ties() {
-            Some(t) => t.group_mass_of((8 * e + c) as u32, self.mass),
-            None => self.mass[self.conn[e][c] as usize],
-        }
+        let n = self.conn[e][c];
+        let (m, a) = match self.ties() {
+            Some(t) => (
+                t.group_mass_of(n, self.mass),
+                if self.added.is_empty() {
+                    0.0
+                } else {
+                    t.group_sum_of(n, self.added)
+                },
+            ),
+            None => (
+                self.mass[n as usize],
+                self.added.get(n as usize).map_or(0.0, |&a| a),
+            ),
+        };
+        if self.added.is_empty() { m } else { m - a }
     }
 
     /// Every hex, live or not, with a corner at the grid point of corner `c` of hex `e`.
@@ -314,6 +329,7 @@ impl Model {
             conn: &self.conn,
             hex: &self.hex,
             mass: &self.mass,
+            added: &self.added_node,
             node_corner_start: &self.node_corner_start,
             node_corners: &self.node_corners,
             face_neighbours: self.face_neighbours.as_deref(),
@@ -569,12 +585,16 @@ impl Model {
         hc.detached = loose.max(factor);
     }
 
-    /// $l_e^2/4c_e^2$ of hex `e`: its reference length and its wave speed.
+    /// $l_e^2/4c_e^2$ of hex `e`: its reference length and the ice's wave speed. With mass
+    /// scaling the patch and the hex are taken without the mass it added, so that $F$ is the
+    /// topology's and the hex's own frequency carries its mass: a hex that takes mass
+    /// lowers its step's frequency by it (were $F$ taken with the scaled hex against an
+    /// unscaled patch, it would grow with the hex's mass and ask for more without end).
     fn thin_scale(&self, e: usize) -> Real {
         let xe = self.conn[e].map(|n| self.x0[n as usize]);
         let b = hex8::b_vectors(&xe);
         let l = hex8::characteristic_length(&xe, hex8::volume_from_b(&xe, &b));
-        let c = self.hex_const[e].wave_speed;
+        let c = self.material.wave_speed;
         l * l / (4.0 * c * c)
     }
 

@@ -192,6 +192,20 @@ impl Ties {
         }
     }
 
+    /// The sum of `values` over node `n`'s group (its own for a node in none).
+    pub(crate) fn group_sum_of(&self, n: u32, values: &[Real]) -> Real {
+        match self.group_of[n as usize] {
+            NONE => values[n as usize],
+            g => {
+                let gi = g as usize;
+                self.members[gi][..self.len[gi] as usize]
+                    .iter()
+                    .map(|&m| values[m as usize])
+                    .sum()
+            }
+        }
+    }
+
     /// The copies at grid point `p`, by slot.
     pub(crate) fn point_copies(&self, p: u32) -> [u32; 8] {
         self.point_nodes[p as usize]
