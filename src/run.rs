@@ -593,17 +593,19 @@ fn run_in_pool(
         if let Some(line) = scene.materials.ice.crushed_layer_note() {
             note(&mut log, opts.quiet, &line)?;
         }
-        if let Some(target) = model.mass_scaling_target() {
-            note(
-                &mut log,
-                opts.quiet,
-                &format!(
-                    "mass scaling: every hex whose step falls below {target:.3e} s takes the mass that brings it up to it (at most {:.1}% of the ice's {:.4e} kg; the added mass over time in energy.csv)",
-                    100.0 * scene.time.mass_scaling_max_share,
-                    model.ice_mass()
-                ),
-            )?;
-        }
+    }
+
+    // Said on a resume too: a resumed run may take another mass scaling.
+    if let Some(target) = model.mass_scaling_target() {
+        note(
+            &mut log,
+            opts.quiet,
+            &format!(
+                "mass scaling: every hex whose step falls below {target:.3e} s takes the mass that brings it up to it (at most {:.1}% of the ice's {:.4e} kg; the added mass over time in energy.csv)",
+                100.0 * scene.time.mass_scaling_max_share,
+                model.ice_mass()
+            ),
+        )?;
     }
 
     let t = &scene.time;
