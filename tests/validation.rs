@@ -51,15 +51,21 @@ fn reference_row(dir: &Path, t: &(Vec<String>, Vec<Vec<String>>)) -> usize {
         yaml_serde::from_str(&std::fs::read_to_string(dir.join("scene.yaml")).unwrap()).unwrap();
     // The swept fields are the columns between `case` and `element_size_mm`.
     let end = t.0.iter().position(|n| n == "element_size_mm").unwrap();
-    let own: Vec<f64> = t.0[1..end]
+    // A number, or null (a sweep whose base case has the option off, as mass scaling).
+    let own: Vec<Option<f64>> = t.0[1..end]
         .iter()
         .map(|path| {
             let mut v = &scene;
             for k in path.split('.') {
                 v = &v[k];
             }
-            v.as_f64()
-                .unwrap_or_else(|| panic!("{}: {path} in scene.yaml", dir.display()))
+            if v.is_null() {
+                return None;
+            }
+            Some(
+                v.as_f64()
+                    .unwrap_or_else(|| panic!("{}: {path} in scene.yaml", dir.display())),
+            )
         })
         .collect();
     t.1.iter()
@@ -67,7 +73,10 @@ fn reference_row(dir: &Path, t: &(Vec<String>, Vec<Vec<String>>)) -> usize {
             r[1..end]
                 .iter()
                 .zip(&own)
-                .all(|(v, o)| v.parse::<f64>().unwrap() == *o)
+                .all(|(v, o)| match o {
+                    Some(o) => v.parse::<f64>().ok() == Some(*o),
+                    None => v == "null",
+                })
         })
         .unwrap_or_else(|| panic!("{}: no base case in study.csv", dir.display()))
 }
