@@ -113,16 +113,7 @@ fn a_bar_of_scaled_mass_carries_its_wave_at_c_over_root_s() {
             ..SolverOptions::default()
         };
         let mut m = Model::new(&mesh, &materials(), effects(&[]), opts);
-        let left = nodes_at(&m, 0, 0.0);
-        for k in 0..m.node_count() as u32 {
-            if left.contains(&k) {
-                m.prescribe_velocity(&[k], [0.1, 0.0, 0.0], [true; 3]);
-            } else {
-                m.prescribe_velocity(&[k], [0.0; 3], [false, true, true]);
-            }
-        }
-        let x_at = |frac: f64| (frac * n as f64).round() * h;
-        let c = front_speed(&mut m, x_at(0.25), x_at(0.75), 0.05);
+        let c = confined_bar_speed(&mut m, n, h);
         (c, m.added_mass() / m.ice_mass())
     };
     let (c1, none) = speed(None);

@@ -70,13 +70,10 @@ fn reference_row(dir: &Path, t: &(Vec<String>, Vec<Vec<String>>)) -> usize {
         .collect();
     t.1.iter()
         .position(|r| {
-            r[1..end]
-                .iter()
-                .zip(&own)
-                .all(|(v, o)| match o {
-                    Some(o) => v.parse::<f64>().ok() == Some(*o),
-                    None => v == "null",
-                })
+            r[1..end].iter().zip(&own).all(|(v, o)| match o {
+                Some(o) => v.parse::<f64>().ok() == Some(*o),
+                None => v == "null",
+            })
         })
         .unwrap_or_else(|| panic!("{}: no base case in study.csv", dir.display()))
 }

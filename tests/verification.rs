@@ -109,17 +109,7 @@ fn wave_speed_in_a_confined_bar() {
     let n = 160;
     let mesh = block([n, 1, 1], h, false);
     let mut m = model(&mesh, &[]);
-    let all: Vec<u32> = (0..m.node_count() as u32).collect();
-    let left = nodes_at(&m, 0, 0.0);
-    for &k in &all {
-        if left.contains(&k) {
-            m.prescribe_velocity(&[k], [0.1, 0.0, 0.0], [true; 3]);
-        } else {
-            m.prescribe_velocity(&[k], [0.0; 3], [false, true, true]);
-        }
-    }
-    let x_at = |frac: f64| (frac * n as f64).round() * h;
-    let c = front_speed(&mut m, x_at(0.25), x_at(0.75), 0.05);
+    let c = confined_bar_speed(&mut m, n, h);
     let cd = m.material().wave_speed;
     assert!(
         ((c - cd) / cd).abs() < 0.02,

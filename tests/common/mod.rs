@@ -35,6 +35,22 @@ pub fn front_speed(m: &mut Model, xa: f64, xb: f64, v_half: f64) -> f64 {
     (xb - xa) / (tb.expect("the front reached xb") - ta.expect("the front reached xa"))
 }
 
+/// The confined bar's wave speed: the end x = 0 of `m` (a bar of `n` hexes of size `h`
+/// along x) driven at 0.1 m/s, every other node held laterally; the front's speed from a
+/// quarter to three quarters of the length.
+pub fn confined_bar_speed(m: &mut Model, n: usize, h: f64) -> f64 {
+    let left = nodes_at(m, 0, 0.0);
+    for k in 0..m.node_count() as u32 {
+        if left.contains(&k) {
+            m.prescribe_velocity(&[k], [0.1, 0.0, 0.0], [true; 3]);
+        } else {
+            m.prescribe_velocity(&[k], [0.0; 3], [false, true, true]);
+        }
+    }
+    let x_at = |frac: f64| (frac * n as f64).round() * h;
+    front_speed(m, x_at(0.25), x_at(0.75), 0.05)
+}
+
 pub fn effects(names: &[&str]) -> Effects {
     let mut e = Effects::default();
     for n in names {

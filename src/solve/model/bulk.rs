@@ -235,6 +235,19 @@ impl Pass {
         }
     }
 
+    /// Fold live hex `e`'s stable frequency (its step factor and springs) into the pass.
+    pub(super) fn fold(&mut self, h: &HexState, c: &HexConst, e: usize) {
+        *self = Pass::join(
+            *self,
+            Pass {
+                flagged: 0,
+                scaled: 0,
+                omega2: h.omega2 * c.detached + c.omega2_cohesive,
+                element: e,
+            },
+        );
+    }
+
     /// The stable step (safety factor applied) and its hex; infinite with no hex left.
     pub(super) fn stable_dt(&self, safety: Real) -> (Real, usize) {
         if self.element == usize::MAX {

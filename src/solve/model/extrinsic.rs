@@ -432,15 +432,7 @@ fn refresh_hexes(
             c.omega2_cohesive = active_omega2(coh, e, c.corner_mass);
             c.detached = detached(ties, e, mass, c.corner_mass, loose).max(c.thin);
             if let Some(pass) = pass.as_deref_mut().filter(|_| hex[e].alive) {
-                *pass = Pass::join(
-                    *pass,
-                    Pass {
-                        flagged: 0,
-                        scaled: 0,
-                        omega2: hex[e].omega2 * c.detached + c.omega2_cohesive,
-                        element: e,
-                    },
-                );
+                pass.fold(&hex[e], c, e);
             }
         }
     }

@@ -92,16 +92,7 @@ impl Model {
                 // its corners follow them.
                 self.refresh_at_corners(e, pass);
             }
-            let hc = &self.hex_const[e];
-            *pass = Pass::join(
-                *pass,
-                Pass {
-                    flagged: 0,
-                    scaled: 0,
-                    omega2: self.hex[e].omega2 * hc.detached + hc.omega2_cohesive,
-                    element: e,
-                },
-            );
+            pass.fold(&self.hex[e], &self.hex_const[e], e);
         }
         let share = self.added_mass / self.ice_mass;
         if share > self.options.mass_scaling_max_share {

@@ -540,16 +540,7 @@ impl Model {
         if let Some(pass) = pass {
             for &e in &todo {
                 let e = e as usize;
-                let hc = &self.hex_const[e];
-                *pass = Pass::join(
-                    *pass,
-                    Pass {
-                        flagged: 0,
-                        scaled: 0,
-                        omega2: self.hex[e].omega2 * hc.detached + hc.omega2_cohesive,
-                        element: e,
-                    },
-                );
+                pass.fold(&self.hex[e], &self.hex_const[e], e);
             }
         }
         thin.todo = todo;
