@@ -118,7 +118,7 @@ impl Model {
                 *a = (*a - added).max(0.0);
             }
             self.added_mass -= 8.0 * added;
-            self.scaled_hexes -= 1;
+            self.scaled_hexes = self.scaled_hexes.saturating_sub(1);
             if self.scaled_hexes == 0 {
                 self.added_mass = 0.0;
             }
