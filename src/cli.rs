@@ -299,6 +299,16 @@ pub(crate) struct PostArgs {
     /// loads named as in loads.csv or as the key blade's DOF (`F_kN`, `My_Nm`, ...).
     #[arg(long, value_name = "FILE.csv")]
     pub(crate) measured: Option<PathBuf>,
+    /// With --measured: filter both series alike before their peaks are found (`filtered`:
+    /// the --cutoff and --order low-pass on each), or neither (`raw`).
+    #[arg(long, value_enum, default_value_t = icemill::post::compare::Compare::Filtered)]
+    pub(crate) compare: icemill::post::compare::Compare,
+    /// With --measured: the point the key blade's measured moments (`M_Nm`, `My_Nm`, ...)
+    /// are about: `spindle`, the blade's spindle point where a hub-mounted blade
+    /// dynamometer measures, or `centre`, the propeller centre (default: spindle where the
+    /// run wrote it, else centre).
+    #[arg(long, value_enum)]
+    pub(crate) moment_point: Option<icemill::post::MomentPoint>,
 }
 
 impl PostArgs {
@@ -319,6 +329,8 @@ impl PostArgs {
             order: self.order,
             key_blade: self.key_blade,
             measured: self.measured.clone(),
+            compare: self.compare,
+            moment_point: self.moment_point,
         })
     }
 }

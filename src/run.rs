@@ -230,8 +230,10 @@ pub fn build_model(scene: &Scene, set: &MeshSet) -> Result<Model, RunError> {
 }
 
 /// Header of `loads.csv`: per blade, 6 DOF in the global frame and in the frame turning
-/// with that blade; then the sums over the blades and the resultants.
-pub fn loads_header(blades: u32) -> String {
+/// with that blade; then the sums over the blades and the resultants; the friction part
+/// and the nodes in contact; and, with `spindle` (a propeller that names its spindle
+/// axes), each blade's moment about its spindle point ([`SPINDLE_COLUMNS`]).
+pub fn loads_header(blades: u32, spindle: bool) -> String {
     let dof = ["Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm"];
     let mut h = vec!["time_s".to_string()];
     for k in 0..blades {
@@ -259,15 +261,38 @@ pub fn loads_header(blades: u32) -> String {
         h.push(format!("blade{k}_contact_nodes"));
     }
     h.push("total_contact_nodes".into());
+    if spindle {
+        for k in 0..blades {
+            for d in SPINDLE_COLUMNS {
+                h.push(format!("blade{k}_{d}"));
+            }
+        }
+    }
     h.join(",")
 }
+
+/// A blade's moment about its spindle point (SPEC section 6), after `blade{k}_`: in the
+/// global frame, in the blade's turning frame, its resultant, and the spindle torque, its
+/// component about the outward spindle axis (right-handed about the axis from the hub
+/// toward the tip). The moment about the propeller centre keeps its names (`Mx_Nm`, ...).
+pub const SPINDLE_COLUMNS: [&str; 8] = [
+    "spindle_Mx_Nm",
+    "spindle_My_Nm",
+    "spindle_Mz_Nm",
+    "spindle_rot_Mx_Nm",
+    "spindle_rot_My_Nm",
+    "spindle_rot_Mz_Nm",
+    "spindle_M_Nm",
+    "spindle_torque_Nm",
+];
 
 /// One `loads.csv` row at time t: the mean load over the steps since the last row (their
 /// impulse over their time), not the load of the last step alone. A contact force changes
 /// from step to step as nodes touch and let go, far faster than rows are written; a row
 /// that took one step's value would alias that into the band the filter keeps. The blade
 /// frames are taken at the middle of the row's interval.
-pub fn loads_row(m: &mut Model, scene: &Scene, t: f64) -> Option<String> {
+/// With `spindle`, each blade's moment about its spindle point too ([`loads_header`]).
+pub fn loads_row(m: &mut Model, scene: &Scene, t: f64, spindle: bool) -> Option<String> {
     let (prop, state) = (m.propeller.as_ref()?, m.contact.as_mut()?);
     let (loads, mid) = match state.take_mean_loads() {
         Some((mean, span)) => (mean, t - 0.5 * span),
@@ -303,6 +328,23 @@ pub fn loads_row(m: &mut Model, scene: &Scene, t: f64) -> Option<String> {
         row.push(format!("{:.6e}", l[nodes]));
     }
     row.push(format!("{:.6e}", total[nodes]));
+    if spindle {
+        let at = crate::solve::contact::SPINDLE_M;
+        for k in 0..prop.blades {
+            let l = &loads[k as usize];
+            let g = [l[0], l[1], l[2], l[at], l[at + 1], l[at + 2]];
+            let r = crate::solve::contact::to_blade_frame(prop, &g, k, mid, scene.propeller.hand);
+            let axis = prop.spindle_axis(k, mid).unwrap_or_default();
+            for v in g[3..].iter().chain(&r[3..]) {
+                row.push(format!("{v:.6e}"));
+            }
+            row.push(format!("{:.6e}", norm(&g[3..6])));
+            row.push(format!(
+                "{:.6e}",
+                crate::math::dot(axis, [g[3], g[4], g[5]])
+            ));
+        }
+    }
     Some(row.join(","))
 }
 
@@ -438,6 +480,10 @@ fn run_in_pool(
     let loads_path = dir.join("loads.csv");
     let ckpt_path = dir.join("checkpoint.bin");
     let log_path = dir.join("run.log");
+    let spindle = model
+        .propeller
+        .as_ref()
+        .is_some_and(|p| p.spindle.is_some());
     let mut schedule = Schedule {
         next_output: 0,
         next_field: 0,
@@ -526,11 +572,14 @@ fn run_in_pool(
         })?;
         io::write_atomic(&timing_path, |w| writeln!(w, "{TIMING_HEADER}"))?;
         if model.propeller.is_some() {
-            let header = loads_header(scene.propeller.blades);
+            let header = loads_header(scene.propeller.blades, spindle);
             io::write_atomic(&loads_path, |w| writeln!(w, "{header}"))?;
         }
         io::write_atomic(&log_path, |_| Ok(()))?;
     }
+    // A run resumed from an earlier icemill's loads.csv, without the spindle point's
+    // columns, goes on without them: its rows keep one layout.
+    let spindle = spindle && (!resume || has_spindle_columns(&loads_path));
     let open_append = |p: &Path| -> Result<File, RunError> {
         OpenOptions::new().append(true).open(p).map_err(|source| {
             RunError::Output(OutputError::Io {
@@ -652,8 +701,10 @@ fn run_in_pool(
                 let row = clock.row(l.time, &model.counters);
                 writeln!(timing, "{row}").map_err(io_err(&timing_path))?;
                 timing.flush().map_err(io_err(&timing_path))?;
-                if let (Some(f), Some(row)) = (loads.as_mut(), loads_row(&mut model, scene, l.time))
-                {
+                if let (Some(f), Some(row)) = (
+                    loads.as_mut(),
+                    loads_row(&mut model, scene, l.time, spindle),
+                ) {
                     writeln!(f, "{row}").map_err(io_err(&loads_path))?;
                     f.flush().map_err(io_err(&loads_path))?;
                 }
@@ -964,6 +1015,17 @@ fn truncate_rows(path: &Path, t: f64, header: Option<&str>) -> Result<(), String
         Ok(())
     })
     .map_err(|e| e.to_string())
+}
+
+/// Whether the header of the loads.csv at `path` has the spindle point's columns.
+fn has_spindle_columns(path: &Path) -> bool {
+    let first = File::open(path)
+        .ok()
+        .and_then(|f| BufReader::new(f).lines().next()?.ok());
+    first.is_some_and(|h| {
+        h.split(',')
+            .any(|c| c == format!("blade0_{}", SPINDLE_COLUMNS[0]))
+    })
 }
 
 /// The sum of column `col` over the data rows of a CSV file.

@@ -575,3 +575,86 @@ fn friction_stays_in_the_coulomb_cone_while_milling() {
         "stick {stick}, slip {slip}: the blade must be milling"
     );
 }
+
+/// A point force on a blade, by hand: at a point a distance L out along blade k's spindle
+/// axis from its spindle point (the generator line at the hub radius, r_h = 45 mm) and b
+/// along the turning direction, a force f along the shaft gives, about the spindle point,
+/// the moment (L e_r + b e_t) x f e_x, of size f (L^2 + b^2)^(1/2), and the spindle torque
+/// b f (e_t x e_x = e_r); about the centre, the arm is r_h longer. Both hands, at three
+/// times, every blade; and the hub's load is taken about the centre.
+#[test]
+fn a_point_force_gives_its_moments_about_the_centre_and_the_spindle_point_by_hand() {
+    use icemill::math::{cross, dot};
+    use icemill::solve::contact::{CONTACT_NODES, ContactHit, SPINDLE_M, blade_loads};
+    for hand in ["right", "left"] {
+        let (scene, p, _) = propeller_of_hand(hand);
+        let prop = Propeller::of_scene(&scene, &p).unwrap();
+        let r_h = 0.5 * 0.3 * 0.3;
+        let (l, b, f) = (0.06, 0.012, 40.0);
+        for k in 0..4u32 {
+            for &t in &[0.0, 0.013, 0.071] {
+                let (theta, c) = prop.pose(t);
+                // Blade k's direction: blade 0's at t = 0 (+Z turned by the phase), turned
+                // by the blade's place and the propeller's angle.
+                let phi = p.phase
+                    + theta
+                    + scene.propeller.hand.sense() * 2.0 * std::f64::consts::PI * k as f64 / 4.0;
+                let e_r = [0.0, -phi.sin(), phi.cos()];
+                let e_x = [1.0, 0.0, 0.0];
+                let e_t = cross(e_x, e_r);
+                let spindle = [c[0], c[1] + r_h * e_r[1], c[2] + r_h * e_r[2]];
+                let at = prop.moment_point(k, t);
+                for d in 0..3 {
+                    assert!(
+                        (at[d] - spindle[d]).abs() < 1e-12,
+                        "{hand} blade {k} t {t}: {at:?}"
+                    );
+                }
+                // It is blade k's: inside the blade's box (its root runs into the hub).
+                let [lo, hi] = prop.part_boxes[k as usize];
+                let at0 = prop.moment_point(k, 0.0);
+                assert!(
+                    (0..3).all(|d| lo[d] <= at0[d] && at0[d] <= hi[d]),
+                    "{hand} {k}"
+                );
+                let axis = prop.spindle_axis(k, t).unwrap();
+                assert!((dot(axis, e_r) - 1.0).abs() < 1e-12);
+                let x = [
+                    spindle[0] + l * e_r[0] + b * e_t[0],
+                    spindle[1] + l * e_r[1] + b * e_t[1],
+                    spindle[2] + l * e_r[2] + b * e_t[2],
+                ];
+                // The force on the ice is minus the blade's.
+                let hit = ContactHit {
+                    force: [-f, 0.0, 0.0],
+                    point: x,
+                    blade: k,
+                    active: true,
+                    ..Default::default()
+                };
+                let hub = ContactHit { blade: 4, ..hit };
+                let loads = blade_loads(&prop, &[hit, hub], t);
+                let (on_blade, on_hub) = (&loads[k as usize], &loads[4]);
+                assert_eq!(on_blade[CONTACT_NODES], 1.0);
+                let size = |m: &[f64]| (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+                let ms = &on_blade[SPINDLE_M..SPINDLE_M + 3];
+                let mc = &on_blade[3..6];
+                let close = |a: f64, e: f64| (a - e).abs() < 1e-12 * e.abs().max(1.0);
+                assert!(close(size(ms), f * (l * l + b * b).sqrt()), "{ms:?}");
+                assert!(
+                    close(size(mc), f * ((r_h + l).powi(2) + b * b).sqrt()),
+                    "{mc:?}"
+                );
+                assert!(close(dot([ms[0], ms[1], ms[2]], axis), b * f));
+                // About the spindle axis the centre's moment has the same component: the
+                // hub radius lies along the axis.
+                assert!(close(dot([mc[0], mc[1], mc[2]], axis), b * f));
+                // The moment has no part along the shaft (the force is along it).
+                assert!(ms[0].abs() < 1e-12 && mc[0].abs() < 1e-12);
+                for d in 0..3 {
+                    assert!(close(on_hub[SPINDLE_M + d], on_hub[3 + d]));
+                }
+            }
+        }
+    }
+}

@@ -119,8 +119,14 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
         "{row:?} vs {mean} {std} {max}"
     );
     assert_eq!(row[8] as usize, f.len());
-    // Eight loads per group, the friction part of the force and the ice nodes in contact.
-    assert_eq!(stats.lines().count(), 1 + 5 * 10);
+    // Eight loads per group, the friction part of the force and the ice nodes in contact;
+    // and a blade's five about its spindle point.
+    assert_eq!(stats.lines().count(), 1 + 5 * 10 + 4 * 5);
+    assert!(
+        stats
+            .lines()
+            .any(|l| l.starts_with("blade3,spindle_torque_Nm,"))
+    );
     assert!(stats.lines().any(|l| l.starts_with("blade0,friction_F_N,")));
     // The friction part: there while the blade is in the ice (mu = 0.2), never without it.
     let fr = col(&loads, "blade0_friction_F_N");
@@ -198,37 +204,59 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
             );
         }
     }
-    // A "measured" series: the simulated filtered blade-0 force made 10% larger, in kN.
-    let (t, fb) = (col(&filtered, "time_s"), col(&filtered, "blade0_F_N"));
-    let mut csv = String::from("time_ms,F_kN\n");
-    for (ti, fi) in t.iter().zip(fb) {
-        csv.push_str(&format!("{},{}\n", ti * 1e3, fi * 1.1e-3));
+    // A "measured" series: the run's own blade-0 force and spindle torque made 10% larger,
+    // the force in kN: read +10% (measured / simulated 1.1), filtered alike or both raw.
+    let raw = columns(&dir.join("loads.csv"));
+    let (t, fb, tq) = (
+        col(&raw, "time_s"),
+        col(&raw, "blade0_F_N"),
+        col(&raw, "blade0_spindle_torque_Nm"),
+    );
+    let mut csv = String::from("time_ms,F_kN,spindle_torque_Nm\n");
+    for i in 0..t.len() {
+        csv.push_str(&format!(
+            "{},{},{}\n",
+            t[i] * 1e3,
+            fb[i] * 1.1e-3,
+            tq[i] * 1.1
+        ));
     }
     let measured = tmp.path().join("measured.csv");
     std::fs::write(&measured, csv).unwrap();
-    let o = icemill(&[
-        "post",
-        d,
-        "--cutoff",
-        "1000",
-        "--measured",
-        measured.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(dir.join("post/comparison.csv").is_file());
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("post/post.json")).unwrap()).unwrap();
-    let rows = s["comparison"].as_array().unwrap();
-    assert!(!rows.is_empty());
-    for r in rows {
-        assert_eq!(r["column"], "blade0_F_N");
-        let e = r["relative_error"].as_f64().unwrap();
-        assert!((e - (1.0 / 1.1 - 1.0)).abs() < 1e-6, "relative error {e}");
-        let dt = r["simulated_time"].as_f64().unwrap() - r["measured_time"].as_f64().unwrap();
-        assert!(dt.abs() < 1e-9);
+    for compare in ["filtered", "raw"] {
+        let o = icemill(&[
+            "post",
+            d,
+            "--cutoff",
+            "1000",
+            "--measured",
+            measured.to_str().unwrap(),
+            "--compare",
+            compare,
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        assert!(dir.join("post/comparison.csv").is_file());
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("post/post.json")).unwrap()).unwrap();
+        let rows = s["comparison"].as_array().unwrap();
+        assert!(!rows.is_empty());
+        for r in rows {
+            let e = r["measured_over_simulated"].as_f64().unwrap();
+            assert!((e - 1.1).abs() < 1e-6, "{compare}: {r}");
+            let dt = r["simulated_time"].as_f64().unwrap() - r["measured_time"].as_f64().unwrap();
+            assert!(dt.abs() < 1e-9);
+        }
+        let means = s["peak_means"].as_array().unwrap();
+        let columns: Vec<&str> = means
+            .iter()
+            .map(|m| m["column"].as_str().unwrap())
+            .collect();
+        assert_eq!(columns, ["blade0_F_N", "blade0_spindle_torque_Nm"]);
+        for m in means {
+            assert_eq!(m["compared"], compare);
+            assert!((m["relative_error"].as_f64().unwrap() - (1.0 / 1.1 - 1.0)).abs() < 1e-6);
+        }
     }
-    let means = &s["peak_means"][0];
-    assert!((means["relative_error"].as_f64().unwrap() - (1.0 / 1.1 - 1.0)).abs() < 1e-6);
     assert!(dir.join("post/plots/comparison_blade0_F_N.png").is_file());
 
     // Bad input: named, exit 2, and the report of the good run is left as it was.
@@ -339,4 +367,165 @@ fn a_run_without_propeller_contact_reports_its_ledger() {
     );
     let png = std::fs::read(dir.join("post/plots/energy.png")).unwrap();
     assert_eq!(&png[..4], b"\x89PNG");
+}
+
+/// A run directory of the quick scene whose loads.csv is made by hand over 1 s: blade k
+/// passes the ice once a revolution (5 rps), a Hann bump of force 100 N peaking at
+/// 0.03 + 0.05 k + 0.2 i s, with a moment My of -0.1 m times the force (mostly negative);
+/// the other loads 0. With `spindle`, the spindle point's columns too (its My the same).
+fn hand_made_run(dir: &Path, spindle: bool) -> Vec<f64> {
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::copy("assets/scenes/quick.yaml", dir.join("scene.yaml")).unwrap();
+    let header = icemill::run::loads_header(4, spindle);
+    let names: Vec<&str> = header.split(',').collect();
+    let bump = |t: f64, k: usize| -> f64 {
+        let phase = (t - 0.03 - 0.05 * k as f64).rem_euclid(0.2);
+        let u = if phase > 0.1 { phase - 0.2 } else { phase };
+        if u.abs() < 0.02 {
+            100.0 * (0.5 + 0.5 * (std::f64::consts::PI * u / 0.02).cos())
+        } else {
+            0.0
+        }
+    };
+    let mut csv = format!("{header}\n");
+    let times: Vec<f64> = (0..=10_000).map(|i| i as f64 * 1e-4).collect();
+    for &t in &times {
+        let row: Vec<String> = names
+            .iter()
+            .map(|n| {
+                if *n == "time_s" {
+                    return format!("{t:e}");
+                }
+                let Some(k) = (0..4).find(|k| n.starts_with(&format!("blade{k}_"))) else {
+                    return "0".into();
+                };
+                let f = bump(t, k);
+                let v = match &n[7..] {
+                    "Fx_N" => -0.6 * f,
+                    "Fz_N" => 0.8 * f,
+                    "F_N" => f,
+                    "My_Nm" | "spindle_My_Nm" => -0.1 * f,
+                    "M_Nm" | "spindle_M_Nm" => 0.1 * f,
+                    _ => 0.0,
+                };
+                format!("{v:e}")
+            })
+            .collect();
+        csv.push_str(&row.join(","));
+        csv.push('\n');
+    }
+    std::fs::write(dir.join("loads.csv"), csv).unwrap();
+    // A ledger that holds nothing (a time column; the loads are what is compared).
+    std::fs::write(dir.join("energy.csv"), "time_s,kinetic_J\n0,0\n1,0\n").unwrap();
+    times
+}
+
+/// `--measured` compares like with like: a measured series 1.1 times the simulated one,
+/// its clock half a revolution (half a key-blade pass period) late, reads +10% within
+/// 0.5% pass for pass, raw and filtered, for the force and for a negative moment (whose
+/// peaks are its most negative values on both). The spindle point's moments are refused,
+/// by name, for a run that did not write them.
+#[test]
+fn a_measured_series_is_compared_like_with_like_pass_for_pass() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let d = dir.to_str().unwrap();
+    let times = hand_made_run(&dir, true);
+    let table = columns(&dir.join("loads.csv"));
+    let (f, my) = (col(&table, "blade0_F_N"), col(&table, "blade0_My_Nm"));
+    let late = 0.1;
+    let mut csv = String::from("time_s,F_N,My_Nm\n");
+    for i in 0..times.len() {
+        csv.push_str(&format!(
+            "{},{},{}\n",
+            times[i] + late,
+            1.1 * f[i],
+            1.1 * my[i]
+        ));
+    }
+    let measured = tmp.path().join("measured.csv");
+    std::fs::write(&measured, &csv).unwrap();
+    for compare in ["filtered", "raw"] {
+        let o = icemill(&[
+            "post",
+            d,
+            "--window",
+            "0,1",
+            "--key-blade",
+            "0",
+            "--moment-point",
+            "centre",
+            "--measured",
+            measured.to_str().unwrap(),
+            "--compare",
+            compare,
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("post/post.json")).unwrap()).unwrap();
+        assert_eq!(s["moment_point"], "centre");
+        for m in s["peak_means"].as_array().unwrap() {
+            let ratio = m["measured_over_simulated"].as_f64().unwrap();
+            assert!((ratio - 1.1).abs() < 0.005 * 1.1, "{compare}: {m}");
+            // The passes in the window: the measured record's five less the one it starts
+            // late for (its first at 0.13 s, its last at 0.93 s).
+            assert_eq!(m["pairs"], 5, "{compare}: {m}");
+            let negative = m["column"] == "blade0_My_Nm";
+            assert_eq!(
+                m["sign"].as_f64().unwrap(),
+                if negative { -1.0 } else { 1.0 }
+            );
+            assert_eq!(m["simulated"].as_f64().unwrap() < 0.0, negative, "{m}");
+        }
+        for r in s["comparison"].as_array().unwrap() {
+            let lag = r["simulated_time"].as_f64().unwrap() - r["measured_time"].as_f64().unwrap();
+            assert!(
+                (lag + late).abs() < 2e-3,
+                "{compare}: pass paired {lag} s apart: {r}"
+            );
+        }
+    }
+    // About the spindle point by default where the run wrote it: there too 1.1.
+    let o = icemill(&[
+        "post",
+        d,
+        "--window",
+        "0,1",
+        "--key-blade",
+        "0",
+        "--measured",
+        measured.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("post/post.json")).unwrap()).unwrap();
+    assert_eq!(s["moment_point"], "spindle");
+    let cols: Vec<&str> = s["peak_means"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["column"].as_str().unwrap())
+        .collect();
+    assert_eq!(cols, ["blade0_F_N", "blade0_spindle_My_Nm"]);
+    // A run without the spindle point's columns: asked for, refused by name.
+    let bare = tmp.path().join("bare");
+    hand_made_run(&bare, false);
+    let o = icemill(&[
+        "post",
+        bare.to_str().unwrap(),
+        "--window",
+        "0,1",
+        "--measured",
+        measured.to_str().unwrap(),
+        "--moment-point",
+        "spindle",
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("measured.csv")
+            && err.contains("spindle")
+            && err.contains("--moment-point centre"),
+        "{err}"
+    );
 }

@@ -18,7 +18,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::io::{self, Grid, OutputError};
-use crate::math::Real;
+use crate::math::{Real, Vec3};
 use crate::scene::{PropellerSource, Scene};
 use ice::{Block, IceMesh};
 use propeller::GeneratorInfo;
@@ -64,6 +64,9 @@ pub struct Propeller {
     pub blades: u32,
     pub radius: Real,
     pub hub_radius: Real,
+    /// Each blade's spindle point at its pose at t = 0 (global frame, m): the generator's
+    /// (SPEC section 6). None for a user's STL, which names no spindle axis.
+    pub spindle: Option<Vec<Vec3>>,
 }
 
 /// Build the propeller surface the scene asks for.
@@ -98,7 +101,14 @@ pub fn build_propeller(scene: &Scene) -> Result<Propeller, MeshError> {
     let phase = initial_phase(scene, &surface);
     let mut surface = surface;
     rotate_about_x(&mut surface, phase);
+    let spindle = generator.as_ref().map(|g| {
+        g.spindle_points_m
+            .iter()
+            .map(|&p| turned_about_x(p, phase))
+            .collect()
+    });
     Ok(Propeller {
+        spindle,
         phase,
         radius: 0.5 * p.diameter,
         hub_radius: r_hub,
@@ -112,12 +122,15 @@ pub fn build_propeller(scene: &Scene) -> Result<Propeller, MeshError> {
 
 /// Rotate a surface about +x by `angle`: (y, z) -> (c y - s z, s y + c z).
 pub fn rotate_about_x(s: &mut TriSurface, angle: Real) {
-    let (sn, cs) = angle.sin_cos();
     for v in &mut s.vertices {
-        let (y, z) = (v[1], v[2]);
-        v[1] = cs * y - sn * z;
-        v[2] = sn * y + cs * z;
+        *v = turned_about_x(*v, angle);
     }
+}
+
+/// A point turned about +x by `angle`, as [`rotate_about_x`] turns a surface.
+pub fn turned_about_x(v: Vec3, angle: Real) -> Vec3 {
+    let (sn, cs) = angle.sin_cos();
+    [v[0], cs * v[1] - sn * v[2], sn * v[1] + cs * v[2]]
 }
 
 /// Angle (about +x) that puts the propeller at its pose at t = 0. With

@@ -60,6 +60,10 @@ pub struct GeneratorInfo {
     pub projected_area_ratio_taylor: Real,
     pub hub_radius_m: Real,
     pub hub_x_range_m: [Real; 2],
+    /// Each blade's spindle point, in the generator's frame (m): where its generator line
+    /// (the reference line that skew and rake are measured from) meets the hub radius.
+    /// The blade's spindle axis is the radial line through it, outward.
+    pub spindle_points_m: Vec<Vec3>,
     pub distribution: RadialDistribution,
 }
 
@@ -326,6 +330,17 @@ pub fn generate(
         projected_area_ratio_taylor: params.ear * (1.067 - 0.229 * params.pitch_ratio),
         hub_radius_m: r_hub,
         hub_x_range_m: [xa, xb],
+        spindle_points_m: (0..blades)
+            .map(|k| {
+                // The generator line's point at the hub (chord and thickness offsets 0),
+                // as `Blade::section` places it, and mirrored as `map` does.
+                let s = blade.station(r_hub);
+                let phi = (s.pitch / (2.0 * PI * s.r)).atan();
+                let big_x = -s.rake - s.r * s.skew * phi.tan();
+                let theta = s.skew + 2.0 * PI * k as Real / blades as Real;
+                map([big_x, s.r * theta.sin(), s.r * theta.cos()])
+            })
+            .collect(),
         distribution: dist,
     };
     (surface, info)

@@ -19,6 +19,7 @@
 //!
 //! and `DIR/report.md`, which embeds the plots.
 
+pub mod compare;
 mod energy;
 pub mod frames;
 pub mod plot;
@@ -49,6 +50,16 @@ pub const DOFS: [&str; 8] = [
     "Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm", "F_N", "M_Nm",
 ];
 
+/// A blade's moment about its spindle point, as named in `loads.csv` (after `bladeK_`),
+/// where the run wrote it: components, their resultant, the spindle torque.
+pub const SPINDLE_DOFS: [&str; 5] = [
+    "spindle_Mx_Nm",
+    "spindle_My_Nm",
+    "spindle_Mz_Nm",
+    "spindle_M_Nm",
+    "spindle_torque_Nm",
+];
+
 /// What `icemill post` does.
 #[derive(Debug, Clone)]
 pub struct PostOptions {
@@ -62,6 +73,22 @@ pub struct PostOptions {
     pub key_blade: Option<u32>,
     /// A measured series to compare with.
     pub measured: Option<PathBuf>,
+    /// What the measured and the simulated series go through before their peaks are found.
+    pub compare: compare::Compare,
+    /// The point the measured moment is taken about; `None`: the spindle point where the
+    /// run wrote its moment about it, else the centre.
+    pub moment_point: Option<MomentPoint>,
+}
+
+/// The point a blade's moment is taken about (SPEC section 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MomentPoint {
+    /// The propeller centre (`bladeK_Mx_Nm`, ..., `bladeK_M_Nm`).
+    Centre,
+    /// The blade's spindle point, where a hub-mounted blade dynamometer measures
+    /// (`bladeK_spindle_Mx_Nm`, ..., `bladeK_spindle_M_Nm`).
+    Spindle,
 }
 
 impl PostOptions {
@@ -102,6 +129,8 @@ impl Default for PostOptions {
             order: 4,
             key_blade: None,
             measured: None,
+            compare: compare::Compare::default(),
+            moment_point: None,
         }
     }
 }
@@ -287,7 +316,7 @@ pub struct PeakSet {
     pub cut_at_end: bool,
 }
 
-/// One measured peak against the simulated peak nearest in time.
+/// One measured pass's peak against the simulated pass it is paired with ([`compare`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct Compared {
     pub column: String,
@@ -295,16 +324,28 @@ pub struct Compared {
     pub measured: f64,
     pub simulated_time: Option<f64>,
     pub simulated: Option<f64>,
+    /// (simulated - measured) / measured.
     pub relative_error: Option<f64>,
+    /// measured / simulated.
+    pub measured_over_simulated: Option<f64>,
 }
 
-/// Means of the measured and simulated peaks of one column.
+/// Means of the paired measured and simulated peaks of one column.
 #[derive(Debug, Clone, Serialize)]
 pub struct PeakMeans {
     pub column: String,
+    /// What both series went through.
+    pub compared: compare::Compare,
+    /// The sign the measured series carries, by which both were compared.
+    pub sign: f64,
+    /// The passes paired.
+    pub pairs: usize,
     pub measured: f64,
     pub simulated: f64,
+    /// (simulated - measured) / measured.
     pub relative_error: f64,
+    /// measured / simulated.
+    pub measured_over_simulated: f64,
 }
 
 /// Everything `icemill post` found (also `post/post.json`).
@@ -322,6 +363,10 @@ pub struct PostSummary {
     pub peaks: Vec<PeakSet>,
     pub comparison: Vec<Compared>,
     pub peak_means: Vec<PeakMeans>,
+    /// What the measured and simulated series went through before their peaks were found.
+    pub compare: compare::Compare,
+    /// The point the key blade's measured moment was compared about.
+    pub moment_point: MomentPoint,
     /// The window of the same length just before this one, where the loads reach back that
     /// far: whether the window is in steady milling ([`previous_window`]).
     pub previous_window: Option<PreviousWindow>,
@@ -778,11 +823,15 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         // run wrote it (runs before it did not).
         let friction = format!("{g}_{FRICTION}");
         let nodes = format!("{g}_{CONTACT_NODES}");
+        let spindle = SPINDLE_DOFS
+            .iter()
+            .filter_map(|dof| column(&format!("{g}_{dof}")).ok().map(|k| (*dof, Ok(k))));
         for (dof, k) in DOFS
             .iter()
             .map(|dof| (*dof, column(&format!("{g}_{dof}"))))
             .chain(column(&friction).ok().map(|k| (FRICTION, Ok(k))))
             .chain(column(&nodes).ok().map(|k| (CONTACT_NODES, Ok(k))))
+            .chain(spindle)
         {
             let k = k?;
             stats.push(StatRow {
@@ -830,8 +879,13 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     let mut peaks = Vec::new();
     // A pass is a blade's load above a fraction of the largest on any blade: a blade that
     // never reached the ice has none (the filter's ringing of another's is not one).
-    let dofs = ["F_N", "M_Nm"];
-    let mut top = [0.0_f64; 2];
+    let spindle = loads.col("blade0_spindle_M_Nm").is_some();
+    let dofs: &[&str] = if spindle {
+        &["F_N", "M_Nm", "spindle_M_Nm"]
+    } else {
+        &["F_N", "M_Nm"]
+    };
+    let mut top = [0.0_f64; 3];
     for (d, dof) in dofs.iter().enumerate() {
         for b in 0..blades {
             let k = column(&format!("blade{b}_{dof}"))?;
@@ -852,58 +906,39 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
             });
         }
     }
-    let (mut comparison, mut peak_means, mut measured_series) = (Vec::new(), Vec::new(), None);
+    let (mut comparison, mut peak_means, mut compared_series) =
+        (Vec::new(), Vec::new(), Vec::new());
+    let moment_point = opts.moment_point.unwrap_or(
+        if loads.col(&format!("blade{key}_spindle_M_Nm")).is_some() {
+            MomentPoint::Spindle
+        } else {
+            MomentPoint::Centre
+        },
+    );
     if let Some(path) = &opts.measured {
-        let m = read_measured(path, &loads, key)?;
+        let m = read_measured(path, &loads, key, moment_point)?;
         for (name, mt, my) in &m {
             let k = column(name)?;
-            let mw: Vec<usize> = (0..mt.len())
-                .filter(|&i| mt[i] >= window[0] && mt[i] <= window[1])
-                .collect();
-            if mw.len() < 2 {
-                return Err(PostError::Table {
-                    path: path.display().to_string(),
-                    message: format!(
-                        "{} of its samples fall in the analysis window [{}, {}] s (its time runs from {} to {} s): at least two are needed; compare over a window it covers (`--window`), or give the series of this one",
-                        mw.len(),
-                        window[0],
-                        window[1],
-                        mt[0],
-                        mt[mt.len() - 1]
-                    ),
-                });
-            }
-            let mt_w: Vec<f64> = mw.iter().map(|&i| mt[i]).collect();
-            let my_w: Vec<f64> = mw.iter().map(|&i| my[i]).collect();
-            let measured_peaks = signal::passes(&mt_w, &my_w, PASS_FRACTION, min_gap);
-            let sim = signal::passes(&tw, &pick(&filtered[k]), PASS_FRACTION, min_gap);
-            let half_rev = 0.5 / scene.motion.rotation_rps;
-            for p in &measured_peaks {
-                let near = sim
-                    .iter()
-                    .filter(|s| (s.time - p.time).abs() <= half_rev)
-                    .min_by(|a, b| (a.time - p.time).abs().total_cmp(&(b.time - p.time).abs()));
-                comparison.push(Compared {
-                    column: name.clone(),
-                    measured_time: p.time,
-                    measured: p.value,
-                    simulated_time: near.map(|s| s.time),
-                    simulated: near.map(|s| s.value),
-                    relative_error: near.map(|s| (s.value - p.value) / p.value),
-                });
-            }
-            let mean = |v: &[Peak]| v.iter().map(|p| p.value).sum::<f64>() / v.len() as f64;
-            if !measured_peaks.is_empty() && !sim.is_empty() {
-                let (a, b) = (mean(&measured_peaks), mean(&sim));
-                peak_means.push(PeakMeans {
-                    column: name.clone(),
-                    measured: a,
-                    simulated: b,
-                    relative_error: (b - a) / a,
-                });
-            }
+            let found = compare::compare(
+                name,
+                path,
+                compare::Series {
+                    t: &t,
+                    y: &loads.cols[k],
+                },
+                compare::Series { t: mt, y: my },
+                window,
+                opts.compare,
+                compare::Filter {
+                    cutoff_hz: opts.cutoff_hz,
+                    order: opts.order,
+                },
+                min_gap,
+            )?;
+            comparison.extend(found.pairs.iter().cloned());
+            peak_means.extend(found.means.clone());
+            compared_series.push((name.clone(), found));
         }
-        measured_series = Some(m);
     }
 
     let out = dir.join("post");
@@ -954,23 +989,35 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         plots.push(stem);
     }
     plots.extend(energy_chart(dir, &plots_dir)?);
-    if let Some(m) = &measured_series {
-        for (name, mt, my) in m {
-            let k = column(name)?;
-            let fil = pick(&filtered[k]);
-            let stem = format!("comparison_{name}");
-            Chart {
-                title: format!("{name}: measured and simulated (filtered)"),
-                x_label: plot::TIME_AXIS.into(),
-                y_label: name.clone(),
-                curves: vec![
-                    curve("measured", mt, my, PALETTE[3], 2),
-                    curve("simulated", &tw, &fil, PALETTE[0], 2),
-                ],
+    for (name, c) in &compared_series {
+        let stem = format!("comparison_{name}");
+        let treated = match opts.compare {
+            compare::Compare::Filtered => {
+                format!(
+                    "both filtered ({} Hz, order {})",
+                    opts.cutoff_hz, opts.order
+                )
             }
-            .write(&plots_dir.join(&stem))?;
-            plots.push(stem);
+            compare::Compare::Raw => "both raw".to_string(),
+        };
+        let at = |p: &[signal::Peak]| -> (Vec<f64>, Vec<f64>) {
+            p.iter().map(|p| (p.time, p.value)).unzip()
+        };
+        let (mpt, mpy) = at(&c.measured_peaks);
+        let (spt, spy) = at(&c.simulated_peaks);
+        Chart {
+            title: format!("{name}: measured and simulated, {treated}"),
+            x_label: plot::TIME_AXIS.into(),
+            y_label: name.clone(),
+            curves: vec![
+                curve("measured", &c.measured.0, &c.measured.1, PALETTE[3], 2),
+                curve("simulated", &c.simulated.0, &c.simulated.1, PALETTE[0], 2),
+                curve("measured peaks", &mpt, &mpy, PALETTE[3], 1),
+                curve("simulated peaks", &spt, &spy, PALETTE[0], 1),
+            ],
         }
+        .write(&plots_dir.join(&stem))?;
+        plots.push(stem);
     }
 
     let geom = Geometry::of_scene(&scene);
@@ -989,6 +1036,8 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         peaks,
         comparison,
         peak_means,
+        compare: opts.compare,
+        moment_point,
         previous_window,
         passes,
         removal: geom.as_ref().and_then(|g| removal(dir, &scene, window, g)),
@@ -1139,6 +1188,8 @@ fn post_without_loads(
         peaks: Vec::new(),
         comparison: Vec::new(),
         peak_means: Vec::new(),
+        compare: opts.compare,
+        moment_point: opts.moment_point.unwrap_or(MomentPoint::Centre),
         previous_window: None,
         passes: None,
         // Without contact the blades pass through the ice: nothing they reach is removed.
@@ -1195,10 +1246,13 @@ fn dof_axis(dof: &str) -> String {
 /// loads named as in `loads.csv` (`blade0_F_N`), or without the blade for the key blade
 /// (`F_N`), in N or kN, N m or kN m (`_kN`, `_Nm`, `_kNm`). Returns (loads.csv column,
 /// times in s, values in SI) per column.
+/// A key blade's moment (`M_Nm`, `My_Nm`, `rot_Mz_Nm`, ...) is taken about `point`: the
+/// spindle point's columns (`spindle_M_Nm`, ...) for [`MomentPoint::Spindle`].
 pub fn read_measured(
     path: &Path,
     loads: &Table,
     key_blade: u32,
+    point: MomentPoint,
 ) -> Result<Vec<(String, Vec<f64>, Vec<f64>)>, PostError> {
     let m = Table::read(path)?;
     let err = |message: String| PostError::Table {
@@ -1231,10 +1285,20 @@ pub fn read_measured(
                 "column `{name}`: the header must give its unit, as `_N`, `_kN`, `_Nm` or `_kNm`"
             )));
         };
+        let about = match point {
+            MomentPoint::Spindle if stem.ends_with("_Nm") && !stem.contains("spindle") => {
+                format!("spindle_{stem}")
+            }
+            _ => stem.clone(),
+        };
         let target = if loads.col(&stem).is_some() {
             stem
-        } else if loads.col(&format!("blade{key_blade}_{stem}")).is_some() {
-            format!("blade{key_blade}_{stem}")
+        } else if loads.col(&format!("blade{key_blade}_{about}")).is_some() {
+            format!("blade{key_blade}_{about}")
+        } else if about != stem && loads.col(&format!("blade{key_blade}_{stem}")).is_some() {
+            return Err(err(format!(
+                "column `{name}`: the run's loads.csv has no moment about the spindle point (`blade{key_blade}_{about}`): its propeller names no spindle axis (a user's STL), or an earlier icemill wrote it; compare about the centre (`--moment-point centre`)"
+            )));
         } else {
             return Err(err(format!(
                 "column `{name}`: no such load; use a loads.csv column name (e.g. `blade0_F_N`, `total_Fx_N`) or a DOF of the key blade (`Fx_N` .. `Mz_Nm`, `F_N`, `M_Nm`)"

@@ -339,33 +339,56 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
     }
     if !s.comparison.is_empty() {
         let _ = writeln!(r, "\n## Against the measured series\n");
+        let treated = match s.compare {
+            crate::post::compare::Compare::Filtered => format!(
+                "both series low-passed alike ({} Hz, order {}, zero phase), column by column",
+                num(s.cutoff_hz),
+                s.order
+            ),
+            crate::post::compare::Compare::Raw => "neither series filtered".to_string(),
+        };
+        let point = match s.moment_point {
+            crate::post::MomentPoint::Spindle => {
+                "the blade's spindle point (`spindle_` columns), where a hub-mounted blade dynamometer measures"
+            }
+            crate::post::MomentPoint::Centre => "the propeller centre",
+        };
         let _ = writeln!(
             r,
-            "| column | measured t [s] | measured | simulated t [s] | simulated | rel. error |"
+            "Compared like with like: {treated} (`--compare`); a pass's peak is its largest value by the sign the measured series carries, on both; passes paired in order, measured pass k with simulated pass k + j for the shift j that pairs the most. The key blade's moments are about {point} (`--moment-point`; by default the spindle point where the run wrote it).\n"
         );
-        let _ = writeln!(r, "|---|---:|---:|---:|---:|---:|");
+        let _ = writeln!(
+            r,
+            "| column | measured t [s] | measured | simulated t [s] | simulated | rel. error | measured / simulated |"
+        );
+        let _ = writeln!(r, "|---|---:|---:|---:|---:|---:|---:|");
         for c in &s.comparison {
             let o = |v: Option<f64>| v.map_or("–".into(), num);
             let _ = writeln!(
                 r,
-                "| {} | {:.4} | {} | {} | {} | {} |",
+                "| {} | {:.4} | {} | {} | {} | {} | {} |",
                 c.column,
                 c.measured_time,
                 num(c.measured),
                 c.simulated_time.map_or("–".into(), |t| format!("{t:.4}")),
                 o(c.simulated),
                 c.relative_error
-                    .map_or("–".into(), |e| format!("{:+.1}%", 100.0 * e))
+                    .map_or("–".into(), |e| format!("{:+.1}%", 100.0 * e)),
+                c.measured_over_simulated
+                    .map_or("–".into(), |e| format!("{e:.3}"))
             );
         }
         for m in &s.peak_means {
             let _ = writeln!(
                 r,
-                "\nMean of the peaks of {}: measured {}, simulated {} ({:+.1}%).",
+                "\nMean of the {} paired peaks of {} (sign {:+}): measured {}, simulated {} ({:+.1}%; measured / simulated {:.3}).",
+                m.pairs,
                 m.column,
+                m.sign,
                 num(m.measured),
                 num(m.simulated),
-                100.0 * m.relative_error
+                100.0 * m.relative_error,
+                m.measured_over_simulated
             );
         }
     }

@@ -15,10 +15,15 @@ use crate::solve::model::{CohState, HexState, Model};
 
 /// The format's name and version: `PREFIX`, the version, a newline.
 const PREFIX: &[u8] = b"ICEMILL-CKPT-";
-const MAGIC: &[u8] = b"ICEMILL-CKPT-15\n";
-/// The format before, read too: without the thin estimate's factors and queue (judged
-/// again at once when read).
+const MAGIC: &[u8] = b"ICEMILL-CKPT-16\n";
+/// The format before, read too: its loads' impulse has no moment about the spindle point
+/// ([`OLD_LOAD_FIELDS`] a part), taken from the others when read.
+const MAGIC_15: &[u8] = b"ICEMILL-CKPT-15\n";
+/// The format before that, read too: also without the thin estimate's factors and queue
+/// (judged again at once when read).
 const MAGIC_14: &[u8] = b"ICEMILL-CKPT-14\n";
+/// The fields of a part's load impulse in formats 14 and 15.
+const OLD_LOAD_FIELDS: usize = 10;
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -381,7 +386,8 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         what,
     };
     let v14 = bytes.starts_with(MAGIC_14);
-    if !bytes.starts_with(MAGIC) && !v14 {
+    let old_loads = v14 || bytes.starts_with(MAGIC_15);
+    if !bytes.starts_with(MAGIC) && !old_loads {
         if let Some(rest) = bytes.strip_prefix(PREFIX) {
             let version = |b: &[u8]| {
                 let end = b.iter().position(|&c| c == b'\n').unwrap_or(b.len()).min(8);
@@ -444,7 +450,12 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         .as_ref()
         .filter(|_| model.contact.is_some())
         .map_or(0, |p| {
-            crate::solve::contact::LOAD_FIELDS * (p.blades as usize + 1) + 1
+            let fields = if old_loads {
+                OLD_LOAD_FIELDS
+            } else {
+                crate::solve::contact::LOAD_FIELDS
+            };
+            fields * (p.blades as usize + 1) + 1
         });
     let load_sums = arr("contact loads", Some(n_loads))?;
     let ice_pairs = arr("ice contact pairs", None)?;
@@ -579,11 +590,34 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         c.hits = vec![Default::default(); c.nodes.len()];
         c.next_rebuild = s[18] as u64;
         if let Some((&time, sums)) = load_sums.split_last() {
+            use crate::solve::contact::{LOAD_FIELDS, SPINDLE_M};
+            let fields = if old_loads {
+                OLD_LOAD_FIELDS
+            } else {
+                LOAD_FIELDS
+            };
             c.load_sum = sums
-                .chunks_exact(crate::solve::contact::LOAD_FIELDS)
-                .map(|l| l.try_into().unwrap())
+                .chunks_exact(fields)
+                .map(|l| {
+                    let mut sum = [0.0; LOAD_FIELDS];
+                    sum[..fields].copy_from_slice(l);
+                    sum
+                })
                 .collect();
             c.load_time = time;
+            if old_loads && let Some(prop) = &model.propeller {
+                // The moment about each part's point from the one about the centre: the
+                // impulse since the last row (a part of one output interval) taken at the
+                // checkpoint's pose.
+                let (_, centre) = prop.pose(s[0]);
+                for (part, sum) in c.load_sum.iter_mut().enumerate() {
+                    let arm = crate::math::sub(prop.moment_point(part as u32, s[0]), centre);
+                    let shift = crate::math::cross(arm, [sum[0], sum[1], sum[2]]);
+                    for k in 0..3 {
+                        sum[SPINDLE_M + k] = sum[3 + k] - shift[k];
+                    }
+                }
+            }
         }
     }
     if let Some(c) = &mut model.ice_contact {

@@ -50,7 +50,7 @@ use parry3d_f64::query::PointQueryWithLocation;
 use parry3d_f64::shape::{TriMesh, TriMeshFlags};
 use rayon::prelude::*;
 
-use crate::math::{Real, Vec3, cross, dot, sub};
+use crate::math::{Real, Vec3, add, cross, dot, sub};
 use crate::mesh::surface::TriSurface;
 use crate::scene::Hand;
 
@@ -82,6 +82,10 @@ pub struct Propeller {
     pub part_boxes: Vec<[Vec3; 2]>,
     /// Rotation from the generator's frame to the pose at t = 0 (for the blade frames).
     pub phase: Real,
+    /// Each blade's spindle point at the pose at t = 0 (SPEC section 6), where the
+    /// propeller names one (the generator's); the spindle axis is the radial line through
+    /// it, outward.
+    pub spindle: Option<Vec<Vec3>>,
 }
 
 impl std::fmt::Debug for Propeller {
@@ -101,14 +105,16 @@ impl Propeller {
         scene: &crate::scene::Scene,
         mesh: &crate::mesh::Propeller,
     ) -> Result<Self, ContactSetupError> {
-        Self::new(
+        let mut prop = Self::new(
             &mesh.surface,
             mesh.phase,
             scene.propeller.blades,
             scene.propeller.hand,
             scene.motion.rotation_rps,
             scene.motion.advance_mps,
-        )
+        )?;
+        prop.spindle = mesh.spindle.clone();
+        Ok(prop)
     }
 
     /// A rigid, kinematically driven surface: `surface` at its pose at t = 0 (global
@@ -157,12 +163,32 @@ impl Propeller {
             x_range,
             part_boxes,
             phase,
+            spindle: None,
         })
     }
 
     /// Rotation angle and centre at time t.
     pub fn pose(&self, t: Real) -> (Real, Vec3) {
         (self.omega * t, [-self.advance * t, 0.0, 0.0])
+    }
+
+    /// The point each part's moment of [`SPINDLE_M`] is taken about, at time t: a blade's
+    /// spindle point, and the centre for the hub, or for every part of a propeller that
+    /// names no spindle points.
+    pub fn moment_point(&self, part: u32, t: Real) -> Vec3 {
+        let (theta, c) = self.pose(t);
+        match self.spindle.as_ref().and_then(|s| s.get(part as usize)) {
+            Some(&p) => add(rot_x(theta, p), c),
+            None => c,
+        }
+    }
+
+    /// Blade k's spindle axis at time t: the outward radial unit vector through its
+    /// spindle point. None where the propeller names no spindle points.
+    pub fn spindle_axis(&self, blade: u32, t: Real) -> Option<Vec3> {
+        let p = *self.spindle.as_ref()?.get(blade as usize)?;
+        let r = p[1].hypot(p[2]);
+        Some(rot_x(self.omega * t, [0.0, p[1] / r, p[2] / r]))
     }
 
     /// Velocity of the propeller's material point at global position x, time t.
@@ -194,10 +220,14 @@ fn rot_x(theta: Real, v: Vec3) -> Vec3 {
 /// The fields of a part's load: Fx, Fy, Fz (N) and Mx, My, Mz (N m) about the propeller
 /// centre, then the friction part of the force, Fx, Fy, Fz (N) (the rest of the force is
 /// the normal penalty's, the ice's crushing pressure on the blade), then the number of ice
-/// nodes in contact with the part ([`CONTACT_NODES`]).
-pub const LOAD_FIELDS: usize = 10;
+/// nodes in contact with the part ([`CONTACT_NODES`]), then the moment about the part's
+/// own point, Mx, My, Mz (N m) ([`SPINDLE_M`]).
+pub const LOAD_FIELDS: usize = 13;
 /// The field of a part's load that counts its ice nodes in contact.
 pub const CONTACT_NODES: usize = 9;
+/// The first of the three fields of a part's moment about its own point,
+/// [`Propeller::moment_point`]: a blade's spindle point.
+pub const SPINDLE_M: usize = 10;
 
 /// One contact found this step, for the loads (all in the global frame).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -489,36 +519,33 @@ pub fn add_impulses(
     t: Real,
     dt: Real,
 ) {
-    let (_, c) = prop.pose(t);
     for h in hits.iter().filter(|h| h.active) {
-        let fb = [-h.force[0], -h.force[1], -h.force[2]];
-        let m = cross(sub(h.point, c), fb);
-        let l = &mut load_sum[h.blade as usize];
-        for k in 0..3 {
-            l[k] += fb[k] * dt;
-            l[3 + k] += m[k] * dt;
-            l[6 + k] -= h.friction_force[k] * dt;
-        }
-        l[CONTACT_NODES] += dt;
+        add_hit(&mut load_sum[h.blade as usize], h, prop, t, dt);
     }
 }
 
+/// Add one hit's load on its part, times `w`, to `l` ([`LOAD_FIELDS`]).
+fn add_hit(l: &mut [Real; LOAD_FIELDS], h: &ContactHit, prop: &Propeller, t: Real, w: Real) {
+    let (_, c) = prop.pose(t);
+    let fb = [-h.force[0], -h.force[1], -h.force[2]];
+    let m = cross(sub(h.point, c), fb);
+    let ms = cross(sub(h.point, prop.moment_point(h.blade, t)), fb);
+    for k in 0..3 {
+        l[k] += fb[k] * w;
+        l[3 + k] += m[k] * w;
+        l[6 + k] -= h.friction_force[k] * w;
+        l[SPINDLE_M + k] += ms[k] * w;
+    }
+    l[CONTACT_NODES] += w;
+}
+
 /// 6-DOF loads on each blade (force on the blade = minus the force on the ice) about the
-/// propeller centre, in the global frame, at this instant, with the force's friction part
+/// propeller centre and about the blade's spindle point, in the global frame, at this instant, with the force's friction part
 /// ([`LOAD_FIELDS`]). Summed in node order: deterministic.
 pub fn blade_loads(prop: &Propeller, hits: &[ContactHit], t: Real) -> Vec<[Real; LOAD_FIELDS]> {
-    let (_, c) = prop.pose(t);
     let mut loads = vec![[0.0; LOAD_FIELDS]; prop.blades as usize + 1];
     for h in hits.iter().filter(|h| h.active) {
-        let fb = [-h.force[0], -h.force[1], -h.force[2]];
-        let m = cross(sub(h.point, c), fb);
-        let l = &mut loads[h.blade as usize];
-        for k in 0..3 {
-            l[k] += fb[k];
-            l[3 + k] += m[k];
-            l[6 + k] -= h.friction_force[k];
-        }
-        l[CONTACT_NODES] += 1.0;
+        add_hit(&mut loads[h.blade as usize], h, prop, t, 1.0);
     }
     loads
 }
