@@ -268,6 +268,25 @@ fn committed_study_tables_match_their_cases() {
 
 /// A committed case's run files copied into a temporary directory and post-processed
 /// there with this commit's `icemill post`.
+/// Two CSV tables of numbers are the same: the same header, rows and first column (a
+/// name), every other cell within 1e-9 (an empty cell empty in both).
+fn same_table(committed: &Path, again: &Path) {
+    let (committed, again) = (table(committed), table(again));
+    assert_eq!(committed.0, again.0);
+    assert_eq!(committed.1.len(), again.1.len(), "rows found");
+    for (a, b) in committed.1.iter().zip(&again.1) {
+        assert_eq!(a[0], b[0]);
+        for (x, y) in a[1..].iter().zip(&b[1..]) {
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(x), Ok(y)) => {
+                    assert!(close(x, y, 1e-9), "{a:?} committed, {b:?} from loads.csv")
+                }
+                _ => assert_eq!(x, y, "{a:?} committed, {b:?} from loads.csv"),
+            }
+        }
+    }
+}
+
 fn post_again(case: &Path) -> tempfile::TempDir {
     post_again_over(case, None)
 }
@@ -294,33 +313,49 @@ fn post_again_over(case: &Path, window: Option<[f64; 2]>) -> tempfile::TempDir {
 }
 
 /// The model test (`validation/model-test/`, the baseline on a 600 mm sheet for 1 s): its
-/// committed peaks are its committed loads' (post, run again on the committed files, finds
-/// the same peaks), and the key blade peaks once per revolution of the propeller, five
-/// times in the second.
+/// committed peaks and peaks per pass are its committed loads' (post, run again on the
+/// committed files over the committed window, finds the same), the key blade peaks once
+/// per revolution of the propeller, five times in the second, and the blades' mean peaks
+/// spread less than one blade's passes.
 #[test]
 fn committed_model_test_peaks_are_its_loads_once_per_revolution() {
     let case = Path::new("validation/model-test");
-    let dir = post_again(case);
-    let (committed, again) = (
-        table(&case.join("post/peaks.csv")),
-        table(&dir.path().join("post/peaks.csv")),
-    );
-    assert_eq!(committed.0, again.0);
-    assert_eq!(committed.1.len(), again.1.len(), "peaks found");
-    for (a, b) in committed.1.iter().zip(&again.1) {
-        assert_eq!(a[0], b[0]);
-        for (x, y) in a[1..].iter().zip(&b[1..]) {
-            let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
-            assert!(close(x, y, 1e-9), "{a:?} committed, {b:?} from loads.csv");
-        }
-    }
     let post = json(&case.join("post/post.json"));
+    let w = &post["window_s"];
+    let dir = post_again_over(case, Some([w[0].as_f64().unwrap(), w[1].as_f64().unwrap()]));
+    for name in ["peaks.csv", "pass_peaks.csv"] {
+        same_table(
+            &case.join("post").join(name),
+            &dir.path().join("post").join(name),
+        );
+    }
+    // Passes of different blades are fair samples of one another: over the steady second
+    // (after blade 0's partial first bite), the blades' mean peaks differ by less than one
+    // blade's passes do.
+    let spread = json(&dir.path().join("post/post.json"))["pass_spread"].clone();
+    for load in ["F_N", "M_Nm", "F_raw_N"] {
+        let s = spread
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["load"] == load)
+            .unwrap_or_else(|| panic!("{load}: {spread}"));
+        let (between, within) = (
+            s["between_blades_std"].as_f64().unwrap(),
+            s["within_blade_std"].as_f64().unwrap(),
+        );
+        assert!(s["passes"].as_u64().unwrap() >= 16, "{s}");
+        assert!(
+            between < within,
+            "{load}: between blades {between}, within {within}"
+        );
+    }
     let key = post["key_blade"].as_u64().unwrap();
     let scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[]).unwrap();
     let revolution = 1.0 / scene.motion.rotation_rps;
     for dof in ["F_N", "M_Nm"] {
         let name = format!("blade{key}_{dof}");
-        let times: Vec<f64> = committed
+        let times: Vec<f64> = table(&case.join("post/peaks.csv"))
             .1
             .iter()
             .filter(|r| r[0] == name)

@@ -9,6 +9,8 @@
 //!   (a filtered resultant is the length of the filtered components);
 //! - `loads_filtered.csv`: loads.csv's columns, low-passed;
 //! - `peaks.csv`: one peak per blade pass of each blade's filtered F and M;
+//! - `pass_peaks.csv`: every blade pass with the peaks of its loads (F filtered and raw,
+//!   M about the centre and the spindle point, the spindle torque), [`pass_peaks`];
 //! - `passes.csv` (a window of two or more whole blade passes): each pass's blade in the
 //!   ice and its mean and standard deviation of every DOF over the pass
 //!   ([`blade_passes`]);
@@ -22,6 +24,7 @@
 pub mod compare;
 mod energy;
 pub mod frames;
+pub mod pass_peaks;
 pub mod plot;
 pub mod reach;
 mod report;
@@ -361,6 +364,9 @@ pub struct PostSummary {
     pub samples: usize,
     pub stats: Vec<StatRow>,
     pub peaks: Vec<PeakSet>,
+    /// Every blade pass's peaks, load by load, and their spread ([`pass_peaks`]).
+    pub pass_peaks: Vec<pass_peaks::PassPeaks>,
+    pub pass_spread: Vec<pass_peaks::Spread>,
     pub comparison: Vec<Compared>,
     pub peak_means: Vec<PeakMeans>,
     /// What the measured and simulated series went through before their peaks were found.
@@ -906,6 +912,36 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
             });
         }
     }
+    let pass_peaks = {
+        let force = |b: u32| {
+            let name = format!("blade{b}_F_N");
+            peaks
+                .iter()
+                .find(|p| p.column == name)
+                .expect("a force per blade")
+        };
+        let passes: Vec<Vec<signal::Peak>> = (0..blades).map(|b| force(b).peaks.clone()).collect();
+        let cut: Vec<(bool, bool)> = (0..blades)
+            .map(|b| (force(b).cut_at_start, force(b).cut_at_end))
+            .collect();
+        let series: Vec<Vec<Option<Vec<f64>>>> = (0..blades)
+            .map(|b| {
+                pass_peaks::LOADS
+                    .iter()
+                    .map(|l| {
+                        column(&format!("blade{b}_{l}"))
+                            .ok()
+                            .map(|k| pick(&filtered[k]))
+                    })
+                    .collect()
+            })
+            .collect();
+        let raw: Vec<Vec<f64>> = (0..blades)
+            .map(|b| Ok(pick(&loads.cols[column(&format!("blade{b}_F_N"))?])))
+            .collect::<Result<_, PostError>>()?;
+        pass_peaks::of_passes(&tw, &passes, &cut, &series, &raw)
+    };
+    let pass_spread = pass_peaks::spread(&pass_peaks, key, blades);
     let (mut comparison, mut peak_means, mut compared_series) =
         (Vec::new(), Vec::new(), Vec::new());
     let moment_point = opts.moment_point.unwrap_or(
@@ -1034,6 +1070,8 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         samples: in_window.len(),
         stats,
         peaks,
+        pass_peaks,
+        pass_spread,
         comparison,
         peak_means,
         compare: opts.compare,
@@ -1186,6 +1224,8 @@ fn post_without_loads(
         samples: 0,
         stats: Vec::new(),
         peaks: Vec::new(),
+        pass_peaks: Vec::new(),
+        pass_spread: Vec::new(),
         comparison: Vec::new(),
         peak_means: Vec::new(),
         compare: opts.compare,
@@ -1381,6 +1421,7 @@ fn write_tables(
                 "simulated_time_s",
                 "simulated",
                 "relative_error",
+                "measured_over_simulated",
             ],
             |c| {
                 for m in &s.comparison {
@@ -1391,11 +1432,42 @@ fn write_tables(
                         opt(m.simulated_time),
                         opt(m.simulated),
                         opt(m.relative_error),
+                        opt(m.measured_over_simulated),
                     ])?;
                 }
                 Ok(())
             },
         )?;
+    }
+    if !s.pass_peaks.is_empty() {
+        let mut header: Vec<String> = ["blade", "pass", "start_s", "end_s", "cut"]
+            .map(String::from)
+            .to_vec();
+        for l in pass_peaks::LOADS {
+            header.extend([format!("{l}_time_s"), l.to_string()]);
+        }
+        header.extend(["F_raw_time_s".into(), "F_raw_N".into()]);
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        io::write_csv(&out.join("pass_peaks.csv"), &header, |c| {
+            for p in &s.pass_peaks {
+                let mut row = vec![
+                    p.blade.to_string(),
+                    p.pass.to_string(),
+                    e(p.start),
+                    e(p.end),
+                    p.cut.to_string(),
+                ];
+                for x in &p.peaks {
+                    match x {
+                        Some(x) => row.extend([e(x.time), e(x.value)]),
+                        None => row.extend([String::new(), String::new()]),
+                    }
+                }
+                row.extend([e(p.raw_force.time), e(p.raw_force.value)]);
+                c.write_record(&row)?;
+            }
+            Ok(())
+        })?;
     }
     let passes_csv = out.join("passes.csv");
     if let Some(p) = &s.passes {

@@ -337,6 +337,32 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             cut.join("; ")
         );
     }
+    if !s.pass_spread.is_empty() {
+        let _ = writeln!(
+            r,
+            "\n## Peaks per pass and their spread (`post/pass_peaks.csv`)\n\nEach pass's peak of each load (filtered; the force raw too), over the passes the window does not cut: the key blade's, every blade's, and the spread between the blades' means against the spread within a blade's passes (of one size when passes of different blades are fair samples of one another). Moments: `M_Nm` about the propeller centre, `spindle_M_Nm` about the blade's spindle point; the spindle torque by its sign.\n"
+        );
+        let _ = writeln!(
+            r,
+            "| load | key blade: passes | mean | std | all blades: passes | mean | std | between blades std | within a blade std |"
+        );
+        let _ = writeln!(r, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+        for p in &s.pass_spread {
+            let _ = writeln!(
+                r,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                p.load,
+                p.key_passes,
+                num(p.key_mean),
+                num(p.key_std),
+                p.passes,
+                num(p.mean),
+                num(p.std),
+                num(p.between_blades_std),
+                num(p.within_blade_std)
+            );
+        }
+    }
     if !s.comparison.is_empty() {
         let _ = writeln!(r, "\n## Against the measured series\n");
         let treated = match s.compare {
