@@ -295,7 +295,33 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
     let o = icemill(&["post", d, "--window", "1,2"]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("window") && err.contains("overlap"), "{err}");
+    assert!(
+        err.contains("window") && err.contains("lie within"),
+        "{err}"
+    );
+    // A window past the run's loads, to infinity, or before its start: refused before any
+    // work, not a report of loads never written (nor a walk without end).
+    for w in ["0,inf", "0,1e12", "0.0001,0.9", "-0.1,0.003", "nan,0.003"] {
+        let o = icemill(&["post", d, &format!("--window={w}")]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{w}: {err}");
+        assert!(
+            err.contains("window") && err.contains("lie within"),
+            "{w}: {err}"
+        );
+    }
+    let never = tmp.path().join("never");
+    let o = icemill(&[
+        "run",
+        "assets/scenes/quick.yaml",
+        "-o",
+        never.to_str().unwrap(),
+        "--window",
+        "0,inf",
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("lie within") && !never.exists(), "{err}");
     let o = icemill(&["post", d, "--cutoff", "6000"]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");

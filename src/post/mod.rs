@@ -113,10 +113,10 @@ impl PostOptions {
             )));
         }
         if let Some(w) = self.window
-            && !(w[0] >= 0.0 && w[1] > w[0] && w[0] < scene.time.end)
+            && !(w[0] >= 0.0 && w[1] > w[0] && w[1] <= scene.time.end + scene.time.output_interval)
         {
             return Err(PostError::Option(format!(
-                "--window {},{}: must be increasing and start before `time.end_s` = {} s",
+                "--window {},{}: must be increasing and lie within the run, 0 to `time.end_s` = {} s",
                 w[0], w[1], scene.time.end
             )));
         }
@@ -667,15 +667,22 @@ pub fn blade_passes(
         return None;
     }
     // A window end a rounding off a pass boundary is on it.
-    let first = (window[0] * zn - 1e-9).ceil().max(0.0) as u64;
-    let last = (window[1] * zn + 1e-9).floor() as u64;
+    // The loads cover a pass to within a row (the last row is the end of the run's last
+    // whole output interval): no pass outside them is looked at.
+    let spacing = (t[t.len() - 1] - t[0]) / (t.len().max(2) - 1) as f64;
+    let (start, end) = (
+        window[0].max(t[0] - spacing),
+        window[1].min(t[t.len() - 1] + spacing),
+    );
+    if !(start < end) {
+        return None;
+    }
+    let first = (start * zn - 1e-9).ceil().max(0.0) as u64;
+    let last = (end * zn + 1e-9).floor() as u64;
     if last < first + 2 {
         return None;
     }
     let f = DOFS.iter().position(|d| *d == "F_N").expect("F_N is a DOF");
-    // The loads cover a pass to within a row (the last row is the end of the run's last
-    // whole output interval).
-    let spacing = (t[t.len() - 1] - t[0]) / (t.len().max(2) - 1) as f64;
     let mut passes = Vec::new();
     for j in first..last {
         let w = [j as f64 / zn, (j + 1) as f64 / zn];
@@ -785,9 +792,15 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
     }
     let fs = sample_rate(&t);
     let window = opts.window.unwrap_or(scene.post.window);
-    if !(window[0] < window[1]) || window[1] < t[0] || window[0] > t[t.len() - 1] {
+    // Within a row of the loads' span: a window past them would report loads the run
+    // never wrote (and one to infinity would walk passes without end).
+    let row = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    if !(window[0] < window[1])
+        || !(window[0] >= t[0] - row)
+        || !(window[1] <= t[t.len() - 1] + row)
+    {
         return Err(PostError::Option(format!(
-            "window [{}, {}] s: must be increasing and overlap the run's loads, {} to {} s",
+            "window [{}, {}] s: must be increasing and lie within the run's loads, {} to {} s (give one with --window START,END)",
             window[0],
             window[1],
             t[0],
