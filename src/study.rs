@@ -107,16 +107,22 @@ pub fn study(req: StudyRequest, lines: &mut Lines) -> Result<(), Error> {
         "--order".into(),
         req.order.to_string(),
     ];
-    let scene = keep_scene(&dir, &req.scene, &base)?;
+    // The study and every case's scene are checked on the user's file before the study
+    // directory is made: a refused study writes nothing. Its cases then run the copy.
     let mut st = Study::new(
         kind,
-        &scene,
+        &req.scene,
         &set,
         dofs,
         req.key_blade,
         post_args,
         req.window,
     )?;
+    let scene = keep_scene(&dir, &req.scene, &base)?;
+    st.scene = std::fs::canonicalize(&scene).map_err(|source| PostError::Read {
+        path: scene.display().to_string(),
+        source,
+    })?;
     for note in entry_notes(&st)? {
         (lines.result)(&note);
     }

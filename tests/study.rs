@@ -633,8 +633,10 @@ fn a_window_at_an_advance_is_the_blade_pass_there() {
         }
     }
     assert!(seen_base);
-    // Both rules, or no advance: refused, nothing written.
+    // Both rules, no advance, or nothing swept: refused, nothing written (not even the
+    // study directory).
     for (what, sets, extra) in [
+        ("nothing swept", &["mesh.size=S4"][..], &[][..]),
         (
             "both rules",
             &["motion.rotation_rps=4,5"][..],
@@ -649,7 +651,7 @@ fn a_window_at_an_advance_is_the_blade_pass_there() {
         let dir = tmp.path().join(what.replace(' ', "_"));
         let o = emit(&dir, sets, extra);
         assert_eq!(o.status.code(), Some(2), "{what}: {}", text(&o.stderr));
-        assert!(!dir.join("cases.txt").exists(), "{what}");
+        assert!(!dir.exists(), "{what}");
     }
 }
 
