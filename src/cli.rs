@@ -226,7 +226,9 @@ pub(crate) struct StudyArgs {
     /// Study directory (default: out/<scene name>/study-<kind>).
     #[arg(short, long, value_name = "DIR")]
     pub(crate) output: Option<PathBuf>,
-    /// Key-blade DOF to aggregate (as in loads.csv: Fx_N .. Mz_Nm, F_N, M_Nm).
+    /// Key-blade DOF to aggregate (as in loads.csv after `bladeK_`: Fx_N .. Mz_Nm, F_N, M_Nm
+    /// about the centre; spindle_Mx_Nm .. spindle_M_Nm, spindle_torque_Nm about the spindle
+    /// point, with the generator's propeller).
     #[arg(long, value_delimiter = ',')]
     pub(crate) dof: Option<Vec<String>>,
     /// The blade whose loads are aggregated (default: in each case, the blade that carries
