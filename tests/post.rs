@@ -344,6 +344,30 @@ fn run_writes_the_whole_run_directory_and_post_reads_it() {
         assert!(err.contains(file), "{file}: {err}");
         std::fs::write(&p, good).unwrap();
     }
+    // A series with rows 10-20 cut out, or with no rows: refused, naming the file and
+    // where, not posted with a hole in time.
+    for (file, want) in [
+        ("loads.csv", "rows missing between line 10"),
+        ("energy.csv", "no rows"),
+    ] {
+        let p = dir.join(file);
+        let good = std::fs::read_to_string(&p).unwrap();
+        let damaged: String = if file == "loads.csv" {
+            good.lines()
+                .enumerate()
+                .filter(|(i, _)| !(10..=20).contains(i))
+                .map(|(_, l)| format!("{l}\n"))
+                .collect()
+        } else {
+            format!("{}\n", good.lines().next().unwrap())
+        };
+        std::fs::write(&p, damaged).unwrap();
+        let o = icemill(&["post", d]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains(file) && err.contains(want), "{file}: {err}");
+        std::fs::write(&p, good).unwrap();
+    }
     assert_eq!(std::fs::read(dir.join("report.md")).unwrap(), before);
     // Without post/loads_filtered.csv (the committed studies keep only loads.csv), the
     // filtered loads are made again from loads.csv at post.json's cutoff and order: the

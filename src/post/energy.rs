@@ -9,7 +9,7 @@ use super::*;
 /// what was supplied), and its balance error, `balance.{png,svg}`; none if energy.csv has
 /// no time column.
 pub(super) fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, PostError> {
-    let energy = Table::read(&dir.join("energy.csv"))?;
+    let energy = Table::read_run_series(&dir.join("energy.csv"))?;
     let Some(et) = energy.col("time_s") else {
         return Ok(Vec::new());
     };

@@ -234,6 +234,44 @@ impl Table {
         })
     }
 
+    /// [`Table::read`] of a series a run wrote (`loads.csv`, `energy.csv`): it has rows,
+    /// and no row is missing: no time step between rows exceeds twice their median (rows
+    /// come at each output interval, or each step where the step is longer), so a gap
+    /// names the file and the rows around it.
+    pub fn read_run_series(path: &Path) -> Result<Table, PostError> {
+        let t = Table::read(path)?;
+        let err = |message: String| PostError::Table {
+            path: path.display().to_string(),
+            message,
+        };
+        let Some(time) = t.col("time_s") else {
+            return Err(err("no `time_s` column".into()));
+        };
+        if time.is_empty() {
+            return Err(err(
+                "no rows below its header: the run wrote none (it stopped before its first output)"
+                    .into(),
+            ));
+        }
+        let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
+        if steps.len() >= 2 {
+            steps.sort_by(f64::total_cmp);
+            let median = steps[steps.len() / 2];
+            if let Some(i) = (1..time.len()).find(|&i| time[i] - time[i - 1] > 2.0 * median) {
+                return Err(err(format!(
+                    "rows missing between line {} (t = {} s) and line {} (t = {} s): {} s apart, against {} s between its rows; the file is not whole: run the scene again, or resume it from a checkpoint before the gap",
+                    i + 1,
+                    time[i - 1],
+                    i + 2,
+                    time[i],
+                    time[i] - time[i - 1],
+                    median
+                )));
+            }
+        }
+        Ok(t)
+    }
+
     pub fn col(&self, name: &str) -> Option<&[f64]> {
         self.names
             .iter()
@@ -767,7 +805,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
             return post_without_loads(dir, &scene, opts);
         }
     }
-    let loads = Table::read(&loads_path)?;
+    let loads = Table::read_run_series(&loads_path)?;
     let shown = loads_path.display().to_string();
     let table_err = |message: String| PostError::Table {
         path: shown.clone(),
