@@ -145,3 +145,51 @@ fn view_refuses_a_directory_without_frames() {
         text(&o.stderr)
     );
 }
+
+/// Every string the script holds is a Python literal: a scene name and a run directory
+/// full of quotes and braces (a run directory with a backslash too) parse as the script's NAME and RUN,
+/// exactly, and inject nothing (python3 parses the script and evaluates only literals).
+#[test]
+fn the_view_script_quotes_every_name_it_holds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("we\"ird'{run}\\dir");
+    std::fs::create_dir_all(&run).unwrap();
+    let name = "q\"uote'); import os; os.system(\"echo pwned\") #{x} next";
+    let yaml = std::fs::read_to_string("assets/scenes/quick.yaml")
+        .unwrap()
+        .replace(
+            "name: quick",
+            &format!("name: {}", serde_json::to_string(name).unwrap()),
+        );
+    std::fs::write(run.join("scene.yaml"), yaml).unwrap();
+    std::fs::write(run.join("ice.pvd"), "<VTKFile/>").unwrap();
+    let script = tmp.path().join("view.py");
+    let o = icemill(&[
+        "view",
+        run.to_str().unwrap(),
+        "-o",
+        script.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let check = r#"
+import ast, json, sys
+tree = ast.parse(open(sys.argv[1], encoding="utf-8").read())
+found = {}
+for node in tree.body:
+    if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name):
+        if node.targets[0].id in ("NAME", "RUN"):
+            found[node.targets[0].id] = ast.literal_eval(node.value)
+print(json.dumps(found))
+"#;
+    let out = Command::new("python3")
+        .args(["-c", check, script.to_str().unwrap()])
+        .output()
+        .expect("python3 (CI has it)");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let found: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(found["NAME"], name);
+    assert_eq!(
+        found["RUN"],
+        std::fs::canonicalize(&run).unwrap().to_str().unwrap()
+    );
+}

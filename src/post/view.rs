@@ -43,16 +43,23 @@ pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, PostError> {
 fn script(scene: &Scene, frames: Option<&Path>) -> String {
     let run_dir = match frames {
         None => "os.path.dirname(os.path.abspath(__file__))".to_string(),
-        Some(p) => format!("{:?}", p.display().to_string()),
+        Some(p) => python_str(&p.display().to_string()),
     };
     let yield_stress = scene.materials.ice.yield_stress;
     TEMPLATE
-        .replace("@NAME@", &scene.name)
+        .replace("@NAME@", &python_str(&scene.name))
         .replace("@RUN_DIR@", &run_dir)
         .replace("@YIELD@", &format!("{yield_stress:?}"))
 }
 
-const TEMPLATE: &str = r#"# ParaView view of the icemill run of scene '@NAME@', written by `icemill view`.
+/// A Python string literal of `s`: JSON's string escapes are Python's (quotes,
+/// backslashes, control characters as \uXXXX; other characters as they are, in the
+/// UTF-8 source), so no scene name or path can end the literal or inject code.
+pub fn python_str(s: &str) -> String {
+    serde_json::to_string(s).expect("a string serialises")
+}
+
+const TEMPLATE: &str = r#"# ParaView view of an icemill run (its scene's name is NAME below), written by `icemill view`.
 #   In the GUI:      paraview --script=view.py
 #   Headless (PNGs): pvpython view.py --png DIR [--size 1280x720]
 #                    (Debian's ParaView needs an X server: Xvfb :99 & DISPLAY=:99 pvpython ...)
@@ -63,10 +70,11 @@ import os
 
 from paraview.simple import *
 
+NAME = @NAME@
 RUN = @RUN_DIR@
 YIELD = @YIELD@
 
-parser = argparse.ArgumentParser(description="icemill run '@NAME@' in ParaView")
+parser = argparse.ArgumentParser(description=f"icemill run {NAME!r} in ParaView")
 parser.add_argument("--png", metavar="DIR", help="render every frame to DIR/frame_NNNNN.png")
 parser.add_argument("--size", default="1280x720", help="image size, WxH (default 1280x720)")
 args, _ = parser.parse_known_args()
@@ -130,7 +138,7 @@ if os.path.isfile(os.path.join(RUN, "propeller.pvd")):
     propeller_display.DiffuseColor = [0.6, 0.62, 0.66]
 
 clock = AnnotateTimeFilter(registrationName="time", Input=ice)
-clock.Format = "@NAME@: t = {time:.4f} s"
+clock.Format = NAME.replace("{", "{{").replace("}", "}}") + ": t = {time:.4f} s"
 clock_display = Show(clock, view)
 clock_display.FontSize = 12
 clock_display.Color = [0.0, 0.0, 0.0]

@@ -802,7 +802,7 @@ pub fn resolve(
             c.fail(
                 "name",
                 format!("{n:?}"),
-                "must be a plain file name (it names the directory out/<name>/): no `/`, no `\\`, not `.` or `..`, not empty",
+                "must be a plain file name (it names the directory out/<name>/): no `/`, no `\\`, no control characters, not `.` or `..`, not empty",
             );
         }
     }
