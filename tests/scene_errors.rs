@@ -530,7 +530,18 @@ fn deeply_nested_or_huge_scenes_are_refused_at_once() {
     );
     assert_has(&msg, &["--set", "nests lists or maps more than 32 deep"]);
     let huge = format!("{BASELINE}\n# {}\n", "x".repeat(2 << 20));
-    assert_has(&err(&huge, &[]), &["a scene is at most 1048576 bytes"]);
+    let msg = err(&huge, &[]);
+    assert_has(&msg, &["too large for a scene", "at most 1048576 bytes"]);
+    assert!(!msg.contains("syntax"), "{msg}");
+    // From a file, by its size before it is read.
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.yaml");
+    std::fs::write(&big, &huge).unwrap();
+    let msg = Scene::load(&big, &[]).unwrap_err().to_string();
+    assert_has(
+        &msg,
+        &["big.yaml", &format!("{} bytes", huge.len()), "too large"],
+    );
     let quoted = edit(
         "description: SPEC 9 validation case - n = 5 rps, V = 0.5 m/s, h = 35 mm, mesh S2",
         &format!(

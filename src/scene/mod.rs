@@ -41,6 +41,10 @@ pub enum SceneError {
     },
     #[error("{location}: YAML syntax error: {message}")]
     Syntax { location: String, message: String },
+    #[error(
+        "{file}: {bytes} bytes: too large for a scene, which is at most {MAX_SCENE_BYTES} bytes (the baseline is about 4,000); is it the scene file?"
+    )]
+    TooLarge { file: String, bytes: u64 },
     #[error("bad --set `{arg}`: {message}")]
     Override { arg: String, message: String },
     #[error("{}", format_fields(.0))]
@@ -480,6 +484,15 @@ impl Scene {
 
     /// Read, override and validate a scene file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
+        // Refused by its size before it is read: a wrong file can be gigabytes.
+        if let Ok(m) = std::fs::metadata(path)
+            && m.len() > MAX_SCENE_BYTES as u64
+        {
+            return Err(SceneError::TooLarge {
+                file: path.display().to_string(),
+                bytes: m.len(),
+            });
+        }
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
             file: path.display().to_string(),
             source,
@@ -491,12 +504,9 @@ impl Scene {
     pub fn from_str(text: &str, path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
         let file = path.display().to_string();
         if text.len() > MAX_SCENE_BYTES {
-            return Err(SceneError::Syntax {
-                location: file,
-                message: format!(
-                    "{} bytes: a scene is at most {MAX_SCENE_BYTES} bytes (the baseline is about 4,000)",
-                    text.len()
-                ),
+            return Err(SceneError::TooLarge {
+                file,
+                bytes: text.len() as u64,
             });
         }
         if let Some(line) = too_deep(text) {
