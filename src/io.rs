@@ -110,75 +110,84 @@ pub fn remove_stale_temporaries(dir: &Path) -> usize {
 }
 
 /// Create a directory (and parents), naming it in the error.
-/// A run directory owned by this process: the file `icemill.lock` holds its PID while
-/// the guard lives. A lock whose process is gone (killed) is stale and taken over.
+/// A run directory owned by this process: the file `icemill.lock`, locked by the
+/// operating system (an exclusive `flock`) while the guard lives, holds its PID. The lock
+/// is the kernel's, taken atomically and let go when the process ends however it ends,
+/// so a killed run's lock file is free to the next run and two starts can never both hold
+/// it. The PID is only for the message.
 #[derive(Debug)]
 pub struct DirLock {
     path: PathBuf,
+    _file: std::fs::File,
 }
 
 /// The lock's file name in a run directory.
 pub const LOCK_FILE: &str = "icemill.lock";
 
 impl DirLock {
-    /// Take `dir`'s lock; [`LockError::Busy`] with its PID when another live icemill holds
-    /// it.
+    /// Take `dir`'s lock; [`LockError::Busy`] with its PID when another icemill holds it.
     pub fn acquire(dir: &Path) -> Result<DirLock, LockError> {
+        use std::os::unix::fs::MetadataExt;
         let path = dir.join(LOCK_FILE);
-        for _ in 0..2 {
-            match std::fs::OpenOptions::new()
+        let io = |source| LockError::Io {
+            path: path.clone(),
+            source,
+        };
+        // A holder that ends removes the file while it still holds it: a start that opened
+        // that file and then got its lock finds another (or no) file at the path, and
+        // tries again.
+        for _ in 0..16 {
+            let mut file = std::fs::OpenOptions::new()
+                .read(true)
                 .write(true)
-                .create_new(true)
+                .create(true)
+                .truncate(false)
                 .open(&path)
-            {
-                Ok(mut f) => {
-                    writeln!(f, "{}", std::process::id()).map_err(|source| LockError::Io {
-                        path: path.clone(),
-                        source,
-                    })?;
-                    return Ok(DirLock { path });
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let holder = std::fs::read_to_string(&path)
+                .map_err(io)?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(std::fs::TryLockError::WouldBlock) => {
+                    let pid = std::fs::read_to_string(&path)
                         .ok()
                         .and_then(|s| s.trim().parse::<u32>().ok());
-                    if let Some(pid) = holder.filter(|&p| icemill_alive(p)) {
-                        return Err(LockError::Busy { path, pid });
-                    }
-                    // Stale: its writer was killed.
-                    let _ = std::fs::remove_file(&path);
+                    return Err(LockError::Busy {
+                        path: path.clone(),
+                        holder: pid.map_or("its process id not yet written".into(), |p| {
+                            format!("process {p}")
+                        }),
+                    });
                 }
-                Err(source) => return Err(LockError::Io { path, source }),
+                Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
             }
+            let ours = file.metadata().map_err(io)?;
+            let same = std::fs::metadata(&path)
+                .is_ok_and(|m| m.ino() == ours.ino() && m.dev() == ours.dev());
+            if !same {
+                continue;
+            }
+            file.set_len(0).map_err(io)?;
+            writeln!(file, "{}", std::process::id()).map_err(io)?;
+            return Ok(DirLock { path, _file: file });
         }
-        Err(LockError::Io {
-            path,
-            source: std::io::Error::other("the lock file keeps reappearing"),
-        })
+        Err(io(std::io::Error::other(
+            "the lock file keeps being replaced",
+        )))
     }
 }
 
 impl Drop for DirLock {
+    /// The file goes first, while it is still locked; the lock goes with the file handle.
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.path);
     }
 }
 
-/// Whether `pid` is a live icemill process other than this one (Linux: /proc).
-fn icemill_alive(pid: u32) -> bool {
-    if pid == std::process::id() {
-        return false;
-    }
-    std::fs::read(Path::new("/proc").join(pid.to_string()).join("cmdline"))
-        .is_ok_and(|c| String::from_utf8_lossy(&c).contains("icemill"))
-}
-
 #[derive(Debug, thiserror::Error)]
 pub enum LockError {
     #[error(
-        "{path}: the run directory is being written by another icemill (process {pid}); wait for it to end, or choose another `-o`"
+        "{path}: the run directory is being written by another icemill ({holder}); wait for it to end, or choose another `-o`"
     )]
-    Busy { path: PathBuf, pid: u32 },
+    Busy { path: PathBuf, holder: String },
     #[error("{path}: cannot take the run directory's lock: {source}")]
     Io {
         path: PathBuf,
@@ -381,5 +390,47 @@ mod tests {
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
         write_atomic(&path, |w| w.write_all(b"whole")).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"whole");
+    }
+}
+
+#[cfg(test)]
+mod lock_tests {
+    use super::*;
+
+    /// The lock is the kernel's: a held lock refuses every other start with the holder's
+    /// PID, an empty lock file that no process holds (a start killed before it wrote its
+    /// PID) is taken, and of many starts at once exactly one holds it, round after round.
+    #[test]
+    fn one_start_holds_the_lock_and_a_stale_file_is_no_lock() {
+        let dir = tempfile::tempdir().unwrap();
+        let held = DirLock::acquire(dir.path()).unwrap();
+        match DirLock::acquire(dir.path()) {
+            Err(LockError::Busy { holder, .. }) => {
+                assert_eq!(holder, format!("process {}", std::process::id()))
+            }
+            other => panic!("a second start took a held lock: {other:?}"),
+        }
+        drop(held);
+        assert!(!dir.path().join(LOCK_FILE).exists());
+        std::fs::write(dir.path().join(LOCK_FILE), "").unwrap();
+        drop(DirLock::acquire(dir.path()).expect("an empty file that no one holds"));
+        for round in 0..50 {
+            let barrier = std::sync::Barrier::new(8);
+            let won: usize = std::thread::scope(|s| {
+                let starts: Vec<_> = (0..8)
+                    .map(|_| {
+                        s.spawn(|| {
+                            barrier.wait();
+                            let lock = DirLock::acquire(dir.path());
+                            // Hold it until every start has tried.
+                            barrier.wait();
+                            lock.is_ok()
+                        })
+                    })
+                    .collect();
+                starts.into_iter().map(|h| h.join().unwrap() as usize).sum()
+            });
+            assert_eq!(won, 1, "round {round}: {won} starts hold the lock");
+        }
     }
 }
