@@ -84,16 +84,43 @@ pub fn signal_name(signal: i32) -> String {
 }
 
 /// A flag that SIGTERM and SIGINT set to their number: a run polls it once a step, and a
-/// study forwards it to its cases. The process is not killed by them while it is
-/// registered; a second signal changes nothing (the step, then the checkpoint, is seconds
-/// away at most), so that a study's forwarded SIGTERM on top of the terminal's SIGINT
-/// cannot cut a checkpoint short.
+/// study forwards it to its cases, while a [`Polling`] guard lives. Then the process is
+/// not killed by them; a second signal changes nothing (the step, then the checkpoint, is
+/// seconds away at most), so that a study's forwarded SIGTERM on top of the terminal's
+/// SIGINT cannot cut a checkpoint short. Outside such a loop (meshing, post-processing),
+/// they end the process at once, as by default (exit 143, 130): nothing is half written,
+/// every output being written whole and renamed into place.
 pub fn stop_on_signals() -> std::io::Result<std::sync::Arc<std::sync::atomic::AtomicUsize>> {
     let flag = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
     for sig in [libc::SIGTERM, libc::SIGINT] {
+        signal_hook::flag::register_conditional_default(sig, std::sync::Arc::clone(unpolled()))?;
         signal_hook::flag::register_usize(sig, std::sync::Arc::clone(&flag), sig as usize)?;
     }
     Ok(flag)
+}
+
+/// True while no loop polls the stop flag ([`stop_on_signals`]).
+fn unpolled() -> &'static std::sync::Arc<std::sync::atomic::AtomicBool> {
+    static UNPOLLED: std::sync::OnceLock<std::sync::Arc<std::sync::atomic::AtomicBool>> =
+        std::sync::OnceLock::new();
+    UNPOLLED.get_or_init(|| std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true)))
+}
+
+/// While it lives, a loop polls the stop flag of [`stop_on_signals`]: SIGTERM and SIGINT
+/// set it instead of ending the process.
+pub struct Polling(());
+
+impl Polling {
+    pub fn start() -> Polling {
+        unpolled().store(false, std::sync::atomic::Ordering::SeqCst);
+        Polling(())
+    }
+}
+
+impl Drop for Polling {
+    fn drop(&mut self) {
+        unpolled().store(true, std::sync::atomic::Ordering::SeqCst);
+    }
 }
 
 /// How to run.
@@ -466,7 +493,7 @@ fn run_in_pool(
     io::create_dir(dir)?;
     // What a killed run left half-written (its results are whole: every file is renamed
     // into place only once complete).
-    for d in [dir.to_path_buf(), dir.join("frames")] {
+    for d in [dir.to_path_buf(), dir.join("frames"), dir.join("mesh")] {
         io::remove_stale_temporaries(&d);
     }
     let scene_yaml = scene.resolved_yaml();
@@ -673,6 +700,7 @@ fn run_in_pool(
     let mut watch = crate::solve::energy::Watch::default();
     let mut warnings = Vec::new();
     let mut last = None;
+    let polling = opts.stop.as_ref().map(|_| Polling::start());
     while model.time < end {
         let out_due = model.time >= schedule.next_output as f64 * t.output_interval;
         let res = if out_due {
@@ -766,6 +794,7 @@ fn run_in_pool(
             return Err(e);
         }
     }
+    drop(polling);
     bar.finish_and_clear();
     frames.finish()?;
     let wall_s = wall.elapsed().as_secs_f64();

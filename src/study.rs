@@ -308,6 +308,7 @@ pub fn run_cases(
     // The signal that stopped the study, and the cases it stopped.
     let mut stopping = 0;
     let mut stopped = Vec::new();
+    let _polling = stop.map(|_| crate::run::Polling::start());
     while (next < todo.len() && stopping == 0) || !running.is_empty() {
         let signal = stop.map_or(0, |s| s.load(Ordering::Relaxed));
         if signal != 0 && stopping == 0 {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{icemill, text};
+use common::{icemill, signal, spawn_icemill, text};
 use std::process::Output;
 
 /// A small, quick scene: the baseline on a d/40 (7.5 mm) mesh for 4 ms: the first blade
@@ -508,5 +508,73 @@ fn a_run_with_face_points_resumes_to_the_same_bits() {
         std::fs::read(nodes.join("loads.csv")).unwrap(),
         std::fs::read(whole.join("loads.csv")).unwrap(),
         "the face points changed nothing"
+    );
+}
+
+/// Outside the time loop a signal ends `icemill run` at once, as by default: SIGTERM
+/// while it writes a big mesh kills it within seconds (not after the mesh, the model and a
+/// first step, with a checkpoint), and what it wrote is whole (every file renamed into
+/// place; no temporary file left).
+#[test]
+fn a_signal_outside_the_time_loop_ends_the_run_at_once() {
+    use std::os::unix::process::ExitStatusExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let d = dir.to_str().unwrap();
+    let mut child = spawn_icemill(&[
+        "run",
+        "assets/scenes/quick.yaml",
+        "--set",
+        "mesh.size=d/200",
+        "-o",
+        d,
+        "--quiet",
+    ]);
+    // The mesh directory: the run is meshing (its handlers are set before).
+    let start = std::time::Instant::now();
+    while !dir.join("mesh").is_dir() {
+        assert!(child.try_wait().unwrap().is_none(), "ended before meshing");
+        assert!(start.elapsed().as_secs() < 60, "never began to mesh");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    signal(&child, libc::SIGTERM);
+    let sent = std::time::Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        assert!(
+            sent.elapsed().as_secs() < 10,
+            "still running 10 s after SIGTERM"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    };
+    assert_eq!(status.signal(), Some(libc::SIGTERM), "{status}");
+    assert!(!dir.join("checkpoint.bin").exists());
+    // What it was writing is a temporary file of its own, which the next run there
+    // removes; every file under its final name is whole.
+    let temp = format!(".tmp-{}", child.id());
+    let mut temps = 0;
+    for entry in std::fs::read_dir(dir.join("mesh")).unwrap() {
+        let entry = entry.unwrap();
+        let name = entry.file_name().into_string().unwrap();
+        if name.ends_with(&temp) {
+            temps += 1;
+            continue;
+        }
+        assert!(
+            ["ice.vtu", "cohesive.vtu", "propeller.stl", "propeller.vtu"].contains(&name.as_str()),
+            "{name}"
+        );
+        let text = std::fs::read(entry.path()).unwrap();
+        let tail = String::from_utf8_lossy(&text[text.len().saturating_sub(64)..]).into_owned();
+        assert!(
+            tail.contains("</VTKFile>") || tail.contains("endsolid") || name.ends_with(".stl"),
+            "{name} is not whole: ...{tail}"
+        );
+    }
+    assert_eq!(
+        icemill::io::remove_stale_temporaries(&dir.join("mesh")),
+        temps
     );
 }
