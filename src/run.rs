@@ -566,6 +566,32 @@ fn run_in_pool(
                 ),
             });
         }
+        // The checkpoint lies within this run, and the outputs reach it: checked before
+        // anything is changed.
+        let refuse = |message: String| RunError::Resume {
+            dir: dir.display().to_string(),
+            message,
+        };
+        if model.time > scene.time.end + model.dt.max(model.dt_prev) {
+            return Err(refuse(format!(
+                "its checkpoint is at t = {:.6e} s, past this run's `time.end_s` = {} s: it is another, longer run's; give that end, or start afresh",
+                model.time, scene.time.end
+            )));
+        }
+        let mut series = vec![&energy_path, &timing_path];
+        if model.propeller.is_some() {
+            series.push(&loads_path);
+        }
+        for p in series {
+            let last = last_row_time(p).map_err(|e| refuse(format!("{}: {e}", p.display())))?;
+            if last < model.time - 1.5 * scene.time.output_interval - model.dt_prev {
+                return Err(refuse(format!(
+                    "{}: its rows end at t = {last:.6e} s, before the checkpoint's t = {:.6e} s: the rows between are lost, and a resume would leave a gap; start afresh",
+                    p.display(),
+                    model.time
+                )));
+            }
+        }
         if earlier.as_deref() != Some(scene_yaml.as_str()) {
             // Resumed to another end or analysis window: the directory's scene says so.
             io::write_atomic(&scene_path, |w| w.write_all(scene_yaml.as_bytes()))?;
@@ -1044,6 +1070,22 @@ fn truncate_rows(path: &Path, t: f64, header: Option<&str>) -> Result<(), String
         Ok(())
     })
     .map_err(|e| e.to_string())
+}
+
+/// The time of the last row of a CSV whose first column is time (its header's row only:
+/// -inf); an error when it is missing or unreadable.
+fn last_row_time(path: &Path) -> Result<f64, String> {
+    let f = File::open(path).map_err(|e| format!("{e} (the run writes it from its start)"))?;
+    let mut last = f64::NEG_INFINITY;
+    for (i, line) in BufReader::new(f).lines().enumerate().skip(1) {
+        let line = line.map_err(|e| e.to_string())?;
+        if let Some(t) = line.split(',').next().and_then(|s| s.parse::<f64>().ok()) {
+            last = t;
+        } else {
+            return Err(format!("line {}: no time", i + 1));
+        }
+    }
+    Ok(last)
 }
 
 /// Whether the header of the loads.csv at `path` has the spindle point's columns.

@@ -578,3 +578,73 @@ fn a_signal_outside_the_time_loop_ends_the_run_at_once() {
         temps
     );
 }
+
+/// Every file of a run directory, by name, with its bytes.
+fn contents(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_type().unwrap().is_file())
+        .map(|e| {
+            (
+                e.file_name().into_string().unwrap(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// A resume proves, before it changes anything, that the checkpoint lies within its run
+/// (not a longer run's of the same scene, which would end the run past its end with its
+/// CSVs short of it) and that the run's CSVs reach the checkpoint (rows lost after it
+/// would leave a gap): either refused by name, exit 2, every file as it was.
+#[test]
+fn a_resume_refuses_a_checkpoint_past_its_run_or_beyond_its_rows_and_changes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = tmp.path().join("long");
+    let o = solve(&long, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let short = tmp.path().join("short");
+    let o = solve(
+        &short,
+        &[
+            "--set",
+            "time.end_s=2.0e-3",
+            "--set",
+            "post.window_s=[0, 2.0e-3]",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    std::fs::copy(long.join("checkpoint.bin"), short.join("checkpoint.bin")).unwrap();
+    for (dir, damage, want) in [
+        (&short, None, "past this run's `time.end_s`"),
+        (&long, Some("energy.csv"), "energy.csv: its rows end at"),
+        (&long, Some("loads.csv"), "loads.csv: its rows end at"),
+    ] {
+        let whole = damage.map(|file| {
+            let p = dir.join(file);
+            let text = std::fs::read_to_string(&p).unwrap();
+            let kept: String = text
+                .lines()
+                .take(1 + 18)
+                .map(|l| format!("{l}\n"))
+                .collect();
+            std::fs::write(&p, kept).unwrap();
+            (p, text)
+        });
+        let before = contents(dir);
+        let o = icemill(&["solve", "--resume", dir.to_str().unwrap(), "--quiet"]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{want}: {err}");
+        assert!(err.contains(want), "{want}: {err}");
+        assert!(
+            contents(dir) == before,
+            "{want}: the refused resume changed files"
+        );
+        if let Some((p, text)) = whole {
+            std::fs::write(p, text).unwrap();
+        }
+    }
+}
