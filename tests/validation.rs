@@ -332,7 +332,8 @@ fn committed_model_test_peaks_are_its_loads_once_per_revolution() {
     // Passes of different blades are fair samples of one another: over the steady second
     // (after blade 0's partial first bite), the blades' mean peaks differ by less than one
     // blade's passes do.
-    let spread = json(&dir.path().join("post/post.json"))["pass_spread"].clone();
+    let spread_json = json(&dir.path().join("post/post.json"));
+    let spread = spread_json["pass_spread"].clone();
     for load in ["F_N", "M_Nm", "F_raw_N"] {
         let s = spread
             .as_array()
@@ -349,6 +350,28 @@ fn committed_model_test_peaks_are_its_loads_once_per_revolution() {
             between < within,
             "{load}: between blades {between}, within {within}"
         );
+    }
+    // The cutoff sensitivity at the post's own cutoff is the key blade's mean peak, and
+    // the raw peak is above every filtered one (a low-pass only rounds a peak off here).
+    let rows = spread_json["cutoff_sensitivity"].as_array().unwrap();
+    let at = |c: Option<f64>| {
+        rows.iter()
+            .find(|r| r["cutoff_hz"].as_f64() == c)
+            .unwrap_or_else(|| panic!("{c:?}: {rows:?}"))["force"]
+            .as_f64()
+            .unwrap()
+    };
+    let key_mean = spread
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["load"] == "F_N")
+        .unwrap()["key_mean"]
+        .as_f64()
+        .unwrap();
+    assert!(close(at(Some(200.0)), key_mean, 1e-9));
+    for c in [50.0, 100.0, 200.0, 400.0, 1000.0] {
+        assert!(at(None) > at(Some(c)), "raw against {c} Hz");
     }
     let key = post["key_blade"].as_u64().unwrap();
     let scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[]).unwrap();

@@ -405,6 +405,9 @@ pub struct PostSummary {
     /// Every blade pass's peaks, load by load, and their spread ([`pass_peaks`]).
     pub pass_peaks: Vec<pass_peaks::PassPeaks>,
     pub pass_spread: Vec<pass_peaks::Spread>,
+    /// The key blade's mean peak per uncut pass, raw and at several cutoffs: how much of
+    /// a peak the filter takes, as a sensitivity (the passes are the post's own).
+    pub cutoff_sensitivity: Vec<pass_peaks::CutoffPeaks>,
     pub comparison: Vec<Compared>,
     pub peak_means: Vec<PeakMeans>,
     /// What the measured and simulated series went through before their peaks were found.
@@ -993,6 +996,74 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         pass_peaks::of_passes(&tw, &passes, &cut, &series, &raw)
     };
     let pass_spread = pass_peaks::spread(&pass_peaks, key, blades);
+    let cutoff_sensitivity = {
+        let whole: Vec<[f64; 2]> = pass_peaks
+            .iter()
+            .filter(|p| p.blade == key && !p.cut)
+            .map(|p| [p.start, p.end])
+            .collect();
+        let resultant = |stem: &str, cutoff: Option<f64>| -> Option<Vec<f64>> {
+            let parts: Option<Vec<Vec<f64>>> = ["x", "y", "z"]
+                .iter()
+                .map(|c| {
+                    let k = column(&format!(
+                        "blade{key}_{stem}{c}_{}",
+                        if stem.ends_with('F') { "N" } else { "Nm" }
+                    ))
+                    .ok()?;
+                    match cutoff {
+                        None => Some(loads.cols[k].clone()),
+                        Some(f) => signal::lowpass(&loads.cols[k], fs, f, opts.order).ok(),
+                    }
+                })
+                .collect();
+            let parts = parts?;
+            Some(
+                (0..t.len())
+                    .map(|i| {
+                        (parts[0][i].powi(2) + parts[1][i].powi(2) + parts[2][i].powi(2)).sqrt()
+                    })
+                    .collect(),
+            )
+        };
+        let nyquist = 0.5 * fs;
+        let mut rows = Vec::new();
+        if !whole.is_empty() {
+            for cutoff in [
+                None,
+                Some(50.0),
+                Some(100.0),
+                Some(200.0),
+                Some(400.0),
+                Some(1000.0),
+            ] {
+                if cutoff.is_some_and(|f| f >= nyquist) {
+                    continue;
+                }
+                let mean_peak = |stem: &str| -> Option<f64> {
+                    let y = resultant(stem, cutoff)?;
+                    let peaks: Vec<f64> = whole
+                        .iter()
+                        .map(|w| {
+                            (0..t.len())
+                                .filter(|&i| t[i] >= w[0] && t[i] <= w[1])
+                                .map(|i| y[i])
+                                .fold(f64::MIN, f64::max)
+                        })
+                        .collect();
+                    Some(peaks.iter().sum::<f64>() / peaks.len() as f64)
+                };
+                rows.push(pass_peaks::CutoffPeaks {
+                    cutoff_hz: cutoff,
+                    passes: whole.len(),
+                    force: mean_peak("F").unwrap_or(f64::NAN),
+                    moment: mean_peak("M").unwrap_or(f64::NAN),
+                    spindle_moment: mean_peak("spindle_M"),
+                });
+            }
+        }
+        rows
+    };
     let (mut comparison, mut peak_means, mut compared_series) =
         (Vec::new(), Vec::new(), Vec::new());
     let moment_point = opts.moment_point.unwrap_or(
@@ -1123,6 +1194,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         peaks,
         pass_peaks,
         pass_spread,
+        cutoff_sensitivity,
         comparison,
         peak_means,
         compare: opts.compare,
@@ -1277,6 +1349,7 @@ fn post_without_loads(
         peaks: Vec::new(),
         pass_peaks: Vec::new(),
         pass_spread: Vec::new(),
+        cutoff_sensitivity: Vec::new(),
         comparison: Vec::new(),
         peak_means: Vec::new(),
         compare: opts.compare,

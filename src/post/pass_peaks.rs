@@ -60,6 +60,18 @@ pub struct Spread {
     pub within_blade_std: f64,
 }
 
+/// The key blade's mean peak over its uncut passes with the resultants made from their
+/// components low-passed at `cutoff_hz` (None: raw), as `loads_filtered.csv` makes them.
+#[derive(Debug, Clone, Serialize)]
+pub struct CutoffPeaks {
+    pub cutoff_hz: Option<f64>,
+    pub passes: usize,
+    pub force: f64,
+    pub moment: f64,
+    /// About the spindle point, where the run wrote it.
+    pub spindle_moment: Option<f64>,
+}
+
 /// Each load's extreme over samples `i0..=i1` of `y`: the largest for a resultant, the
 /// largest magnitude (signed) for another.
 fn extreme(t: &[f64], y: &[f64], i0: usize, i1: usize, signed: bool) -> Extreme {

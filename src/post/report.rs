@@ -363,6 +363,29 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             );
         }
     }
+    if !s.cutoff_sensitivity.is_empty() {
+        let _ = writeln!(
+            r,
+            "\nThe key blade's mean peak over its {} uncut passes, raw (the rows' interval means) and low-passed at other cutoffs (order {}, the resultant from its filtered components): how much of a peak the filter takes, a sensitivity, not a choice.\n",
+            s.cutoff_sensitivity[0].passes, s.order
+        );
+        let _ = writeln!(
+            r,
+            "| cutoff | F peak [N] | M peak, centre [N m] | M peak, spindle point [N m] |"
+        );
+        let _ = writeln!(r, "|---|---:|---:|---:|");
+        for c in &s.cutoff_sensitivity {
+            let _ = writeln!(
+                r,
+                "| {} | {} | {} | {} |",
+                c.cutoff_hz
+                    .map_or("raw".to_string(), |f| format!("{} Hz", num(f))),
+                num(c.force),
+                num(c.moment),
+                c.spindle_moment.map_or("–".into(), num)
+            );
+        }
+    }
     if !s.comparison.is_empty() {
         let _ = writeln!(r, "\n## Against the measured series\n");
         let treated = match s.compare {
