@@ -244,6 +244,25 @@ impl Table {
             path: path.display().to_string(),
             message,
         };
+        // A run ends every row with a line end: a file that does not end with one was cut
+        // in its last row, whose last number may still parse (1.2 for 1.234).
+        let ends_whole = {
+            use std::io::{Read, Seek, SeekFrom};
+            let mut f = std::fs::File::open(path).map_err(|source| PostError::Read {
+                path: path.display().to_string(),
+                source,
+            })?;
+            let mut last = [0u8; 1];
+            f.seek(SeekFrom::End(-1))
+                .and_then(|_| f.read_exact(&mut last))
+                .is_ok_and(|_| last[0] == b'\n')
+        };
+        if !ends_whole {
+            return Err(err(
+                "its last row is cut short (the file does not end with a line end): the run that wrote it was stopped mid-row; resume it, or run the scene again"
+                    .into(),
+            ));
+        }
         let Some(time) = t.col("time_s") else {
             return Err(err("no `time_s` column".into()));
         };

@@ -348,7 +348,13 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
         );
         let _ = writeln!(r, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
         // A spread of one sample is not defined.
-        let num = |x: f64| if x.is_nan() { "–".to_string() } else { num(x) };
+        let num = |x: f64| {
+            if x.is_nan() {
+                "–".to_string()
+            } else {
+                num(x)
+            }
+        };
         for p in &s.pass_spread {
             let _ = writeln!(
                 r,
