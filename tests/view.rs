@@ -162,7 +162,7 @@ fn the_view_script_quotes_every_name_it_holds() {
             &format!("name: {}", serde_json::to_string(name).unwrap()),
         );
     std::fs::write(run.join("scene.yaml"), yaml).unwrap();
-    std::fs::write(run.join("ice.pvd"), "<VTKFile/>").unwrap();
+    write_collection(&run);
     let script = tmp.path().join("view.py");
     let o = icemill(&[
         "view",
@@ -192,4 +192,73 @@ print(json.dumps(found))
         found["RUN"],
         std::fs::canonicalize(&run).unwrap().to_str().unwrap()
     );
+}
+
+/// A collection `ice.pvd` as a run writes it, naming one whole frame.
+fn write_collection(run: &std::path::Path) {
+    std::fs::create_dir_all(run.join("frames")).unwrap();
+    std::fs::write(
+        run.join("frames/ice_00000.vtu"),
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\"><UnstructuredGrid></UnstructuredGrid></VTKFile>\n",
+    )
+    .unwrap();
+    std::fs::write(
+        run.join("ice.pvd"),
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n  <Collection>\n    <DataSet timestep=\"0\" file=\"frames/ice_00000.vtu\"/>\n  </Collection>\n</VTKFile>\n",
+    )
+    .unwrap();
+}
+
+/// `view` checks what its script will open: a run whose frames are gone, one of whose
+/// frames is cut short, whose ice.pvd is not a collection or names a missing frame, is
+/// refused naming the file (exit 2), and no script is written.
+#[test]
+fn view_refuses_frames_its_script_could_not_open() {
+    let tmp = tempfile::tempdir().unwrap();
+    type Damage = fn(&std::path::Path);
+    let cases: [(&str, Damage, &str); 4] = [
+        (
+            "frames gone",
+            |r| std::fs::remove_dir_all(r.join("frames")).unwrap(),
+            "ice.pvd",
+        ),
+        (
+            "frame cut",
+            |r| {
+                let f = r.join("frames/ice_00000.vtu");
+                let b = std::fs::read(&f).unwrap();
+                std::fs::write(&f, &b[..40]).unwrap();
+            },
+            "ice_00000.vtu",
+        ),
+        (
+            "not XML",
+            |r| std::fs::write(r.join("ice.pvd"), "garbage").unwrap(),
+            "ice.pvd",
+        ),
+        (
+            "missing frame",
+            |r| {
+                let p = r.join("ice.pvd");
+                let t = std::fs::read_to_string(&p).unwrap();
+                std::fs::write(&p, t.replace("ice_00000", "ice_00007")).unwrap();
+            },
+            "ice_00007.vtu",
+        ),
+    ];
+    for (what, damage, named) in cases {
+        let run = tmp.path().join(what.replace(' ', "_"));
+        std::fs::create_dir_all(&run).unwrap();
+        std::fs::copy("assets/scenes/quick.yaml", run.join("scene.yaml")).unwrap();
+        write_collection(&run);
+        let o = icemill(&["view", run.to_str().unwrap()]);
+        assert!(o.status.success(), "{what}: whole: {}", text(&o.stderr));
+        std::fs::remove_file(run.join("view.py")).unwrap();
+        damage(&run);
+        let o = icemill(&["view", run.to_str().unwrap()]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains(named), "{what}: {err}");
+        assert!(!run.join("view.py").exists(), "{what}");
+    }
 }

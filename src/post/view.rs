@@ -27,6 +27,13 @@ pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, PostError> {
             message: "missing: the run has written no field frames yet (it writes one every `time.field_interval_s`)".into(),
         });
     }
+    // What the script will open: each collection the run wrote, and every frame it names.
+    for name in ["ice.pvd", "cohesive.pvd", "propeller.pvd"] {
+        let pvd = dir.join(name);
+        if name == "ice.pvd" || pvd.is_file() {
+            check_collection(&pvd)?;
+        }
+    }
     let path = out.map_or_else(|| dir.join(SCRIPT), Path::to_path_buf);
     // The frames are found from where the script lies: relative to it if it is in the run
     // directory, else by the run directory's absolute path.
@@ -50,6 +57,59 @@ fn script(scene: &Scene, frames: Option<&Path>) -> String {
         .replace("@NAME@", &python_str(&scene.name))
         .replace("@RUN_DIR@", &run_dir)
         .replace("@YIELD@", &format!("{yield_stress:?}"))
+}
+
+/// A ParaView collection (`.pvd`) as a run writes it, and every frame it names: each
+/// there, whole (its XML closed), under the collection's directory.
+fn check_collection(pvd: &Path) -> Result<(), PostError> {
+    let bad = |path: &Path, message: String| PostError::Table {
+        path: path.display().to_string(),
+        message,
+    };
+    let text = std::fs::read_to_string(pvd).map_err(|source| PostError::Read {
+        path: pvd.display().to_string(),
+        source,
+    })?;
+    let closed = |t: &str| t.trim_end().ends_with("</VTKFile>");
+    if !text.contains("<VTKFile type=\"Collection\"") || !closed(&text) {
+        return Err(bad(
+            pvd,
+            "not a whole ParaView collection (a <VTKFile type=\"Collection\"> closed by </VTKFile>, as a run writes it); run the scene again".into(),
+        ));
+    }
+    let base = pvd.parent().unwrap_or(Path::new("."));
+    let mut frames = 0;
+    for part in text.split("file=\"").skip(1) {
+        let Some(file) = part.split('"').next() else {
+            continue;
+        };
+        frames += 1;
+        let frame = base.join(file);
+        let bytes = std::fs::read(&frame).map_err(|source| {
+            bad(
+                pvd,
+                format!(
+                    "names the frame {}, which cannot be read: {source}",
+                    frame.display()
+                ),
+            )
+        })?;
+        let tail = String::from_utf8_lossy(&bytes[bytes.len().saturating_sub(64)..]).into_owned();
+        if !closed(&tail) {
+            return Err(bad(
+                &frame,
+                format!(
+                    "a frame {} names is not whole ({} bytes, its XML not closed); run the scene again",
+                    pvd.display(),
+                    bytes.len()
+                ),
+            ));
+        }
+    }
+    if frames == 0 {
+        return Err(bad(pvd, "names no frame".into()));
+    }
+    Ok(())
 }
 
 /// A Python string literal of `s`: JSON's string escapes are Python's (quotes,
