@@ -365,6 +365,49 @@ fn an_emitted_slurm_study_is_valid_shell_runs_a_task_and_collects() {
             .unwrap(),
         100.0
     );
+    // A case whose files look finished but are not what a run writes (a run.json of `{}`,
+    // a field of the wrong type) is not aggregated: it counts as missing, and says why.
+    let study: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("study.json")).unwrap()).unwrap();
+    let other = study["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap().to_string())
+        .find(|n| n != "advance_mps=0.5")
+        .unwrap();
+    let (done, fake) = (
+        dir.join("cases/advance_mps=0.5"),
+        dir.join("cases").join(&other),
+    );
+    std::fs::create_dir_all(fake.join("post")).unwrap();
+    for f in [
+        "run.json",
+        "mesh.json",
+        "loads.csv",
+        "energy.csv",
+        "scene.yaml",
+        "post/post.json",
+    ] {
+        std::fs::copy(done.join(f), fake.join(f)).unwrap();
+    }
+    let run = std::fs::read_to_string(done.join("run.json")).unwrap();
+    for (damaged, why) in [
+        ("{}".to_string(), "run.json has no `hexes`"),
+        (
+            run.replacen("\"steps\": ", "\"steps\": \"many\", \"was\": ", 1),
+            "no `steps`",
+        ),
+    ] {
+        std::fs::write(fake.join("run.json"), damaged).unwrap();
+        let o = icemill(&["study", "collect", dir.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let out = text(&o.stdout);
+        assert!(out.contains("1 cases aggregated, 2 missing"), "{out}");
+        let md = std::fs::read_to_string(dir.join("study.md")).unwrap();
+        assert!(md.contains(&other) && md.contains(why), "{why}: {md}");
+        assert_eq!(table(&dir.join("study.csv")).1.len(), 1);
+    }
 }
 
 /// Copies of a scene a nanometre apart: one case per copy, their clearances 1 nm apart; the

@@ -545,6 +545,52 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, PostError
     })
 }
 
+/// The fields a study reads of a finished case's `run.json`, `mesh.json` and
+/// `post/post.json`, each of the kind a run writes; the first that is not, named.
+pub fn check_case(
+    run: &serde_json::Value,
+    mesh: &serde_json::Value,
+    post: &serde_json::Value,
+) -> Result<(), String> {
+    let whole = [
+        ("run.json", run, "/hexes", "a count"),
+        ("run.json", run, "/cohesive_elements", "a count"),
+        ("run.json", run, "/steps", "a count"),
+        ("run.json", run, "/wall_s", "a number"),
+        ("run.json", run, "/final_ledger", "an object"),
+        ("mesh.json", mesh, "/ice/element_size_m", "three numbers"),
+        ("post/post.json", post, "/key_blade", "a count"),
+        ("post/post.json", post, "/stats", "a list of statistics"),
+    ];
+    for (file, v, at, kind) in whole {
+        let x = v.pointer(at);
+        let ok = match kind {
+            "a count" => x.is_some_and(serde_json::Value::is_u64),
+            "a number" => x.is_some_and(serde_json::Value::is_number),
+            "an object" => x.is_some_and(serde_json::Value::is_object),
+            "three numbers" => x
+                .and_then(serde_json::Value::as_array)
+                .is_some_and(|a| a.len() == 3 && a.iter().all(serde_json::Value::is_number)),
+            _ => x.and_then(serde_json::Value::as_array).is_some_and(|a| {
+                !a.is_empty()
+                    && a.iter().all(|s| {
+                        s["group"].is_string()
+                            && s["dof"].is_string()
+                            && s["raw"]["mean"].is_number()
+                            && s["filtered"]["mean"].is_number()
+                    })
+            }),
+        };
+        if !ok {
+            return Err(format!(
+                "its {file} has no `{}` of {kind}, as a finished run writes it",
+                at.trim_start_matches('/').replace('/', ".")
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Read every finished case; the others are listed as missing.
 pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>), PostError> {
     let mut rows = Vec::new();
@@ -558,6 +604,12 @@ pub fn collect_rows(dir: &Path, study: &Study) -> Result<(Vec<Row>, Vec<String>)
         let run = json(&cd.join("run.json"))?;
         let mesh = json(&cd.join("mesh.json"))?;
         let post = json(&cd.join("post/post.json"))?;
+        // A case whose files are not what a finished run writes is not aggregated (zeros
+        // and NaN in the table): it counts as missing, and says why.
+        if let Err(why) = check_case(&run, &mesh, &post) {
+            missing.push(format!("{} ({why})", c.name));
+            continue;
+        }
         let stats = post["stats"].as_array().cloned().unwrap_or_default();
         let key_blade = post["key_blade"].as_u64().unwrap_or(0) as u32;
         let key = format!("blade{key_blade}");
