@@ -647,4 +647,14 @@ fn a_resume_refuses_a_checkpoint_past_its_run_or_beyond_its_rows_and_changes_not
             std::fs::write(p, text).unwrap();
         }
     }
+    // loads.csv gone: refused before energy.csv is cut back to the checkpoint.
+    let kept = std::fs::read(long.join("loads.csv")).unwrap();
+    std::fs::remove_file(long.join("loads.csv")).unwrap();
+    let before = contents(&long);
+    let o = icemill(&["solve", "--resume", long.to_str().unwrap(), "--quiet"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("loads.csv"), "{err}");
+    assert!(contents(&long) == before, "the refused resume changed files");
+    std::fs::write(long.join("loads.csv"), kept).unwrap();
 }

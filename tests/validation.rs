@@ -540,3 +540,56 @@ fn committed_next_passes_continue_their_cases() {
     }
     assert!(seen > 0, "no validation/*/pass2/ case");
 }
+
+/// The model test at S4 (`validation/model-test-s4/`): its committed peaks and peaks per
+/// pass are its committed loads' (post run again over the committed window finds the
+/// same), and its moments about the spindle point are its moments about the centre moved
+/// to that point, row by row: M_s = M_c - (P - c) x F, with P the blade's spindle point
+/// and c the centre at the middle of the row's interval (to the rows' six digits and the
+/// turn within an interval).
+#[test]
+fn committed_model_test_at_s4_is_its_loads_about_both_points() {
+    let case = Path::new("validation/model-test-s4");
+    let post = json(&case.join("post/post.json"));
+    let w = &post["window_s"];
+    let dir = post_again_over(case, Some([w[0].as_f64().unwrap(), w[1].as_f64().unwrap()]));
+    for name in ["peaks.csv", "pass_peaks.csv"] {
+        same_table(&case.join("post").join(name), &dir.path().join("post").join(name));
+    }
+    let scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[]).unwrap();
+    let mesh = icemill::mesh::build_propeller(&scene).unwrap();
+    let prop = icemill::solve::contact::Propeller::of_scene(&scene, &mesh).unwrap();
+    let loads = table(&case.join("loads.csv"));
+    let t = column(&loads, "time_s");
+    let mut checked = 0;
+    for k in 0..scene.propeller.blades {
+        let c = |n: &str| column(&loads, &format!("blade{k}_{n}"));
+        let (f, mc, ms) = (
+            [c("Fx_N"), c("Fy_N"), c("Fz_N")],
+            [c("Mx_Nm"), c("My_Nm"), c("Mz_Nm")],
+            [c("spindle_Mx_Nm"), c("spindle_My_Nm"), c("spindle_Mz_Nm")],
+        );
+        for i in 1..t.len() {
+            let fi = [f[0][i], f[1][i], f[2][i]];
+            if icemill::math::norm(fi) < 5.0 {
+                continue;
+            }
+            let mid = 0.5 * (t[i - 1] + t[i]);
+            let (_, centre) = prop.pose(mid);
+            let arm = icemill::math::sub(prop.moment_point(k, mid), centre);
+            let shift = icemill::math::cross(arm, fi);
+            let size = icemill::math::norm([mc[0][i], mc[1][i], mc[2][i]]);
+            for d in 0..3 {
+                let moved = mc[d][i] - shift[d];
+                assert!(
+                    (ms[d][i] - moved).abs() <= 2e-3 * size + 1e-5,
+                    "blade {k} t {}: spindle M{d} {} against {moved}",
+                    t[i],
+                    ms[d][i]
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000, "{checked} rows in the ice");
+}
