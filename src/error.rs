@@ -55,6 +55,10 @@ pub enum Error {
     Output(#[from] OutputError),
     #[error("cannot start the thread pool: {0}")]
     Threads(#[from] rayon::ThreadPoolBuildError),
+    /// `-o` names a place icemill cannot write (checked before any work): the user's
+    /// choice, so input (exit 2).
+    #[error("-o {path}: {message}; choose another `-o`")]
+    OutputPlace { path: String, message: String },
     #[error("cannot catch SIGTERM and SIGINT: {0}")]
     Signals(#[source] std::io::Error),
     /// A study could not start a case's process.
@@ -116,7 +120,7 @@ fn stopped_cases(stopped: &[String], failed: &[String], not_started: &[String]) 
 impl Error {
     pub fn blame(&self) -> Blame {
         match self {
-            Error::Scene(_) | Error::Mesh(_) => Blame::Input,
+            Error::Scene(_) | Error::Mesh(_) | Error::OutputPlace { .. } => Blame::Input,
             Error::Run(e) => e.blame(),
             Error::Post(e) | Error::PostAfterRun { source: e, .. } => e.blame(),
             Error::Output(_)

@@ -54,7 +54,93 @@ fn load(args: &SceneArgs) -> Result<Scene, Error> {
     Ok(Scene::load(&args.scene, &args.set)?)
 }
 
+/// What `-o` names: a directory icemill makes and writes into, or one file.
+#[derive(Clone, Copy, PartialEq)]
+enum Place {
+    Dir,
+    File,
+}
+
+/// The `-o` a command was given, if any, and what it names.
+fn output_place(c: &Command) -> Option<(&Path, Place)> {
+    fn dir(o: &Option<PathBuf>) -> Option<(&Path, Place)> {
+        o.as_deref().map(|p| (p, Place::Dir))
+    }
+    match c {
+        Command::Mesh { output, .. }
+        | Command::Solve { output, .. }
+        | Command::Run { output, .. }
+        | Command::Export { output, .. } => dir(output),
+        Command::Study { what } => match what {
+            StudyCommand::Mesh { common, .. }
+            | StudyCommand::Sweep { common, .. }
+            | StudyCommand::Scatter { common, .. } => dir(&common.output),
+            StudyCommand::Collect { .. } => None,
+        },
+        Command::View { output, .. } | Command::Schema { output } => {
+            output.as_deref().map(|p| (p, Place::File))
+        }
+        Command::Man { output } => Some((output.as_path(), Place::Dir)),
+        _ => None,
+    }
+}
+
+/// `-o` names a place this process can write, checked before any work and without
+/// changing anything: an existing directory (or, for a file, not a directory), or else the
+/// nearest directory above it that exists, writable.
+fn check_output_place(path: &Path, place: Place) -> Result<(), Error> {
+    let refuse = |message: String| Error::OutputPlace {
+        path: path.display().to_string(),
+        message,
+    };
+    if let Ok(m) = std::fs::metadata(path) {
+        match place {
+            Place::Dir if !m.is_dir() => {
+                return Err(refuse("is a file, not a directory".into()));
+            }
+            Place::File if m.is_dir() => {
+                return Err(refuse("is a directory, not a file".into()));
+            }
+            _ => {}
+        }
+    }
+    let mut at = if place == Place::Dir && path.is_dir() {
+        path.to_path_buf()
+    } else {
+        path.parent().map_or(PathBuf::from("."), Path::to_path_buf)
+    };
+    loop {
+        if at.as_os_str().is_empty() {
+            at = PathBuf::from(".");
+        }
+        match std::fs::metadata(&at) {
+            Ok(m) if m.is_dir() => break,
+            Ok(_) => {
+                return Err(refuse(format!(
+                    "{} is a file, so nothing can be made under it",
+                    at.display()
+                )));
+            }
+            Err(_) => match at.parent() {
+                Some(up) => at = up.to_path_buf(),
+                None => break,
+            },
+        }
+    }
+    let c = std::ffi::CString::new(at.as_os_str().as_encoded_bytes())
+        .map_err(|_| refuse("holds a nul byte".into()))?;
+    // SAFETY: access(2) on a nul-terminated path that lives across the call.
+    if unsafe { libc::access(c.as_ptr(), libc::W_OK | libc::X_OK) } != 0 {
+        let e = std::io::Error::last_os_error();
+        return Err(refuse(format!("{} cannot be written: {e}", at.display())));
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
+    if let Some((path, place)) = output_place(&cli.command) {
+        check_output_place(path, place)?;
+    }
     match cli.command {
         Command::Export {
             scene,

@@ -366,3 +366,49 @@ fn bench_solve_from_a_runs_checkpoint_times_that_state() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("scene.yaml"));
 }
+
+/// A bad `-o` is the user's input, for every command that takes one: a directory that is
+/// a file, a path under a file, a file that is a directory. Each exits 2 naming `-o`
+/// before any work, and nothing is made.
+#[test]
+fn a_bad_output_place_exits_2_for_every_command() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("a_file");
+    std::fs::write(&file, "x").unwrap();
+    let under = file.join("sub");
+    let (f, u, d) = (
+        file.to_str().unwrap(),
+        under.to_str().unwrap(),
+        tmp.path().to_str().unwrap(),
+    );
+    let q = "assets/scenes/quick.yaml";
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["mesh", q, "-o", f],
+        vec!["solve", q, "-o", u],
+        vec!["run", q, "-o", f],
+        vec!["export", q, "-o", u],
+        vec![
+            "study",
+            "sweep",
+            q,
+            "--set",
+            "motion.rotation_rps=4,5",
+            "-o",
+            f,
+        ],
+        vec!["man", "-o", f],
+        vec!["schema", "-o", d],
+        vec!["view", "validation/model-test", "-o", u],
+    ];
+    for args in cases {
+        let o = icemill(&args);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("-o ") && err.contains("choose another `-o`"),
+            "{args:?}: {err}"
+        );
+    }
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+    assert_eq!(left.len(), 1, "only the file the test made");
+}

@@ -655,6 +655,9 @@ fn a_resume_refuses_a_checkpoint_past_its_run_or_beyond_its_rows_and_changes_not
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("loads.csv"), "{err}");
-    assert!(contents(&long) == before, "the refused resume changed files");
+    assert!(
+        contents(&long) == before,
+        "the refused resume changed files"
+    );
     std::fs::write(long.join("loads.csv"), kept).unwrap();
 }

@@ -554,7 +554,10 @@ fn committed_model_test_at_s4_is_its_loads_about_both_points() {
     let w = &post["window_s"];
     let dir = post_again_over(case, Some([w[0].as_f64().unwrap(), w[1].as_f64().unwrap()]));
     for name in ["peaks.csv", "pass_peaks.csv"] {
-        same_table(&case.join("post").join(name), &dir.path().join("post").join(name));
+        same_table(
+            &case.join("post").join(name),
+            &dir.path().join("post").join(name),
+        );
     }
     let scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[]).unwrap();
     let mesh = icemill::mesh::build_propeller(&scene).unwrap();
