@@ -287,6 +287,21 @@ fn same_table(committed: &Path, again: &Path) {
     }
 }
 
+/// A committed case posted again over its committed window: the same peaks and peaks
+/// per pass as it committed. Returns the new post's directory.
+fn peaks_again(case: &Path) -> tempfile::TempDir {
+    let post = json(&case.join("post/post.json"));
+    let w = &post["window_s"];
+    let dir = post_again_over(case, Some([w[0].as_f64().unwrap(), w[1].as_f64().unwrap()]));
+    for name in ["peaks.csv", "pass_peaks.csv"] {
+        same_table(
+            &case.join("post").join(name),
+            &dir.path().join("post").join(name),
+        );
+    }
+    dir
+}
+
 fn post_again(case: &Path) -> tempfile::TempDir {
     post_again_over(case, None)
 }
@@ -321,14 +336,7 @@ fn post_again_over(case: &Path, window: Option<[f64; 2]>) -> tempfile::TempDir {
 fn committed_model_test_peaks_are_its_loads_once_per_revolution() {
     let case = Path::new("validation/model-test");
     let post = json(&case.join("post/post.json"));
-    let w = &post["window_s"];
-    let dir = post_again_over(case, Some([w[0].as_f64().unwrap(), w[1].as_f64().unwrap()]));
-    for name in ["peaks.csv", "pass_peaks.csv"] {
-        same_table(
-            &case.join("post").join(name),
-            &dir.path().join("post").join(name),
-        );
-    }
+    let dir = peaks_again(case);
     // Passes of different blades are fair samples of one another: over the steady second
     // (after blade 0's partial first bite), the blades' mean peaks differ by less than one
     // blade's passes do.
@@ -550,15 +558,7 @@ fn committed_next_passes_continue_their_cases() {
 #[test]
 fn committed_model_test_at_s4_is_its_loads_about_both_points() {
     let case = Path::new("validation/model-test-s4");
-    let post = json(&case.join("post/post.json"));
-    let w = &post["window_s"];
-    let dir = post_again_over(case, Some([w[0].as_f64().unwrap(), w[1].as_f64().unwrap()]));
-    for name in ["peaks.csv", "pass_peaks.csv"] {
-        same_table(
-            &case.join("post").join(name),
-            &dir.path().join("post").join(name),
-        );
-    }
+    let _dir = peaks_again(case);
     let scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[]).unwrap();
     let mesh = icemill::mesh::build_propeller(&scene).unwrap();
     let prop = icemill::solve::contact::Propeller::of_scene(&scene, &mesh).unwrap();
