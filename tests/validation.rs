@@ -316,6 +316,10 @@ fn post_again_over(case: &Path, window: Option<[f64; 2]>) -> tempfile::TempDir {
         "run.json",
         "mesh.json",
     ] {
+        // A run stopped with a checkpoint (to be resumed elsewhere) has no run.json yet.
+        if f == "run.json" && !case.join(f).exists() {
+            continue;
+        }
         std::fs::copy(case.join(f), dir.path().join(f))
             .unwrap_or_else(|e| panic!("{}: {e}", case.join(f).display()));
     }
