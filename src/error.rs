@@ -158,6 +158,12 @@ impl CheckpointError {
             | CheckpointError::Checksum { .. }
             | CheckpointError::Version { .. }
             | CheckpointError::Mismatch { .. } => Blame::Input,
+            // A directory where the checkpoint should be is the run directory's fault.
+            CheckpointError::Read { source, .. }
+                if source.kind() == std::io::ErrorKind::IsADirectory =>
+            {
+                Blame::Input
+            }
             CheckpointError::Read { .. } => Blame::Run,
         }
     }

@@ -647,6 +647,14 @@ fn a_resume_refuses_a_checkpoint_past_its_run_or_beyond_its_rows_and_changes_not
             std::fs::write(p, text).unwrap();
         }
     }
+    // A directory where the checkpoint should be: the run directory's fault, exit 2.
+    let odd = tmp.path().join("odd");
+    std::fs::create_dir_all(odd.join("checkpoint.bin")).unwrap();
+    std::fs::copy(short.join("scene.yaml"), odd.join("scene.yaml")).unwrap();
+    let o = icemill(&["solve", "--resume", odd.to_str().unwrap(), "--quiet"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("checkpoint.bin"), "{err}");
     // loads.csv gone: refused before energy.csv is cut back to the checkpoint.
     let kept = std::fs::read(long.join("loads.csv")).unwrap();
     std::fs::remove_file(long.join("loads.csv")).unwrap();
