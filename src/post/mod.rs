@@ -1021,67 +1021,7 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
             .filter(|p| p.blade == key && !p.cut)
             .map(|p| [p.start, p.end])
             .collect();
-        let resultant = |stem: &str, cutoff: Option<f64>| -> Option<Vec<f64>> {
-            let parts: Option<Vec<Vec<f64>>> = ["x", "y", "z"]
-                .iter()
-                .map(|c| {
-                    let k = column(&format!(
-                        "blade{key}_{stem}{c}_{}",
-                        if stem.ends_with('F') { "N" } else { "Nm" }
-                    ))
-                    .ok()?;
-                    match cutoff {
-                        None => Some(loads.cols[k].clone()),
-                        Some(f) => signal::lowpass(&loads.cols[k], fs, f, opts.order).ok(),
-                    }
-                })
-                .collect();
-            let parts = parts?;
-            Some(
-                (0..t.len())
-                    .map(|i| {
-                        (parts[0][i].powi(2) + parts[1][i].powi(2) + parts[2][i].powi(2)).sqrt()
-                    })
-                    .collect(),
-            )
-        };
-        let nyquist = 0.5 * fs;
-        let mut rows = Vec::new();
-        if !whole.is_empty() {
-            for cutoff in [
-                None,
-                Some(50.0),
-                Some(100.0),
-                Some(200.0),
-                Some(400.0),
-                Some(1000.0),
-            ] {
-                if cutoff.is_some_and(|f| f >= nyquist) {
-                    continue;
-                }
-                let mean_peak = |stem: &str| -> Option<f64> {
-                    let y = resultant(stem, cutoff)?;
-                    let peaks: Vec<f64> = whole
-                        .iter()
-                        .map(|w| {
-                            (0..t.len())
-                                .filter(|&i| t[i] >= w[0] && t[i] <= w[1])
-                                .map(|i| y[i])
-                                .fold(f64::MIN, f64::max)
-                        })
-                        .collect();
-                    Some(peaks.iter().sum::<f64>() / peaks.len() as f64)
-                };
-                rows.push(pass_peaks::CutoffPeaks {
-                    cutoff_hz: cutoff,
-                    passes: whole.len(),
-                    force: mean_peak("F").unwrap_or(f64::NAN),
-                    moment: mean_peak("M").unwrap_or(f64::NAN),
-                    spindle_moment: mean_peak("spindle_M"),
-                });
-            }
-        }
-        rows
+        pass_peaks::cutoff_sensitivity(&loads, key, fs, opts.order, &whole)
     };
     let (mut comparison, mut peak_means, mut compared_series) =
         (Vec::new(), Vec::new(), Vec::new());

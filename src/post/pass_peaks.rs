@@ -72,6 +72,90 @@ pub struct CutoffPeaks {
     pub spindle_moment: Option<f64>,
 }
 
+/// The key blade's mean peak over the passes `whole` (start and end times), raw and with
+/// its loads low-passed at 50 to 1000 Hz (those below the Nyquist frequency of `fs`, with
+/// `order`): the resultants made from their filtered components by [`filter_loads`], as
+/// `loads_filtered.csv` makes them.
+///
+/// [`filter_loads`]: super::filter_loads
+pub fn cutoff_sensitivity(
+    loads: &super::Table,
+    key: u32,
+    fs: f64,
+    order: usize,
+    whole: &[[f64; 2]],
+) -> Vec<CutoffPeaks> {
+    let Some(t) = loads.col("time_s") else {
+        return Vec::new();
+    };
+    if whole.is_empty() {
+        return Vec::new();
+    }
+    // The key blade's resultants and their components: the table the filter sees.
+    let stems = ["F", "M", "spindle_M"];
+    let unit = |stem: &str| if stem == "F" { "N" } else { "Nm" };
+    let mut names = vec!["time_s".to_string()];
+    for stem in stems {
+        for c in ["x", "y", "z", ""] {
+            names.push(format!("blade{key}_{stem}{c}_{}", unit(stem)));
+        }
+    }
+    let names: Vec<String> = names
+        .into_iter()
+        .filter(|n| loads.col(n).is_some())
+        .collect();
+    let sub = super::Table {
+        path: loads.path.clone(),
+        cols: names
+            .iter()
+            .map(|n| loads.col(n).expect("kept").to_vec())
+            .collect(),
+        names,
+    };
+    let mean_peak = |table: &[Vec<f64>], stem: &str| -> Option<f64> {
+        let k = sub
+            .names
+            .iter()
+            .position(|n| *n == format!("blade{key}_{stem}_{}", unit(stem)))?;
+        let peaks: Vec<f64> = whole
+            .iter()
+            .map(|w| {
+                (0..t.len())
+                    .filter(|&i| t[i] >= w[0] && t[i] <= w[1])
+                    .map(|i| table[k][i])
+                    .fold(f64::MIN, f64::max)
+            })
+            .collect();
+        Some(peaks.iter().sum::<f64>() / peaks.len() as f64)
+    };
+    let mut rows = Vec::new();
+    for cutoff in [
+        None,
+        Some(50.0),
+        Some(100.0),
+        Some(200.0),
+        Some(400.0),
+        Some(1000.0),
+    ] {
+        let table = match cutoff {
+            None => sub.cols.clone(),
+            Some(f) if f < 0.5 * fs => match super::filter_loads(&sub, fs, f, order) {
+                Ok(t) => t,
+                Err(_) => continue,
+            },
+            Some(_) => continue,
+        };
+        rows.push(CutoffPeaks {
+            cutoff_hz: cutoff,
+            passes: whole.len(),
+            force: mean_peak(&table, "F").unwrap_or(f64::NAN),
+            moment: mean_peak(&table, "M").unwrap_or(f64::NAN),
+            spindle_moment: mean_peak(&table, "spindle_M"),
+        });
+    }
+    rows
+}
+
 /// Each load's extreme over samples `i0..=i1` of `y`: the largest for a resultant, the
 /// largest magnitude (signed) for another.
 fn extreme(t: &[f64], y: &[f64], i0: usize, i1: usize, signed: bool) -> Extreme {
