@@ -117,7 +117,7 @@ fn solve_kernels(b: &BenchSolve, out: &mut dyn FnMut(String)) -> Result<(), Erro
                 format!("numerics.element={element}"),
             ],
         )?;
-        let set = mesh::build(&s)?;
+        let set = crate::run::build_meshes(&s)?;
         out(format!(
             "  {element} {effects}: {} hexes, {} cohesive elements, {} nodes",
             set.ice.hex_count(),

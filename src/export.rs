@@ -57,7 +57,7 @@
 //!   r x f over a blade's nodes), and `d3plot` at `time.field_interval_s`.
 //!
 //! The deck is written for LS-DYNA R9 and later. It was checked here by reading it back
-//! (`tests/export.rs`): counts, node order, volumes, the ids that cards refer to. No
+//! (`tests/end_to_end/export.rs`): counts, node order, volumes, the ids that cards refer to. No
 //! LS-DYNA licence was at hand to run it.
 
 use std::fmt::Write as _;

@@ -13,7 +13,7 @@ use clap::Parser;
 
 use cli::*;
 use icemill::error::Error;
-use icemill::mesh;
+
 use icemill::post::study::WindowRule;
 use icemill::report;
 use icemill::scene::Scene;
@@ -150,7 +150,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             quiet,
         } => {
             let s = load(&scene)?;
-            let m = mesh::build(&s)?;
+            let m = icemill::run::build_meshes(&s)?;
             let dir = output.unwrap_or_else(|| Path::new("out").join(&s.name).join("lsdyna"));
             let e = icemill::export::lsdyna(&s, &m, &dir)?;
             if quiet {
@@ -207,7 +207,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Command::Check { scene } => {
             let s = load(&scene)?;
-            let m = mesh::build(&s)?;
+            let m = icemill::run::build_meshes(&s)?;
             print(report::mesh_lines(&s, &m));
             say!("{}: ok", scene.scene.display());
             Ok(())
@@ -224,7 +224,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 return Ok(());
             }
             let t = Instant::now();
-            let m = mesh::build(&s)?;
+            let m = icemill::run::build_meshes(&s)?;
             let built = t.elapsed();
             let dir = output.unwrap_or_else(|| Path::new("out").join(&s.name).join("mesh"));
             icemill::run::write_mesh(&m, &s, &dir)?;
@@ -299,7 +299,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let resuming = resume && dir.join("checkpoint.bin").is_file();
             let _lock = icemill::run::claim(&dir, &s, resuming, force)?;
             if !resuming {
-                let set = mesh::build(&s)?;
+                let set = icemill::run::build_meshes(&s)?;
                 icemill::run::write_mesh(&set, &s, &dir.join("mesh"))?;
             }
             let summary = icemill::run::run(&s, &dir, &opts, resuming)?;

@@ -651,7 +651,7 @@ fn predict_case(
     threads: usize,
 ) -> Result<(Scene, mesh::MeshSet, calibrate::Prediction), Error> {
     let s = Scene::load(&study.scene, &study.overrides(c))?;
-    let set = mesh::build(&s)?;
+    let set = crate::run::build_meshes(&s)?;
     let p = calibrate::predict_run(cal, &s, &set, threads).map_err(|e| Error::Run(e.into()))?;
     Ok((s, set, p))
 }

@@ -218,25 +218,43 @@ pub struct MeshSet {
 }
 
 /// Mesh a scene: propeller, placed block, cohesive insertion when `fracture` is named.
+/// Refused before the ice is allocated when it is past `numerics.max_elements`; the
+/// memory a solve needs is the layer above's to check ([`build_within`]).
 pub fn build(scene: &Scene) -> Result<MeshSet, MeshError> {
+    build_within(scene, |_| None)
+}
+
+/// [`build`], refused also when `memory` says that what the counts need does not fit:
+/// given the counts of the mesh to be, it returns the memory needed and the memory
+/// available (MB), or `None` to check nothing. The mesher knows the counts, the layer
+/// above knows what a solve of them costs and what the machine has.
+pub fn build_within(
+    scene: &Scene,
+    memory: impl FnOnce(&MeshCounts) -> Option<(Real, Real)>,
+) -> Result<MeshSet, MeshError> {
     let propeller = build_propeller(scene)?;
     let block = place_block(scene, &propeller);
-    check_size(scene, &block, available_memory_mb())?;
+    let need = memory(&counts(scene, &block));
+    check_size(scene, &block, need)?;
     let ice = ice::mesh_block(block, scene.mesh.size, scene.effects.fracture);
     Ok(MeshSet { propeller, ice })
 }
 
-/// Refuse a mesh before anything of it is allocated: more hexes than
-/// `numerics.max_elements`, or an estimated peak memory (`solve::estimate`'s model) above
-/// `available_mb`, this machine's available memory (none: unknown).
-pub fn check_size(
-    scene: &Scene,
-    block: &ice::Block,
-    available_mb: Option<Real>,
-) -> Result<(), MeshError> {
+/// What a block meshes into, counted in floating point before anything is allocated (no
+/// product can overflow): the divisions per axis, as `ice::divisions` counts them, the
+/// hexes, the nodes (eight per hex with fracture, shared without) and the cohesive faces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshCounts {
+    pub divisions: [Real; 3],
+    pub hexes: Real,
+    pub nodes: Real,
+    pub cohesive: Real,
+}
+
+/// The counts of `block` meshed at the scene's size.
+pub fn counts(scene: &Scene, block: &ice::Block) -> MeshCounts {
     let size = scene.mesh.size;
-    // As `ice::divisions` counts, in floating point: no product can overflow.
-    let n: [f64; 3] =
+    let n: [Real; 3] =
         std::array::from_fn(|a| ((block.max[a] - block.min[a]) / size).round().max(1.0));
     let hexes = n[0] * n[1] * n[2];
     let (nodes, cohesive) = if scene.effects.fracture {
@@ -247,12 +265,28 @@ pub fn check_size(
     } else {
         ((n[0] + 1.0) * (n[1] + 1.0) * (n[2] + 1.0), 0.0)
     };
-    let memory_mb = crate::solve::estimate::memory_mb(
-        nodes,
+    MeshCounts {
+        divisions: n,
         hexes,
+        nodes,
         cohesive,
-        scene.effects.crushing && scene.effects.propeller_contact,
-    );
+    }
+}
+
+/// Refuse a mesh before anything of it is allocated: more hexes than
+/// `numerics.max_elements`, or `memory`'s (needed, available) MB with more needed than
+/// available (none: not checked).
+pub fn check_size(
+    scene: &Scene,
+    block: &ice::Block,
+    memory: Option<(Real, Real)>,
+) -> Result<(), MeshError> {
+    let size = scene.mesh.size;
+    let MeshCounts {
+        divisions: n,
+        hexes,
+        ..
+    } = counts(scene, block);
     let limit = scene.numerics.max_elements as f64;
     let why = if hexes > limit {
         Some((
@@ -260,10 +294,10 @@ pub fn check_size(
             " or raise `numerics.max_elements`",
         ))
     } else {
-        available_mb.filter(|&a| memory_mb > a).map(|a| {
+        memory.filter(|&(need, a)| need > a).map(|(need, a)| {
             (
                 format!(
-                    "about {memory_mb:.0} MB to solve against the {a:.0} MB this machine has available"
+                    "about {need:.0} MB to solve against the {a:.0} MB this machine has available"
                 ),
                 "",
             )
@@ -287,15 +321,6 @@ pub fn check_size(
             hint,
         }),
     }
-}
-
-/// This machine's available memory (`MemAvailable` of /proc/meminfo), MB; `None` where
-/// unknown.
-pub fn available_memory_mb() -> Option<Real> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: Real = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
 }
 
 /// What `mesh.json` says of the mesh (the run adds the step estimate, see

@@ -23,7 +23,6 @@
 
 pub mod compare;
 mod energy;
-pub mod frames;
 pub mod lsdyna;
 pub mod pass_peaks;
 pub mod plot;

@@ -401,7 +401,7 @@ pub struct PostSpec {
 /// the scene's validation applies ([`field_rules`]): the required fields, numeric ranges,
 /// the mesh size's forms and the fields that exclude each other. What it cannot say
 /// (bounds that follow another field, such as `time.output_interval_s <= time.end_s`) the
-/// scene's own validation says; `tests/schema.rs` runs both on the same cases.
+/// scene's own validation says; `tests/inputs/schema.rs` runs both on the same cases.
 pub fn json_schema() -> String {
     let mut schema = schemars::schema_for!(raw::RawScene);
     schema.insert("title".into(), "icemill scene".into());

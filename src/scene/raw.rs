@@ -171,7 +171,7 @@ pub struct RawMesh {
 }
 
 // The words that string fields accept, for the JSON Schema only (the scene reads the
-// strings and names what it accepts in its errors; `tests/schema.rs` checks both agree).
+// strings and names what it accepts in its errors; `tests/inputs/schema.rs` checks both agree).
 /// `effects`: a list of the names [`super::Effects::NAMES`] holds, the one list of them.
 fn effects_schema(g: &mut schemars::SchemaGenerator) -> schemars::Schema {
     g.definitions_mut().insert(

@@ -19,7 +19,7 @@
 //! $r = 3K/(\lambda + 2G)$ (its breathing mode), which no mesh of such cubes exceeds; the rod's lateral
 //! breathing is in phase along it, so it keeps most of that. With the default bulk
 //! viscosity the rods and the small plates grow without bound within a few thousand steps
-//! (`tests/thin_ice.rs`). Milling makes such ice: the cut's edge at d/40 holds tens of
+//! (`tests/verification/thin_ice.rs`). Milling makes such ice: the cut's edge at d/40 holds tens of
 //! hexes one hex thin and a few one hex wide both ways once the blades are in.
 //!
 //! # The estimate

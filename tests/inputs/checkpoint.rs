@@ -1,0 +1,282 @@
+//! A checkpoint holds the whole state: a model written and read back goes on with the
+//! same bits, field by field.
+
+use crate::common::*;
+
+/// `a` written to a checkpoint and read back into the fresh model `b`.
+fn through_a_checkpoint(
+    a: &icemill::solve::Model,
+    mut b: icemill::solve::Model,
+) -> icemill::solve::Model {
+    use icemill::solve::checkpoint::{Schedule, read, write};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("checkpoint.bin");
+    let schedule = Schedule {
+        next_output: 0,
+        next_field: 0,
+        next_checkpoint: 0,
+    };
+    write(&path, a, &schedule, 0).unwrap();
+    read(&path, &mut b, &[0]).unwrap();
+    b
+}
+
+/// The fully integrated hex's Gauss points survive a checkpoint: a resumed run goes on
+/// with the same bits.
+#[test]
+fn gauss_points_survive_a_checkpoint() {
+    let mesh = block([2, 1, 1], 0.01, false);
+    let opts = icemill::solve::SolverOptions {
+        element: icemill::solve::model::Element::Full,
+        ..Default::default()
+    };
+    let new = || icemill::solve::Model::new(&mesh, &materials(), effects(&["crushing"]), opts);
+    let mut a = new();
+    let corners = a.conn()[1];
+    a.set_velocity(&corners, [2.0, -1.0, 0.5]);
+    for _ in 0..50 {
+        a.step().unwrap();
+    }
+    assert!(
+        a.gauss().iter().flatten().any(|g| g.eps_p > 0.0),
+        "the case must yield"
+    );
+    let mut b = through_a_checkpoint(&a, new());
+    assert_eq!(a.gauss(), b.gauss());
+    for _ in 0..50 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    assert_eq!(a.v(), b.v());
+    assert_eq!(a.gauss(), b.gauss());
+}
+
+/// The stiffness form carries its hourglass forces from step to step: a checkpoint must
+/// hold them, so that a resumed run swings on with the same bits.
+#[test]
+fn stiffness_hourglass_forces_survive_a_checkpoint() {
+    use icemill::solve::hourglass::HourglassForm;
+    let mesh = block([2, 1, 1], 0.01, false);
+    let opts = icemill::solve::SolverOptions {
+        element: icemill::solve::model::Element::Reduced,
+        hourglass: HourglassForm::Stiffness,
+        ..Default::default()
+    };
+    let new = || icemill::solve::Model::new(&mesh, &materials(), effects(&[]), opts);
+    let mut a = new();
+    let gamma0 = [1.0, 1.0, -1.0, -1.0, -1.0, -1.0, 1.0, 1.0];
+    let corners = a.conn()[0];
+    for i in 0..8 {
+        a.v_mut()[corners[i] as usize] = [0.01 * gamma0[i], 0.0, 0.0];
+    }
+    for _ in 0..50 {
+        a.step().unwrap();
+    }
+    let forces = |m: &icemill::solve::Model| m.hex().iter().map(|h| h.hg_force).collect::<Vec<_>>();
+    assert!(forces(&a).iter().flatten().flatten().any(|q| q.abs() > 0.0));
+    let mut b = through_a_checkpoint(&a, new());
+    assert_eq!(forces(&a), forces(&b));
+    for _ in 0..50 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    assert_eq!(a.v(), b.v());
+    assert_eq!(forces(&a), forces(&b));
+    assert_eq!(a.hex()[0].hourglass, b.hex()[0].hourglass);
+}
+
+/// Every field of the model survives a checkpoint: milling with every effect (the blade in
+/// the ice, cohesive damage, ice-ice contact searched), written and read into a fresh model
+/// of the same scene, is the same model field by field (its Debug form, which prints every
+/// field, private ones too, with each float to the bit), timers and call counts aside; and
+/// the two go on stepping to the same bits.
+#[test]
+fn every_field_of_a_milling_model_survives_a_checkpoint() {
+    every_field_survives(false);
+}
+
+/// The same with mass scaling on: the hexes' mass terms and the books survive (the tied
+/// groups' masses of extrinsic fracture: `tests/verification/mass_scaling.rs` resumes the quick scene).
+#[test]
+fn every_field_of_a_mass_scaled_milling_model_survives_a_checkpoint() {
+    every_field_survives(true);
+}
+
+fn every_field_survives(scaled: bool) {
+    // Intrinsic fracture: its cohesive elements are damaged this early in the milling
+    // (extrinsic faces are not; `tests/verification/cohesive/extrinsic.rs` resumes after activations).
+    let mut scene = early_milling();
+    scene.numerics.cohesive = icemill::scene::CohesiveForm::Intrinsic;
+    if scaled {
+        // Intrinsic springs hold the step 5x below the hexes': a target above theirs.
+        scene.time.mass_scaling_ratio = Some(0.3);
+        scene.time.mass_scaling_max_share = 10.0;
+    }
+    let set = icemill::mesh::build(&scene).unwrap();
+    let new = || icemill::run::build_model(&scene, &set).unwrap();
+    let mut a = new();
+    while a.time() < scene.time.end {
+        a.step().unwrap();
+    }
+    let contact = a.contact().unwrap();
+    assert!(
+        contact.hits.iter().any(|h| h.active),
+        "the blade in the ice"
+    );
+    let coh = a.cohesive().unwrap();
+    assert!(coh.state.iter().any(|c| c.damage.iter().any(|&d| d > 0.0)));
+    assert!(a.ice_contact().unwrap().rebuilds > 0);
+    assert_eq!(scaled, a.scaled_hexes() > 0, "mass added");
+    // What is not state: the stage timers and kernel call counts (the checkpointed
+    // counters, erosion and deletions, are compared).
+    let state = |m: &icemill::solve::Model| {
+        let mut m = m.clone();
+        let c = *m.counters();
+        *m.counters_mut() = Default::default();
+        m.counters_mut().eroded_hexes = c.eroded_hexes;
+        m.counters_mut().eroded_failed = c.eroded_failed;
+        m.counters_mut().eroded_inverted = c.eroded_inverted;
+        m.counters_mut().eroded_dt = c.eroded_dt;
+        m.counters_mut().deleted_cohesive = c.deleted_cohesive;
+        let mut text = format!("{m:?}");
+        // Work arrays that each step overwrites before it reads them.
+        for field in WORK_ARRAYS {
+            text = drop_field(&text, field);
+        }
+        text
+    };
+    let mut b = through_a_checkpoint(&a, new());
+    let (sa, sb) = (state(&a), state(&b));
+    if sa != sb {
+        let at = sa
+            .bytes()
+            .zip(sb.bytes())
+            .position(|(x, y)| x != y)
+            .unwrap_or(0);
+        let from = at.saturating_sub(200);
+        panic!(
+            "the model differs after the checkpoint at byte {at}:\n  written: ...{}\n  read:    ...{}",
+            &sa[from..(at + 100).min(sa.len())],
+            &sb[from..(at + 100).min(sb.len())]
+        );
+    }
+    for _ in 0..200 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    assert!(state(&a) == state(&b), "the runs part after the checkpoint");
+}
+
+/// The model's arrays that each step overwrites before reading them: the nodal forces, the
+/// shared-node corner forces, the reductions' scratch, both contacts' per-pair results of
+/// their last evaluation and the scratch of their list rebuilds. They are not state (and if
+/// one were read before it is written, the two runs of the test above would part).
+const WORK_ARRAYS: [&str; 14] = [
+    "f",
+    "corner_f",
+    "scratch",
+    "chunk_sums",
+    "hits",
+    "near",
+    "spare_nodes",
+    "spare_tangential",
+    "free_mask",
+    "node_free",
+    "cells",
+    "load",
+    "boxes",
+    "spare_pairs",
+];
+
+/// `text` (a Debug form) without every field `name: [...]` (brackets balanced).
+fn drop_field(text: &str, name: &str) -> String {
+    let key = format!(", {name}: [");
+    assert!(
+        text.contains(&key),
+        "no field {name} in the model's Debug form"
+    );
+    let mut text = text.to_string();
+    while let Some(start) = text.find(&key) {
+        let mut depth = 0;
+        let mut end = start + key.len() - 1;
+        for (i, c) in text[end..].char_indices() {
+            match c {
+                '[' => depth += 1,
+                ']' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        end += i + 1;
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+        text.replace_range(start..end, "");
+    }
+    text
+}
+
+/// A checkpoint that an earlier icemill wrote (format 14, by the build of commit
+/// `eea3665`: the quick scene at 20 mm to 6 ms, `tests/fixtures/checkpoint-format-14/`,
+/// without its frames) is read by this one, and the run goes on to 8 ms as this build's
+/// own run straight there does: every load column the older run wrote holds the same
+/// bits. Its loads.csv keeps the columns it had (no spindle point's), so the file stays
+/// one table.
+#[test]
+fn a_checkpoint_an_earlier_build_wrote_resumes_as_this_build_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let old = tmp.path().join("old");
+    std::fs::create_dir(&old).unwrap();
+    for e in std::fs::read_dir("tests/fixtures/checkpoint-format-14").unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, old.join(p.file_name().unwrap())).unwrap();
+    }
+    let head = std::fs::read(old.join("checkpoint.bin")).unwrap();
+    assert!(head.starts_with(b"ICEMILL-CKPT-14\n"));
+    let scene = old.join("scene.yaml");
+    let o = icemill(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--set",
+        "time.end_s=8e-3",
+        "-q",
+        "-o",
+        old.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let straight = tmp.path().join("straight");
+    let o = icemill(&[
+        "solve",
+        scene.to_str().unwrap(),
+        "--set",
+        "time.end_s=8e-3",
+        "-q",
+        "-o",
+        straight.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let read = |p: &std::path::Path| -> (Vec<String>, Vec<Vec<String>>) {
+        let s = std::fs::read_to_string(p).unwrap();
+        let mut lines = s.lines();
+        let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect();
+        (head, rows)
+    };
+    let (oh, or) = read(&old.join("loads.csv"));
+    let (sh, sr) = read(&straight.join("loads.csv"));
+    assert!(!oh.iter().any(|c| c.contains("spindle")), "{oh:?}");
+    assert!(sh.iter().any(|c| c.contains("spindle")));
+    assert!(or.iter().all(|r| r.len() == oh.len()), "one table");
+    assert_eq!(or.len(), sr.len());
+    assert!(or.len() >= 79, "{} rows", or.len());
+    for (a, b) in or.iter().zip(&sr) {
+        for (k, name) in oh.iter().enumerate() {
+            let j = sh.iter().position(|n| n == name).unwrap();
+            assert_eq!(a[k], b[j], "{name} at t = {}", a[0]);
+        }
+    }
+}
