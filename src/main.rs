@@ -313,41 +313,46 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Study { what } => study(what),
-        Command::Bench { what } => match what {
-            BenchCommand::Mesh { size, repeat } => {
-                icemill::bench::mesh(&size, repeat, &mut |l| say!("{l}"))?;
-                Ok(())
-            }
-            BenchCommand::Solve {
-                size,
-                steps,
-                threads,
-                baseline,
-                element,
-                fracture,
-                repeat,
-                from,
-            } => {
-                let mut cases = Vec::new();
-                for e in element {
-                    let name = match e {
-                        BenchElement::Full => "full",
-                        BenchElement::Reduced => "reduced",
-                    };
-                    cases.extend(fracture.iter().map(|&f| (name, f)));
-                }
-                let b = icemill::bench::BenchSolve {
-                    size: &size,
-                    steps,
-                    repeat,
-                    threads: &threads,
-                    cases,
-                    from: from.as_deref(),
+        Command::Bench { what } => bench(what),
+    }
+}
+
+/// `icemill bench mesh` and `icemill bench solve`.
+fn bench(what: BenchCommand) -> Result<(), Error> {
+    match what {
+        BenchCommand::Mesh { size, repeat } => {
+            icemill::bench::mesh(&size, repeat, &mut |l| say!("{l}"))?;
+            Ok(())
+        }
+        BenchCommand::Solve {
+            size,
+            steps,
+            threads,
+            baseline,
+            element,
+            fracture,
+            repeat,
+            from,
+        } => {
+            let mut cases = Vec::new();
+            for e in element {
+                let name = match e {
+                    BenchElement::Full => "full",
+                    BenchElement::Reduced => "reduced",
                 };
-                icemill::bench::solve(&b, baseline, &mut |l| say!("{l}"))?;
-                Ok(())
+                cases.extend(fracture.iter().map(|&f| (name, f)));
             }
-        },
+            let b = icemill::bench::BenchSolve {
+                size: &size,
+                steps,
+                repeat,
+                threads: &threads,
+                cases,
+                from: from.as_deref(),
+            };
+            icemill::bench::solve(&b, baseline, &mut |l| say!("{l}"))?;
+            Ok(())
+        }
     }
 }
 

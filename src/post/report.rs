@@ -6,14 +6,38 @@ use std::path::Path;
 
 use super::*;
 
-/// `report.md`: scene, mesh and cost, statistics, peaks, energy balance, plots.
+/// `report.md`: scene, mesh and cost, statistics, peaks, energy balance, plots; one
+/// function per section.
 pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<String, PostError> {
+    let mut r = String::new();
+    run_header(&mut r, dir, scene);
+    if !s.stats.is_empty() {
+        loads_section(&mut r, scene, s);
+        window_notes(&mut r, scene, s);
+        blades_and_peaks(&mut r, scene, s);
+        spread_sections(&mut r, s);
+        comparison_section(&mut r, s);
+    }
+    // Straight after the header when there are no loads, after a section's table else.
+    plots_section(&mut r, s, if s.stats.is_empty() { "" } else { "\n" });
+    Ok(r)
+}
+
+/// The plots, embedded, the heading after `lead`.
+fn plots_section(r: &mut String, s: &PostSummary, lead: &str) {
+    let _ = writeln!(r, "{lead}## Plots\n");
+    for p in &s.plots {
+        let _ = writeln!(r, "![{p}](post/plots/{p}.png)\n");
+    }
+}
+
+/// The scene, the mesh, the run's cost, its energy at the end, its balance and its warnings.
+fn run_header(r: &mut String, dir: &Path, scene: &Scene) {
     let json = |name: &str| -> Option<serde_json::Value> {
         serde_json::from_slice(&std::fs::read(dir.join(name)).ok()?).ok()
     };
     let run = json("run.json");
     let mesh = json("mesh.json");
-    let mut r = String::new();
     let _ = writeln!(r, "# icemill report: {}\n", scene.name);
     let _ = writeln!(
         r,
@@ -86,13 +110,10 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             let _ = writeln!(r);
         }
     }
-    if s.stats.is_empty() {
-        let _ = writeln!(r, "## Plots\n");
-        for p in &s.plots {
-            let _ = writeln!(r, "![{p}](post/plots/{p}.png)\n");
-        }
-        return Ok(r);
-    }
+}
+
+/// The loads over the window: the key blade's statistics (and all blades' together when another carried load).
+fn loads_section(r: &mut String, scene: &Scene, s: &PostSummary) {
     let _ = writeln!(
         r,
         "## Loads over t = {} to {} s ({} samples; filtered: zero-phase Butterworth, {} Hz, order {})\n",
@@ -161,6 +182,10 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             }
         );
     }
+}
+
+/// What the window holds: the window before it (steady milling), its passes, the key blade's contact and the ice removed.
+fn window_notes(r: &mut String, scene: &Scene, s: &PostSummary) {
     if let Some(p) = &s.previous_window {
         let apart = (p.f_ratio - 1.0).abs().max((p.m_ratio - 1.0).abs());
         let _ = writeln!(
@@ -285,6 +310,10 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
         s.cutoff_hz,
         num(0.5e3 / s.cutoff_hz)
     );
+}
+
+/// Every blade's resultants, and the peaks, one per blade pass.
+fn blades_and_peaks(r: &mut String, scene: &Scene, s: &PostSummary) {
     let _ = writeln!(r, "### Every blade: resultants (mean / std, raw)\n");
     let _ = writeln!(
         r,
@@ -337,6 +366,10 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             cut.join("; ")
         );
     }
+}
+
+/// The peaks per pass with their spread, and the key blade's peak at other cutoffs.
+fn spread_sections(r: &mut String, s: &PostSummary) {
     if !s.pass_spread.is_empty() {
         let _ = writeln!(
             r,
@@ -394,6 +427,10 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             );
         }
     }
+}
+
+/// The comparison with a measured series, like with like.
+fn comparison_section(r: &mut String, s: &PostSummary) {
     if !s.comparison.is_empty() {
         let _ = writeln!(r, "\n## Against the measured series\n");
         let treated = match s.compare {
@@ -449,11 +486,6 @@ pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<St
             );
         }
     }
-    let _ = writeln!(r, "\n## Plots\n");
-    for p in &s.plots {
-        let _ = writeln!(r, "![{p}](post/plots/{p}.png)\n");
-    }
-    Ok(r)
 }
 
 /// The ledger's balance error from `energy.csv`: at the end, and the largest in magnitude
