@@ -698,3 +698,94 @@ fn committed_sweeps_split_their_work_over_each_pass() {
         );
     }
 }
+
+/// The model test at S3 against S4, pass for pass (`validation/model-test-s3/`, written by
+/// `validation/pass_pairs.py`): S3's pass peaks recomputed from its loads, then each of its
+/// uncut passes paired with S4's pass of the same blade whose force peaks within a quarter
+/// of a blade pass of it. The committed table is those pairs' peaks and ratios, and the
+/// mean over the pairs; and what it is committed for: S3's mean paired peak lies below
+/// S4's, by at most 6%, for the force (filtered and raw) and for the moment about each
+/// point: refining from S4 lowers the peaks, by about the goal's 5%.
+#[test]
+fn committed_model_test_at_s3_pairs_its_passes_with_s4s() {
+    let (s3, s4) = (
+        Path::new("validation/model-test-s3"),
+        Path::new("validation/model-test-s4"),
+    );
+    let _dir = peaks_again(s3);
+    let uncut = |run: &Path| {
+        let t = table(&run.join("post/pass_peaks.csv"));
+        let cut = t.0.iter().position(|n| n == "cut").unwrap();
+        (
+            t.0.clone(),
+            t.1.into_iter()
+                .filter(|r| r[cut] == "false")
+                .collect::<Vec<_>>(),
+        )
+    };
+    let (fine, coarse) = (uncut(s3), uncut(s4));
+    let at = |t: &(Vec<String>, Vec<Vec<String>>), r: &[String], name: &str| -> f64 {
+        r[t.0.iter().position(|n| n == name).unwrap()]
+            .parse()
+            .unwrap()
+    };
+    let quarter = 0.25 / (4.0 * 5.0);
+    let mut pairs = Vec::new();
+    for a in &fine.1 {
+        for b in &coarse.1 {
+            if a[0] == b[0]
+                && (at(&fine, a, "F_N_time_s") - at(&coarse, b, "F_N_time_s")).abs() < quarter
+            {
+                pairs.push((a.clone(), b.clone()));
+            }
+        }
+    }
+    assert!(pairs.len() >= 3, "{} pairs", pairs.len());
+    let committed = table(&s3.join("against_model-test-s4.csv"));
+    assert_eq!(
+        committed.1.len(),
+        pairs.len() + 1,
+        "the pairs and their mean"
+    );
+    let loads = [
+        "F_N",
+        "F_raw_N",
+        "M_Nm",
+        "spindle_M_Nm",
+        "spindle_torque_Nm",
+    ];
+    for (row, (a, b)) in committed.1.iter().zip(&pairs) {
+        assert_eq!(row[0], a[0], "blade");
+        for (k, l) in loads.iter().enumerate() {
+            let (x, y) = (at(&fine, a, l), at(&coarse, b, l));
+            let c: Vec<f64> = row[2 + 3 * k..5 + 3 * k]
+                .iter()
+                .map(|v| v.parse().unwrap())
+                .collect();
+            assert!(
+                close(c[0], x, 1e-5) && close(c[1], y, 1e-5) && close(c[2], x / y, 1e-5),
+                "{l} blade {}: {c:?} against {x} {y}",
+                a[0]
+            );
+        }
+    }
+    let mean = committed.1.last().unwrap();
+    assert_eq!(mean[0], "mean");
+    for (k, l) in loads.iter().enumerate() {
+        let x = pairs.iter().map(|(a, _)| at(&fine, a, l)).sum::<f64>() / pairs.len() as f64;
+        let y = pairs.iter().map(|(_, b)| at(&coarse, b, l)).sum::<f64>() / pairs.len() as f64;
+        let ratio: f64 = mean[4 + 3 * k].parse().unwrap();
+        assert!(
+            close(ratio, x / y, 1e-5),
+            "{l}: mean ratio {ratio} against {}",
+            x / y
+        );
+        if *l != "spindle_torque_Nm" {
+            assert!(
+                (0.94..1.0).contains(&(x / y)),
+                "{l}: S3's mean paired peak is {:.4} of S4's, outside [0.94, 1)",
+                x / y
+            );
+        }
+    }
+}
