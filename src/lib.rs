@@ -20,13 +20,13 @@
 #![deny(clippy::undocumented_unsafe_blocks)]
 
 pub mod bench;
+pub mod console;
 pub mod error;
 pub mod export;
 pub mod io;
 pub mod math;
 pub mod mesh;
 pub mod post;
-pub mod report;
 pub mod run;
 pub mod scene;
 pub mod solve;

@@ -14,9 +14,9 @@ use clap::Parser;
 use cli::*;
 use icemill::error::Error;
 
-use icemill::post::study::WindowRule;
-use icemill::report;
+use icemill::console;
 use icemill::scene::Scene;
+use icemill::study::WindowRule;
 
 /// `println!` that lets the reader go away: a closed pipe (`icemill run ... | head -1`)
 /// must not stop the run or panic, and every output that matters is a file.
@@ -208,7 +208,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Check { scene } => {
             let s = load(&scene)?;
             let m = icemill::run::build_meshes(&s)?;
-            print(report::mesh_lines(&s, &m));
+            print(console::mesh_lines(&s, &m));
             say!("{}: ok", scene.scene.display());
             Ok(())
         }
@@ -220,7 +220,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let s = load(&scene)?;
             if sizes {
-                print(report::size_table(&scene.scene, &scene.set)?);
+                print(console::size_table(&scene.scene, &scene.set)?);
                 return Ok(());
             }
             let t = Instant::now();
@@ -229,7 +229,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let dir = output.unwrap_or_else(|| Path::new("out").join(&s.name).join("mesh"));
             icemill::run::write_mesh(&m, &s, &dir)?;
             if !quiet {
-                print(report::mesh_lines(&s, &m));
+                print(console::mesh_lines(&s, &m));
                 say!(
                     "meshed in {:.2} s, written in {:.2} s to {}",
                     built.as_secs_f64(),
@@ -267,12 +267,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             let _lock = icemill::run::claim(&dir, &s, resuming, force)?;
             let summary = icemill::run::run(&s, &dir, &opts, resuming)?;
-            say!("{}", report::solve_line(&summary, &dir));
+            say!("{}", console::solve_line(&summary, &dir));
             Ok(())
         }
         Command::Post { dir, post } => {
             let s = icemill::post::post(&dir, &post.options()?)?;
-            print(report::post_lines(&dir, &s));
+            print(console::post_lines(&dir, &s));
             Ok(())
         }
         Command::Run {
@@ -303,13 +303,13 @@ fn run(cli: Cli) -> Result<(), Error> {
                 icemill::run::write_mesh(&set, &s, &dir.join("mesh"))?;
             }
             let summary = icemill::run::run(&s, &dir, &opts, resuming)?;
-            say!("{}", report::solve_line(&summary, &dir));
+            say!("{}", console::solve_line(&summary, &dir));
             let p =
                 icemill::post::post(&dir, &post_opts).map_err(|source| Error::PostAfterRun {
                     dir: dir.clone(),
                     source,
                 })?;
-            print(report::post_lines(&dir, &p));
+            print(console::post_lines(&dir, &p));
             Ok(())
         }
         Command::Study { what } => study(what),

@@ -28,7 +28,7 @@ pub mod pass_peaks;
 mod pipeline;
 pub mod plot;
 pub mod reach;
-mod report;
+mod report_md;
 pub mod signal;
 mod tables;
 pub mod view;
@@ -46,7 +46,7 @@ use crate::io::{self, OutputError};
 use crate::scene::{Scene, SceneError};
 use energy::energy_chart;
 use plot::{Chart, Curve, PALETTE};
-use report::report_md;
+use report_md::report_md;
 use signal::{FilterError, Peak, Stats};
 
 /// The friction part of a blade's force (its magnitude), as named in `loads.csv` (after
@@ -455,8 +455,6 @@ pub struct PostSummary {
     pub contact: Option<ContactPatch>,
     pub plots: Vec<String>,
 }
-
-pub mod study;
 
 #[cfg(test)]
 mod tests {

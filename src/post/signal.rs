@@ -11,6 +11,20 @@ pub struct Stats {
     pub samples: usize,
 }
 
+/// Mean, sample standard deviation, min and max of `v`.
+pub fn spread(v: &[f64]) -> (f64, f64, f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (mean, var.sqrt(), lo, hi)
+}
+
 /// Statistics of `y`; None when it is empty.
 pub fn stats(y: &[f64]) -> Option<Stats> {
     if y.is_empty() {

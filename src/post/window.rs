@@ -337,9 +337,9 @@ pub fn blade_passes(
         .enumerate()
         .map(|(d, dof)| {
             let (mean, mean_scatter, _, _) =
-                study::spread(&passes.iter().map(|p| p.mean[d]).collect::<Vec<_>>());
+                signal::spread(&passes.iter().map(|p| p.mean[d]).collect::<Vec<_>>());
             let (std, std_scatter, _, _) =
-                study::spread(&passes.iter().map(|p| p.std[d]).collect::<Vec<_>>());
+                signal::spread(&passes.iter().map(|p| p.std[d]).collect::<Vec<_>>());
             PassDof {
                 dof: dof.to_string(),
                 mean,

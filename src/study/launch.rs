@@ -1,7 +1,8 @@
 //! `icemill study`: plan a study, predict a mesh study's cost, run its cases (each an
 //! `icemill run` process, so a crash or a thread pool stays within its case) or write them
 //! as a Slurm job array, and aggregate them. The plan, the rows and the tables are
-//! `post::study`'s; this module is the orchestration above mesh, solve and post.
+//! this folder's (`study/mod.rs`, `rows.rs`, `aggregate.rs`, `passes.rs`); this file is the orchestration above mesh,
+//! solve and post.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -14,9 +15,9 @@ use crate::error::Error;
 use crate::io::{self, Lines, OutputError};
 use crate::mesh;
 use crate::post::PostError;
-use crate::post::study::{self, Case, Study, WindowRule, finished};
 use crate::scene::Scene;
 use crate::solve::calibrate;
+use crate::study::{self, Case, Study, WindowRule, finished};
 
 /// What kind of study, with its own options.
 #[derive(Debug, Clone)]

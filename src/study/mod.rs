@@ -38,10 +38,12 @@ use crate::post::{PostError, STEADY_TOLERANCE, num};
 use crate::scene::Scene;
 
 mod aggregate;
+mod launch;
 mod passes;
 mod rows;
 
 pub use aggregate::*;
+pub use launch::*;
 pub use passes::*;
 pub use rows::*;
 
@@ -523,19 +525,7 @@ pub fn scatter_clearances(c0_mm: f64, copies: usize, shift_nm: f64) -> Vec<Strin
         .collect()
 }
 
-/// Mean, sample standard deviation, min and max of `v`.
-pub fn spread(v: &[f64]) -> (f64, f64, f64, f64) {
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (mean, var.sqrt(), lo, hi)
-}
+pub use crate::post::signal::spread;
 
 fn json(path: &Path) -> Result<serde_json::Value, PostError> {
     read_json(path)
