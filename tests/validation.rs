@@ -704,8 +704,8 @@ fn committed_sweeps_split_their_work_over_each_pass() {
 /// uncut passes paired with S4's pass of the same blade whose force peaks within a quarter
 /// of a blade pass of it. The committed table is those pairs' peaks and ratios, and the
 /// mean over the pairs; and what it is committed for: S3's mean paired peak lies below
-/// S4's, by at most 6%, for the force (filtered and raw) and for the moment about each
-/// point: refining from S4 lowers the peaks, by about the goal's 5%.
+/// S4's, by under 6%, for the force (filtered and raw) and for the moment about each
+/// point: refining from S4 does not raise the peaks, and moves them by about 4%.
 #[test]
 fn committed_model_test_at_s3_pairs_its_passes_with_s4s() {
     let (s3, s4) = (
