@@ -729,7 +729,9 @@ fn committed_model_test_at_s3_pairs_its_passes_with_s4s() {
             .parse()
             .unwrap()
     };
-    let quarter = 0.25 / (4.0 * 5.0);
+    let scene = icemill::scene::Scene::load(&s4.join("scene.yaml"), &[]).unwrap();
+    let quarter =
+        0.25 / icemill::post::blade_pass_rate(scene.propeller.blades, scene.motion.rotation_rps);
     let mut pairs = Vec::new();
     for a in &fine.1 {
         for b in &coarse.1 {

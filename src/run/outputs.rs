@@ -34,7 +34,7 @@ impl Series {
     }
 
     /// Append one line and flush it: a killed run leaves whole rows.
-    fn row(&mut self, line: &str) -> Result<(), RunError> {
+    fn row(&mut self, line: std::fmt::Arguments) -> Result<(), RunError> {
         writeln!(self.file, "{line}")
             .and_then(|_| self.file.flush())
             .map_err(|source| io_error(&self.path, source))
@@ -158,13 +158,14 @@ impl Outputs {
     ) -> Result<(), RunError> {
         let health = model.health();
         self.energy
-            .row(&format!("{},{}", l.csv_row(), health.csv_row()))?;
-        self.timing.row(&clock.row(l.time, &model.counters))?;
+            .row(format_args!("{},{}", l.csv_row(), health.csv_row()))?;
+        self.timing
+            .row(format_args!("{}", clock.row(l.time, &model.counters)))?;
         if let (Some(f), Some(row)) = (
             self.loads.as_mut(),
             loads_row(model, scene, l.time, self.spindle),
         ) {
-            f.row(&row)?;
+            f.row(format_args!("{row}"))?;
         }
         Ok(())
     }
