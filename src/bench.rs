@@ -135,7 +135,7 @@ fn solve_kernels(b: &BenchSolve, out: &mut dyn FnMut(String)) -> Result<(), Erro
                 // Load the block: a downward velocity on its upper half so every kernel works.
                 let zmid = 0.5 * (set.ice.block.min[2] + set.ice.block.max[2]);
                 let upper: Vec<u32> = (0..m.node_count() as u32)
-                    .filter(|&k| m.x0[k as usize][2] > zmid)
+                    .filter(|&k| m.nodes.x0[k as usize][2] > zmid)
                     .collect();
                 m.set_velocity(&upper, [0.0, 0.0, -1.0]);
                 let (wall, c) = time_steps(&mut m, steps, b.repeat)?;

@@ -132,7 +132,7 @@ impl Frames {
     /// Send frame `index` of the model's current state to the writer.
     pub fn write(&mut self, m: &Model, scene: &Scene, index: u64) -> Result<(), OutputError> {
         let start = Instant::now();
-        let t = m.time;
+        let t = m.clock.time;
         let name = |kind: &str| format!("frames/{kind}_{index:05}.vtu");
         let mut grids = vec![(
             0,
@@ -142,7 +142,7 @@ impl Frames {
         if let Some(g) = cohesive_frame(m) {
             grids.push((1, name("cohesive"), g));
         }
-        if let (Some(p), Some((verts, tris, ids))) = (&m.propeller, &self.surface) {
+        if let (Some(p), Some((verts, tris, ids))) = (&m.contacts.propeller, &self.surface) {
             let (theta, c) = p.pose(t);
             let (s, co) = theta.sin_cos();
             let placed: Vec<Vec3> = verts
@@ -238,9 +238,11 @@ pub fn read_pvd(path: &Path) -> Vec<(f64, String)> {
 /// The ice at the model's current state: live hexes with stress, strain and state
 /// (crushed from plastic strain `eps_c` on).
 pub fn ice_frame(m: &Model, eps_c: f64) -> Grid {
-    let mut g = Grid::new(&m.x);
-    let live: Vec<usize> = (0..m.hex_count()).filter(|&e| m.hex[e].alive).collect();
-    g.add_cells(live.iter().map(|&e| m.conn[e]), CellType::Hexahedron);
+    let mut g = Grid::new(&m.nodes.x);
+    let live: Vec<usize> = (0..m.hex_count())
+        .filter(|&e| m.hexes.state[e].alive)
+        .collect();
+    g.add_cells(live.iter().map(|&e| m.hexes.conn[e]), CellType::Hexahedron);
     let mut vm = Vec::with_capacity(live.len());
     let mut pressure = Vec::with_capacity(live.len());
     let mut stress = Vec::with_capacity(6 * live.len());
@@ -248,7 +250,7 @@ pub fn ice_frame(m: &Model, eps_c: f64) -> Grid {
     let mut state = Vec::with_capacity(live.len());
     let mut hourglass = Vec::with_capacity(live.len());
     for &e in &live {
-        let h = &m.hex[e];
+        let h = &m.hexes.state[e];
         hourglass.push(h.hourglass);
         vm.push(von_mises_sq(&h.stress).sqrt());
         pressure.push(-(h.stress[0] + h.stress[1] + h.stress[2]) / 3.0);
@@ -280,15 +282,19 @@ pub fn ice_frame(m: &Model, eps_c: f64) -> Grid {
                 .collect::<Vec<i32>>(),
         );
     }
-    let disp: Vec<f64> =
-        m.x.iter()
-            .zip(&m.x0)
-            .flat_map(|(x, x0)| sub(*x, *x0))
-            .collect();
+    let disp: Vec<f64> = m
+        .nodes
+        .x
+        .iter()
+        .zip(&m.nodes.x0)
+        .flat_map(|(x, x0)| sub(*x, *x0))
+        .collect();
     g.point_vectors("displacement", disp);
     g.point_vectors(
         "velocity",
-        m.v.iter()
+        m.nodes
+            .v
+            .iter()
             .flat_map(|v| v.iter().copied())
             .collect::<Vec<f64>>(),
     );
@@ -298,7 +304,7 @@ pub fn ice_frame(m: &Model, eps_c: f64) -> Grid {
 /// The live cohesive elements with their damage, if the model has fracture.
 pub fn cohesive_frame(m: &Model) -> Option<Grid> {
     let c = m.cohesive.as_ref()?;
-    let mut g = Grid::new(&m.x);
+    let mut g = Grid::new(&m.nodes.x);
     let live: Vec<usize> = (0..c.state.len()).filter(|&q| c.state[q].alive).collect();
     g.add_cells(live.iter().map(|&q| c.side_a[q]), CellType::Quad);
     g.cell_scalar(

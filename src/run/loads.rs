@@ -72,7 +72,10 @@ pub const SPINDLE_COLUMNS: [&str; 8] = [
 /// frames are taken at the middle of the row's interval.
 /// With `spindle`, each blade's moment about its spindle point too ([`loads_header`]).
 pub fn loads_row(m: &mut Model, scene: &Scene, t: f64, spindle: bool) -> Option<String> {
-    let (prop, state) = (m.propeller.as_ref()?, m.contact.as_mut()?);
+    let (prop, state) = (
+        m.contacts.propeller.as_ref()?,
+        m.contacts.propeller_state.as_mut()?,
+    );
     let (loads, mid) = match state.take_mean_loads() {
         Some((mean, span)) => (mean, t - 0.5 * span),
         None => (crate::solve::contact::blade_loads(prop, &state.hits, t), t),

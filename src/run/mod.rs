@@ -308,14 +308,18 @@ fn run_in_pool(
     };
     let mut out = Outputs::open(&paths, scene, &model, resume, opts.quiet)?;
     out.say_start(scene, &model, resume.then_some(start.earlier_end))?;
-    let mut frames = Frames::new(dir, model.propeller.as_ref(), resume.then_some(model.time));
+    let mut frames = Frames::new(
+        dir,
+        model.contacts.propeller.as_ref(),
+        resume.then_some(model.clock.time),
+    );
     let mut schedule = start.schedule;
     if !resume {
         frames.write(&model, scene, 0)?;
         schedule.next_field = 1;
     }
     let machine = calibrate::calibrate();
-    let start_time = model.time;
+    let start_time = model.clock.time;
     let lp = time_loop(
         scene,
         dir,
@@ -382,15 +386,15 @@ fn time_loop(
     let t = &scene.time;
     let end = t.end;
     let wall = Instant::now();
-    let start_time = model.time;
+    let start_time = model.clock.time;
     let mut at_5ms: Option<(f64, f64)> = None;
     let mut clock = Clock::new(&model.counters);
     let mut watch = Watch::default();
     let mut warnings = Vec::new();
     let mut last = None;
     let polling = opts.stop.as_ref().map(|_| Polling::start());
-    while model.time < end {
-        let out_due = model.time >= schedule.next_output as f64 * t.output_interval;
+    while model.clock.time < end {
+        let out_due = model.clock.time >= schedule.next_output as f64 * t.output_interval;
         let res = if out_due {
             model.step_with_ledger().map(Some)
         } else {
@@ -404,7 +408,7 @@ fn time_loop(
                 let _ = frames.finish();
                 return Err(RunError::Solve {
                     source,
-                    time: model.time,
+                    time: model.clock.time,
                     dir: dir.display().to_string(),
                 });
             }
@@ -424,36 +428,39 @@ fn time_loop(
                 out.log(&format!("note: {n}"))?;
             }
         }
-        if model.time >= schedule.next_field as f64 * t.field_interval {
+        if model.clock.time >= schedule.next_field as f64 * t.field_interval {
             frames.write(model, scene, schedule.next_field)?;
-            schedule.next_field = (model.time / t.field_interval).floor() as u64 + 1;
+            schedule.next_field = (model.clock.time / t.field_interval).floor() as u64 + 1;
         }
-        if model.time >= schedule.next_checkpoint as f64 * t.checkpoint_interval {
-            schedule.next_checkpoint = (model.time / t.checkpoint_interval).floor() as u64 + 1;
+        if model.clock.time >= schedule.next_checkpoint as f64 * t.checkpoint_interval {
+            schedule.next_checkpoint =
+                (model.clock.time / t.checkpoint_interval).floor() as u64 + 1;
             frames.sync()?;
             checkpoint::write(&paths.checkpoint, model, schedule, print)?;
         }
-        if at_5ms.is_none() && model.time >= SPLIT_TIME && start_time < SPLIT_TIME {
-            at_5ms = Some((model.time, wall.elapsed().as_secs_f64()));
+        if at_5ms.is_none() && model.clock.time >= SPLIT_TIME && start_time < SPLIT_TIME {
+            at_5ms = Some((model.clock.time, wall.elapsed().as_secs_f64()));
         }
-        if model.step % 256 == 0 {
+        if model.clock.step % 256 == 0 {
             out.progress(model);
         }
-        if opts.abort_at_step == Some(model.step) {
-            return Err(RunError::Aborted { step: model.step });
+        if opts.abort_at_step == Some(model.clock.step) {
+            return Err(RunError::Aborted {
+                step: model.clock.step,
+            });
         }
         let signal = opts
             .stop
             .as_ref()
             .map_or(0, |s| s.load(std::sync::atomic::Ordering::Relaxed));
-        if signal != 0 && model.time < end {
+        if signal != 0 && model.clock.time < end {
             stop_bar(&out.bar);
             frames.sync()?;
             checkpoint::write(&paths.checkpoint, model, schedule, print)?;
             let e = RunError::Stopped {
                 signal: signal as i32,
-                step: model.step,
-                time: model.time,
+                step: model.clock.step,
+                time: model.clock.time,
                 dir: dir.display().to_string(),
             };
             out.log(&format!("stopped: {e}"))?;

@@ -75,7 +75,7 @@ impl Outputs {
         Ok(Outputs {
             energy: Series::open(&paths.energy)?,
             timing: Series::open(&paths.timing)?,
-            loads: match model.propeller {
+            loads: match model.contacts.propeller {
                 Some(_) => Some(Series::open(&paths.loads)?),
                 None => None,
             },
@@ -111,8 +111,8 @@ impl Outputs {
         match resumed {
             Some(earlier_end) => self.say(&format!(
                 "resumed at step {} (t = {:.6e} s){}",
-                model.step,
-                model.time,
+                model.clock.step,
+                model.clock.time,
                 earlier_end.map_or(String::new(), |e| format!(
                     ", to time.end_s = {} s (was {e} s)",
                     scene.time.end
@@ -129,8 +129,8 @@ impl Outputs {
                     },
                     model.cohesive.as_ref().map_or(0, |c| c.state.len()),
                     model.node_count(),
-                    model.dt,
-                    model.dt_element,
+                    model.clock.dt,
+                    model.clock.dt_element,
                     scene.effects.names().join(", ")
                 ))?;
                 if let Some(line) = scene.materials.ice.crushed_layer_note() {
@@ -172,7 +172,7 @@ impl Outputs {
 
     /// The bar's position and message: the step, its size and the ice awake.
     pub fn progress(&self, model: &Model) {
-        self.bar.set_position((model.time * 1e6) as u64);
+        self.bar.set_position((model.clock.time * 1e6) as u64);
         let awake = match &model.sleep {
             Some(_) => format!(
                 " awake {} of {} hexes",
@@ -181,7 +181,9 @@ impl Outputs {
             ),
             None => String::new(),
         };
-        self.bar
-            .set_message(format!("step {} dt {:.2e}{awake}", model.step, model.dt));
+        self.bar.set_message(format!(
+            "step {} dt {:.2e}{awake}",
+            model.clock.step, model.clock.dt
+        ));
     }
 }

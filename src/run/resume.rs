@@ -40,7 +40,7 @@ impl Start {
             writeln!(w, "{},{}", Ledger::CSV_HEADER, Health::CSV_HEADER)
         })?;
         io::write_atomic(&paths.timing, |w| writeln!(w, "{TIMING_HEADER}"))?;
-        if model.propeller.is_some() {
+        if model.contacts.propeller.is_some() {
             let header = loads_header(scene.propeller.blades, has_spindle(model));
             io::write_atomic(&paths.loads, |w| writeln!(w, "{header}"))?;
         }
@@ -62,6 +62,7 @@ impl Start {
 /// point's columns).
 pub(super) fn has_spindle(model: &Model) -> bool {
     model
+        .contacts
         .propeller
         .as_ref()
         .is_some_and(|p| p.spindle.is_some())
@@ -116,32 +117,32 @@ pub(super) fn resume(
     } else {
         None
     };
-    if end_moved && model.time >= scene.time.end {
+    if end_moved && model.clock.time >= scene.time.end {
         return Err(refuse(format!(
             "its last checkpoint is at t = {:.6e} s, past the new `time.end_s` = {} s: \
              give a later end, or start afresh",
-            model.time, scene.time.end
+            model.clock.time, scene.time.end
         )));
     }
     // The checkpoint lies within this run, and the outputs reach it: checked before
     // anything is changed.
-    if model.time > scene.time.end + model.dt.max(model.dt_prev) {
+    if model.clock.time > scene.time.end + model.clock.dt.max(model.clock.dt_prev) {
         return Err(refuse(format!(
             "its checkpoint is at t = {:.6e} s, past this run's `time.end_s` = {} s: it is another, longer run's; give that end, or start afresh",
-            model.time, scene.time.end
+            model.clock.time, scene.time.end
         )));
     }
     let mut series = vec![&paths.energy, &paths.timing];
-    if model.propeller.is_some() {
+    if model.contacts.propeller.is_some() {
         series.push(&paths.loads);
     }
     for p in series {
         let last = last_row_time(p).map_err(|e| refuse(format!("{}: {e}", p.display())))?;
-        if last < model.time - 1.5 * scene.time.output_interval - model.dt_prev {
+        if last < model.clock.time - 1.5 * scene.time.output_interval - model.clock.dt_prev {
             return Err(refuse(format!(
                 "{}: its rows end at t = {last:.6e} s, before the checkpoint's t = {:.6e} s: the rows between are lost, and a resume would leave a gap; start afresh",
                 p.display(),
-                model.time
+                model.clock.time
             )));
         }
     }
@@ -150,15 +151,19 @@ pub(super) fn resume(
         // Resumed to another end or analysis window: the directory's scene says so.
         io::write_atomic(&paths.scene, |w| w.write_all(scene_yaml.as_bytes()))?;
     }
-    let resumed_from = Some((model.step, model.time));
+    let resumed_from = Some((model.clock.step, model.clock.time));
     for p in [&paths.energy, &paths.loads, &paths.timing] {
         if p.exists() {
             // Rows printed with 10 digits: rows before the checkpoint started a step
             // earlier, so half a step separates them from the checkpoint's time.
             let header = (p == &paths.energy)
                 .then(|| format!("{},{}", Ledger::CSV_HEADER, Health::CSV_HEADER));
-            truncate_rows(p, model.time - 0.5 * model.dt_prev, header.as_deref())
-                .map_err(|e| refuse(format!("{}: {e}", p.display())))?;
+            truncate_rows(
+                p,
+                model.clock.time - 0.5 * model.clock.dt_prev,
+                header.as_deref(),
+            )
+            .map_err(|e| refuse(format!("{}: {e}", p.display())))?;
         }
     }
     let wall_before = column_sum(&paths.timing, 1)

@@ -182,7 +182,7 @@ pub fn reference_model() -> Model {
     let (fixed, pushed): (Vec<u32>, Vec<u32>) = {
         let mut fixed = Vec::new();
         let mut pushed = Vec::new();
-        for (k, p) in m.x0.iter().enumerate() {
+        for (k, p) in m.nodes.x0.iter().enumerate() {
             if p[0] < 1e-9 {
                 fixed.push(k as u32);
             } else if p[0] > n - 1e-9 {

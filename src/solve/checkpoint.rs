@@ -159,12 +159,13 @@ pub fn write(
             .flat_map(|p| p.iter().copied())
             .collect::<Vec<f64>>()
     };
-    o.arr(flat(&model.x).into_iter());
-    o.arr(flat(&model.v).into_iter());
-    o.arr(model.mass.iter().copied());
+    o.arr(flat(&model.nodes.x).into_iter());
+    o.arr(flat(&model.nodes.v).into_iter());
+    o.arr(model.nodes.mass.iter().copied());
     o.arr(
         model
-            .hex
+            .hexes
+            .state
             .iter()
             .flat_map(hex_fields)
             .collect::<Vec<_>>()
@@ -172,6 +173,7 @@ pub fn write(
     );
     o.arr(
         model
+            .hexes
             .gauss
             .iter()
             .flatten()
@@ -195,7 +197,7 @@ pub fn write(
         ),
         None => o.arr(std::iter::empty::<f64>().collect::<Vec<_>>().into_iter()),
     }
-    match &model.contact {
+    match &model.contacts.propeller_state {
         Some(c) => {
             o.arr(
                 c.nodes
@@ -216,7 +218,7 @@ pub fn write(
             }
         }
     }
-    match &model.ice_contact {
+    match &model.contacts.ice {
         Some(c) => {
             o.arr(
                 c.pairs
@@ -267,7 +269,7 @@ pub fn write(
     );
     // The face points: their candidates and stick forces, each point's flag and offset, and when
     // the candidates are rebuilt next (the free faces and masses follow from the model).
-    match &model.face_points {
+    match &model.contacts.face_points {
         Some(fp) => {
             o.arr(
                 fp.state
@@ -294,29 +296,30 @@ pub fn write(
             }
         }
     }
-    let ice = model.ice_contact.as_ref();
+    let ice = model.contacts.ice.as_ref();
     let sleep = model.sleep.as_ref();
     let scalars = [
-        model.time,
-        model.step as f64,
-        model.dt_prev,
-        model.dt_prev2,
-        model.dt,
-        model.dt_element as f64,
-        model.initial_energy,
-        model.external_work,
-        model.eroded_energy,
-        model.gravity_work_eroded,
+        model.clock.time,
+        model.clock.step as f64,
+        model.clock.dt_prev,
+        model.clock.dt_prev2,
+        model.clock.dt,
+        model.clock.dt_element as f64,
+        model.books.initial_energy,
+        model.books.external_work,
+        model.books.eroded_energy,
+        model.books.gravity_work_eroded,
         model.counters.eroded_hexes as f64,
         model.counters.deleted_cohesive as f64,
         schedule.next_output as f64,
         schedule.next_field as f64,
         schedule.next_checkpoint as f64,
-        model.friction_energy,
-        model.propeller_work,
-        model.contact_energy,
+        model.books.friction_energy,
+        model.books.propeller_work,
+        model.books.contact_energy,
         model
-            .contact
+            .contacts
+            .propeller_state
             .as_ref()
             .map_or(0.0, |c| c.next_rebuild as f64),
         model.counters.eroded_failed as f64,
@@ -344,7 +347,8 @@ pub fn write(
     // Mass scaling: each hex's mass terms (they change as it takes mass), and the books.
     o.arr(
         model
-            .hex_const
+            .hexes
+            .consts
             .iter()
             .flat_map(|c| {
                 [
@@ -360,14 +364,14 @@ pub fn write(
     );
     o.arr(
         [
-            model.added_mass,
-            model.max_added_mass,
-            model.scaled_hexes as f64,
-            model.mass_scaling_energy,
+            model.scaling.added_mass,
+            model.scaling.max_added_mass,
+            model.scaling.scaled_hexes as f64,
+            model.scaling.energy,
         ]
         .into_iter(),
     );
-    o.arr(model.added_node.iter().copied());
+    o.arr(model.scaling.added_node.iter().copied());
     let sum = fingerprint(&o.0);
     o.0.extend_from_slice(&sum.to_le_bytes());
     write_atomic(path, |w| w.write_all(&o.0))
@@ -440,15 +444,16 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
     let v = arr("velocities", Some(3 * nn))?;
     let mass = arr("masses", Some(nn))?;
     let hex = arr("hexes", Some(HEX_FIELDS * ne))?;
-    let gauss = arr("gauss points", Some(64 * model.gauss.len()))?;
+    let gauss = arr("gauss points", Some(64 * model.hexes.gauss.len()))?;
     let nc = model.cohesive.as_ref().map_or(0, |c| c.state.len());
     let coh = arr("cohesive", Some(COH_FIELDS * nc))?;
     let contact_nodes = arr("contact nodes", None)?;
     let tangential = arr("contact forces", Some(3 * contact_nodes.len()))?;
     let n_loads = model
+        .contacts
         .propeller
         .as_ref()
-        .filter(|_| model.contact.is_some())
+        .filter(|_| model.contacts.propeller_state.is_some())
         .map_or(0, |p| {
             let fields = if old_loads {
                 OLD_LOAD_FIELDS
@@ -471,15 +476,27 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
     let fp_tangential = arr("face point forces", Some(3 * fp_nodes.len()))?;
     let fp_flags = arr(
         "face point flags",
-        Some(model.face_points.as_ref().map_or(0, |f| f.flag.len())),
+        Some(
+            model
+                .contacts
+                .face_points
+                .as_ref()
+                .map_or(0, |f| f.flag.len()),
+        ),
     )?;
     let fp_offsets = arr(
         "face point offsets",
-        Some(model.face_points.as_ref().map_or(0, |f| f.offset.len())),
+        Some(
+            model
+                .contacts
+                .face_points
+                .as_ref()
+                .map_or(0, |f| f.offset.len()),
+        ),
     )?;
     let fp_next = arr(
         "face point rebuild",
-        Some(model.face_points.as_ref().map_or(0, |_| 1)),
+        Some(model.contacts.face_points.as_ref().map_or(0, |_| 1)),
     )?;
     let s = arr("scalars", Some(SCALARS))?;
     let thin = if v14 {
@@ -504,15 +521,15 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         Some((
             arr("hex masses", Some(5 * ne))?,
             arr("mass scaling", Some(4))?,
-            arr("added node masses", Some(model.added_node.len()))?,
+            arr("added node masses", Some(model.scaling.added_node.len()))?,
         ))
     };
     for i in 0..nn {
-        model.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
-        model.v[i] = [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
+        model.nodes.x[i] = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
+        model.nodes.v[i] = [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
     }
-    model.mass.copy_from_slice(&mass);
-    for (e, gp) in model.gauss.iter_mut().enumerate() {
+    model.nodes.mass.copy_from_slice(&mass);
+    for (e, gp) in model.hexes.gauss.iter_mut().enumerate() {
         for (k, g) in gp.iter_mut().enumerate() {
             let f = &gauss[64 * e + 8 * k..64 * e + 8 * k + 8];
             g.stress.copy_from_slice(&f[..6]);
@@ -520,7 +537,7 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
             g.volume = f[7];
         }
     }
-    for (e, h) in model.hex.iter_mut().enumerate() {
+    for (e, h) in model.hexes.state.iter_mut().enumerate() {
         let f = &hex[HEX_FIELDS * e..HEX_FIELDS * (e + 1)];
         h.stress.copy_from_slice(&f[0..6]);
         [
@@ -542,8 +559,8 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
     }
     match &scaling {
         Some((hm, books, added)) => {
-            model.added_node.copy_from_slice(added);
-            for (c, f) in model.hex_const.iter_mut().zip(hm.chunks_exact(5)) {
+            model.scaling.added_node.copy_from_slice(added);
+            for (c, f) in model.hexes.consts.iter_mut().zip(hm.chunks_exact(5)) {
                 [
                     c.corner_mass,
                     c.density,
@@ -552,10 +569,10 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
                     c.dt0,
                 ] = f.try_into().unwrap();
             }
-            model.added_mass = books[0];
-            model.max_added_mass = books[1];
-            model.scaled_hexes = books[2] as u64;
-            model.mass_scaling_energy = books[3];
+            model.scaling.added_mass = books[0];
+            model.scaling.max_added_mass = books[1];
+            model.scaling.scaled_hexes = books[2] as u64;
+            model.scaling.energy = books[3];
         }
         // Format 14 kept no hex masses: they are the build's, so its node masses must be
         // their sums (a run of that format with mass scaling is refused).
@@ -581,7 +598,7 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
         }
         c.set_activated(s[27] as u64, s[28]);
     }
-    if let Some(c) = &mut model.contact {
+    if let Some(c) = &mut model.contacts.propeller_state {
         c.nodes = contact_nodes.iter().map(|&n| n as u32).collect();
         c.tangential = tangential
             .chunks_exact(3)
@@ -605,7 +622,7 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
                 })
                 .collect();
             c.load_time = time;
-            if old_loads && let Some(prop) = &model.propeller {
+            if old_loads && let Some(prop) = &model.contacts.propeller {
                 // The moment about each part's point from the one about the centre: the
                 // impulse since the last row (a part of one output interval) taken at the
                 // checkpoint's pose.
@@ -620,7 +637,7 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
             }
         }
     }
-    if let Some(c) = &mut model.ice_contact {
+    if let Some(c) = &mut model.contacts.ice {
         c.pairs = ice_pairs
             .chunks_exact(2)
             .map(|p| [p[0] as u32, p[1] as u32])
@@ -651,19 +668,19 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
     model.counters.eroded_failed = s[19] as u64;
     model.counters.eroded_inverted = s[20] as u64;
     model.counters.eroded_dt = s[21] as u64;
-    model.friction_energy = s[15];
-    model.propeller_work = s[16];
-    model.contact_energy = s[17];
-    model.time = s[0];
-    model.step = s[1] as u64;
-    model.dt_prev = s[2];
-    model.dt_prev2 = s[3];
-    model.dt = s[4];
-    model.dt_element = s[5] as usize;
-    model.initial_energy = s[6];
-    model.external_work = s[7];
-    model.eroded_energy = s[8];
-    model.gravity_work_eroded = s[9];
+    model.books.friction_energy = s[15];
+    model.books.propeller_work = s[16];
+    model.books.contact_energy = s[17];
+    model.clock.time = s[0];
+    model.clock.step = s[1] as u64;
+    model.clock.dt_prev = s[2];
+    model.clock.dt_prev2 = s[3];
+    model.clock.dt = s[4];
+    model.clock.dt_element = s[5] as usize;
+    model.books.initial_energy = s[6];
+    model.books.external_work = s[7];
+    model.books.eroded_energy = s[8];
+    model.books.gravity_work_eroded = s[9];
     model.counters.eroded_hexes = s[10] as u64;
     model.counters.deleted_cohesive = s[11] as u64;
     // The held nodes follow from the sleeping hexes, and the topology from the faces'

@@ -11,20 +11,20 @@ impl Model {
     #[inline(never)]
     pub(super) fn bulk_update(&mut self) -> Pass {
         let dt = StepTimes {
-            half: self.dt_prev,
-            full_prev: 0.5 * (self.dt_prev2 + self.dt_prev),
-            guess_prev: self.dt_prev2,
+            half: self.clock.dt_prev,
+            full_prev: 0.5 * (self.clock.dt_prev2 + self.clock.dt_prev),
+            guess_prev: self.clock.dt_prev2,
         };
         // The kernels index nodes without bounds checks (see `conn`).
         assert!(
-            self.x.len() == self.node_total && self.v.len() == self.node_total,
+            self.nodes.x.len() == self.nodes.total && self.nodes.v.len() == self.nodes.total,
             "the model's node arrays changed length since it was built"
         );
         let mat = self.material;
         let hg = (self.options.hourglass, self.options.hourglass_qh);
         let bv = self.options.bulk_viscosity;
         let erosion = self.effects.erosion;
-        let (x, v) = (&self.x, &self.v);
+        let (x, v) = (&self.nodes.x, &self.nodes.v);
         let simd = simd::isa();
         let p = BulkParams {
             mat: &mat,
@@ -38,14 +38,15 @@ impl Model {
         // Batches that sleep whole are skipped (see `model::sleep`): their nodes are held,
         // so their forces are not read.
         let skip = self.sleep.as_ref().map_or(&[][..], |s| &s.batch_skip[..]);
-        let pass = if !self.gauss.is_empty() {
+        let pass = if !self.hexes.gauss.is_empty() {
             self.full_update(&p)
-        } else if self.disjoint {
+        } else if self.hexes.disjoint {
             // With fracture the hex's nodes are contiguous: no gather.
-            self.f
+            self.nodes
+                .f
                 .par_chunks_mut(8 * LANES)
-                .zip(self.hex.par_chunks_mut(LANES))
-                .zip(self.hex_const.par_chunks(LANES))
+                .zip(self.hexes.state.par_chunks_mut(LANES))
+                .zip(self.hexes.consts.par_chunks(LANES))
                 .enumerate()
                 .map(|(k, ((f, h), c))| {
                     if skip.get(k) == Some(&true) {
@@ -64,11 +65,12 @@ impl Model {
                 .reduce(Pass::default, Pass::join)
         } else {
             let n = self
+                .hexes
                 .corner_f
                 .par_chunks_mut(LANES)
-                .zip(self.hex.par_chunks_mut(LANES))
-                .zip(self.hex_const.par_chunks(LANES))
-                .zip(self.conn.par_chunks(LANES))
+                .zip(self.hexes.state.par_chunks_mut(LANES))
+                .zip(self.hexes.consts.par_chunks(LANES))
+                .zip(self.hexes.conn.par_chunks(LANES))
                 .enumerate()
                 .map(|(k, (((f, h), c), conn))| {
                     if skip.get(k) == Some(&true) {
@@ -95,33 +97,39 @@ impl Model {
 
     /// Shared mesh: each node sums its corners' forces, in a fixed order.
     pub(super) fn gather_corners(&mut self) {
-        let cf = &self.corner_f;
-        let start = &self.node_corner_start;
-        let corners = &self.node_corners;
-        self.f.par_iter_mut().enumerate().for_each(|(node, f)| {
-            let mut s = [0.0; 3];
-            for &c in &corners[start[node] as usize..start[node + 1] as usize] {
-                let v = cf[c as usize / 8][c as usize % 8];
-                s[0] += v[0];
-                s[1] += v[1];
-                s[2] += v[2];
-            }
-            *f = s;
-        });
+        let cf = &self.hexes.corner_f;
+        let start = &self.hexes.node_corner_start;
+        let corners = &self.hexes.node_corners;
+        self.nodes
+            .f
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(node, f)| {
+                let mut s = [0.0; 3];
+                for &c in &corners[start[node] as usize..start[node + 1] as usize] {
+                    let v = cf[c as usize / 8][c as usize % 8];
+                    s[0] += v[0];
+                    s[1] += v[1];
+                    s[2] += v[2];
+                }
+                *f = s;
+            });
     }
 
     /// Step 1 with the fully integrated element, [`LANES`] hexes per call.
     pub(super) fn full_update(&mut self, p: &BulkParams) -> Pass {
-        let (x, v) = (&self.x, &self.v);
+        let (x, v) = (&self.nodes.x, &self.nodes.v);
         let skip = self.sleep.as_ref().map_or(&[][..], |s| &s.batch_skip[..]);
         let states = self
-            .hex
+            .hexes
+            .state
             .par_chunks_mut(LANES)
-            .zip(self.hex_const.par_chunks(LANES))
-            .zip(self.gauss.par_chunks_mut(LANES));
-        let pass = if self.disjoint {
+            .zip(self.hexes.consts.par_chunks(LANES))
+            .zip(self.hexes.gauss.par_chunks_mut(LANES));
+        let pass = if self.hexes.disjoint {
             // With fracture each hex writes its own 8 nodes, in order.
-            self.f
+            self.nodes
+                .f
                 .par_chunks_mut(8 * LANES)
                 .zip(states)
                 .enumerate()
@@ -139,8 +147,9 @@ impl Model {
                 })
                 .reduce(Pass::default, Pass::join)
         } else {
-            let conn = &self.conn;
+            let conn = &self.hexes.conn;
             let pass = self
+                .hexes
                 .corner_f
                 .par_chunks_mut(LANES)
                 .zip(states)

@@ -44,6 +44,112 @@ pub struct CohesiveModel {
 }
 
 impl CohesiveModel {
+    /// The cohesive elements of a fractured mesh's faces, with one law per axis (its
+    /// faces' size) and the layer units the pass runs; checks what the unchecked pass
+    /// relies on (nodes in range, each face joining its own hexes' nodes, every element
+    /// in exactly one unit).
+    pub(crate) fn build(
+        set: &CohesiveSet,
+        mesh: &IceMesh,
+        materials: &Materials,
+        material: &BulkMaterial,
+        form: CohesiveForm,
+    ) -> Self {
+        let ne = mesh.hex_count();
+        let extrinsic = form == CohesiveForm::Extrinsic;
+        let laws = [0, 1, 2].map(|a| {
+            if extrinsic {
+                CohesiveLaw::extrinsic(&materials.cohesive, mesh.h[a])
+            } else {
+                CohesiveLaw::new(&materials.cohesive, mesh.h[a])
+            }
+        });
+        // The cohesive pass reads nodes and elements without bounds checks.
+        let nn = mesh.nodes.len();
+        assert!(
+            set.side_a
+                .iter()
+                .chain(&set.side_b)
+                .flatten()
+                .all(|&n| (n as usize) < nn),
+            "a cohesive element names a node out of range"
+        );
+        assert!(set.groups.iter().all(|r| r.end <= set.len()));
+        assert!(set.area.len() == set.len() && set.side_b.len() == set.len());
+        // The kernel takes one law per colour group: a group is one axis.
+        for r in &set.groups {
+            assert!(
+                set.axis[r.clone()].windows(2).all(|w| w[0] == w[1]),
+                "a cohesive colour group spans two axes"
+            );
+        }
+        let mut hex_faces = vec![[u32::MAX; 6]; ne];
+        for q in 0..set.len() {
+            let a = set.axis[q] as usize;
+            let [ha, hb] = set.hexes[q];
+            hex_faces[ha as usize][2 * a + 1] = q as u32;
+            hex_faces[hb as usize][2 * a] = q as u32;
+        }
+        let per_layer = mesh.dims[0] * mesh.dims[1];
+        let mut layers = vec![std::array::from_fn::<_, 6, _>(|_| 0..0); mesh.dims[2]];
+        for (g, r) in set.groups.iter().enumerate() {
+            let mut q = r.start;
+            while q < r.end {
+                let k = set.hexes[q][0] as usize / per_layer;
+                let s0 = q;
+                while q < r.end && set.hexes[q][0] as usize / per_layer == k {
+                    // The units' threads write disjoint nodes only if each face
+                    // joins its own hexes' nodes, in layer k (x, y) or k, k + 1 (z).
+                    let [ha, hb] = set.hexes[q];
+                    assert!(
+                        hb as usize / per_layer == k + usize::from(g >= 4)
+                            && (0..4).all(|p| {
+                                set.side_a[q][p] / 8 == ha && set.side_b[q][p] / 8 == hb
+                            }),
+                        "cohesive element {q} does not join its own hexes' nodes"
+                    );
+                    q += 1;
+                }
+                assert!(
+                    layers[k][g].is_empty(),
+                    "a cohesive colour group is not in layer order"
+                );
+                layers[k][g] = s0..q;
+            }
+        }
+        // The pass runs groups 0..4 of each layer and the z group of its parity:
+        // that must be every element, once.
+        let run: usize = (0..layers.len())
+            .map(|k| {
+                layers[k][..4].iter().map(|r| r.len()).sum::<usize>() + layers[k][4 + k % 2].len()
+            })
+            .sum();
+        assert_eq!(run, set.len(), "the cohesive pass would miss elements");
+        CohesiveModel {
+            layers,
+            count: set.len(),
+            side_a: set.side_a.clone(),
+            side_b: set.side_b.clone(),
+            hexes: set.hexes.clone(),
+            axis: set.axis.clone(),
+            area: set.area.clone(),
+            groups: set.groups.clone(),
+            laws,
+            state: vec![
+                CohState {
+                    alive: true,
+                    ..Default::default()
+                };
+                set.len()
+            ],
+            hex_faces,
+            ties: None,
+            ext: extrinsic.then(|| extrinsic::Extrinsic::new(ne, &materials.cohesive, material)),
+        }
+    }
+}
+
+impl CohesiveModel {
     /// Whether fracture is extrinsic (faces become cohesive elements when activated).
     pub fn is_extrinsic(&self) -> bool {
         self.ext.is_some()
@@ -133,15 +239,15 @@ impl Model {
         // The pass indexes nodes and elements without bounds checks.
         let n = coh.count;
         assert!(
-            self.x.len() == self.node_total
-                && self.f.len() == self.node_total
+            self.nodes.x.len() == self.nodes.total
+                && self.nodes.f.len() == self.nodes.total
                 && coh.state.len() == n,
             "the model's node or cohesive arrays changed length since it was built"
         );
         assert!(coh.side_a.len() == n && coh.side_b.len() == n && coh.area.len() == n);
         let run = CohesiveRun {
-            x: &self.x,
-            f: ForcePtr(self.f.as_mut_ptr()),
+            x: &self.nodes.x,
+            f: ForcePtr(self.nodes.f.as_mut_ptr()),
             state: StatePtr(coh.state.as_mut_ptr()),
             coh,
             simd: simd::isa(),

@@ -8,10 +8,10 @@ impl Model {
     /// The step the contacts' penalties are scaled with: the one that led to the current
     /// positions ($\Delta t_{n-1/2}$), or before the first, the first.
     pub(super) fn penalty_dt(&self) -> Real {
-        if self.dt_prev > 0.0 {
-            self.dt_prev
+        if self.clock.dt_prev > 0.0 {
+            self.clock.dt_prev
         } else {
-            self.dt
+            self.clock.dt
         }
     }
 
@@ -19,26 +19,35 @@ impl Model {
     pub(super) fn contact_update(&mut self) {
         // Soft constraint with the current step (SPEC §6).
         let dt = self.penalty_dt();
-        let (Some(prop), Some(state)) = (&self.propeller, &mut self.contact) else {
+        let (Some(prop), Some(state)) =
+            (&self.contacts.propeller, &mut self.contacts.propeller_state)
+        else {
             return;
         };
-        if self.step >= state.next_rebuild {
+        if self.clock.step >= state.next_rebuild {
             // Nodes held by sleeping ice are out of reach (see `model::sleep`).
             let held = self.sleep.as_ref().map_or(&[][..], |s| &s.held_mask[..]);
             crate::solve::contact::rebuild_candidates(
-                prop, state, &self.x, &self.mass, held, self.time, dt, self.step,
+                prop,
+                state,
+                &self.nodes.x,
+                &self.nodes.mass,
+                held,
+                self.clock.time,
+                dt,
+                self.clock.step,
             );
         }
         let active = crate::solve::contact::propeller_contact(
             prop,
             state,
-            &self.x,
-            &self.v,
-            &self.mass,
-            &mut self.f,
-            self.time,
+            &self.nodes.x,
+            &self.nodes.v,
+            &self.nodes.mass,
+            &mut self.nodes.f,
+            self.clock.time,
             dt,
-            self.friction_mu,
+            self.contacts.friction_mu,
         );
         let (mut stored, mut fric, mut work) = (0.0, 0.0, 0.0);
         for h in state.hits.iter().filter(|h| h.active) {
@@ -47,24 +56,24 @@ impl Model {
             work += h.work;
         }
         self.counters.contact_active = active as u64;
-        self.contact_energy = stored;
-        self.friction_energy += fric;
-        self.propeller_work += work;
+        self.books.contact_energy = stored;
+        self.books.friction_energy += fric;
+        self.books.propeller_work += work;
         // Held for the step that the work is booked with.
-        state.add_loads(prop, self.time, dt);
+        state.add_loads(prop, self.clock.time, dt);
         self.counters.contact_calls += 1;
     }
 
     /// Step 3c: ice-ice contact (positions x_n).
     pub(super) fn ice_contact_update(&mut self) {
         let dt = self.penalty_dt();
-        let Some(ic) = &mut self.ice_contact else {
+        let Some(ic) = &mut self.contacts.ice else {
             return;
         };
-        let hex = &self.hex;
+        let hex = &self.hexes.state;
         let alive = |e: usize| hex[e].alive;
         let coh = self.cohesive.as_ref();
-        let nb = self.face_neighbours.as_deref();
+        let nb = self.contacts.face_neighbours.as_deref();
         let free = |e: usize, f: usize| super::face_points::face_is_free(coh, nb, hex, e, f);
         // With fracture, node n's hex is n / 8 and its bonded neighbours are the other
         // sides of its cohesive faces. Without, nodes are shared: no crack faces.
@@ -89,21 +98,21 @@ impl Model {
         // With sleeping ice, the nodes at rest until the next sleep rebuild: a held group
         // (or node) is a fixed one, stepped at velocity zero.
         let ties = coh.and_then(|c| c.ties.as_ref());
-        let bc = &self.bc;
+        let bc = &self.nodes.bc;
         let held = |n: usize| match ties {
             Some(t) => t.group_bc(n as u32).is_none_or(|b| b == NodeBc::Fixed),
             None => bc[n] == NodeBc::Fixed,
         };
         let view = crate::solve::ice_contact::IceView {
-            x: &self.x,
-            x0: &self.x0,
-            v: &self.v,
-            mass: &self.mass,
-            conn: &self.conn,
+            x: &self.nodes.x,
+            x0: &self.nodes.x0,
+            v: &self.nodes.v,
+            mass: &self.nodes.mass,
+            conn: &self.hexes.conn,
             alive: &alive,
             free: &free,
             shared_face: &shared_face,
-            disjoint: self.disjoint,
+            disjoint: self.hexes.disjoint,
             held: self
                 .sleep
                 .is_some()
@@ -113,14 +122,15 @@ impl Model {
         if ic.stale || topology != ic.topology {
             ic.topology = topology;
             let surface_speed = self
+                .contacts
                 .propeller
                 .as_ref()
                 .map_or(0.0, |p| p.omega.abs() * p.radius + p.advance);
             ic.rebuild(&view, surface_speed);
             self.counters.ice_contact_rebuilds += 1;
         }
-        let friction = ic.evaluate(&view, &mut self.f, dt);
-        self.friction_energy += friction;
+        let friction = ic.evaluate(&view, &mut self.nodes.f, dt);
+        self.books.friction_energy += friction;
         self.counters.ice_contact_calls += 1;
         self.counters.ice_contact_pairs = ic.pairs.len() as u64;
         self.counters.ice_contact_active = ic.active as u64;

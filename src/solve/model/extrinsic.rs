@@ -463,11 +463,11 @@ impl Model {
             return;
         };
         let parts = Parts {
-            hex: &self.hex,
-            hex_const: &mut self.hex_const,
-            x: &self.x,
-            mass: &self.mass,
-            bc: &self.bc,
+            hex: &self.hexes.state,
+            hex_const: &mut self.hexes.consts,
+            x: &self.nodes.x,
+            mass: &self.nodes.mass,
+            bc: &self.nodes.bc,
             asleep: self.sleep.as_ref().map_or(&[][..], |s| &s.asleep[..]),
         };
         let before = ext.activated;
@@ -503,9 +503,9 @@ impl Model {
         let points: [u32; 8] = std::array::from_fn(|c| ties.point_of((8 * e + c) as u32));
         refresh_hexes(
             coh,
-            &self.hex,
-            &mut self.hex_const,
-            &self.mass,
+            &self.hexes.state,
+            &mut self.hexes.consts,
+            &self.nodes.mass,
             ext.loose,
             &points,
             Some(pass),
@@ -523,8 +523,8 @@ impl Model {
             }) => detached(
                 ties,
                 e,
-                &self.mass,
-                self.hex_const[e].corner_mass,
+                &self.nodes.mass,
+                self.hexes.consts[e].corner_mass,
                 ext.loose,
             ),
             _ => 1.0,
@@ -540,18 +540,27 @@ impl Model {
         let (Some(mut ext), Some(ties)) = (coh.ext.take(), coh.ties.as_ref()) else {
             return;
         };
-        let mut points: Vec<u32> = self.conn[e].iter().map(|&n| ties.point_of(n)).collect();
+        let mut points: Vec<u32> = self.hexes.conn[e]
+            .iter()
+            .map(|&n| ties.point_of(n))
+            .collect();
         points.sort_unstable();
         points.dedup();
-        let before = cut_energy(coh, &self.x, &points, &mut ext.affected);
-        regroup(coh, &self.hex, &self.mass, &self.bc, &points);
-        let after = cut_energy(coh, &self.x, &points, &mut ext.affected);
+        let before = cut_energy(coh, &self.nodes.x, &points, &mut ext.affected);
+        regroup(
+            coh,
+            &self.hexes.state,
+            &self.nodes.mass,
+            &self.nodes.bc,
+            &points,
+        );
+        let after = cut_energy(coh, &self.nodes.x, &points, &mut ext.affected);
         ext.activation_energy += after - before;
         refresh_hexes(
             coh,
-            &self.hex,
-            &mut self.hex_const,
-            &self.mass,
+            &self.hexes.state,
+            &mut self.hexes.consts,
+            &self.nodes.mass,
             ext.loose,
             &points,
             None,
@@ -580,19 +589,19 @@ impl Model {
             ..
         } = coh;
         let cut = Cut {
-            hex: &self.hex,
+            hex: &self.hexes.state,
             hex_faces,
             state,
         };
         let ties = ties.as_mut().expect("tied copies");
-        ties.regroup_all(&cut, &self.mass, &self.bc);
+        ties.regroup_all(&cut, &self.nodes.mass, &self.nodes.bc);
         let points: Vec<u32> = (0..ties.point_count() as u32).collect();
         let loose = ext.loose;
         refresh_hexes(
             coh,
-            &self.hex,
-            &mut self.hex_const,
-            &self.mass,
+            &self.hexes.state,
+            &mut self.hexes.consts,
+            &self.nodes.mass,
             loose,
             &points,
             None,
@@ -610,7 +619,7 @@ impl Model {
             return 0;
         };
         assert!(
-            coh.state.len() == coh.count && self.f.len() == self.node_total,
+            coh.state.len() == coh.count && self.nodes.f.len() == self.nodes.total,
             "the model's node or cohesive arrays changed length since it was built"
         );
         const N: usize = LANES;
@@ -633,7 +642,7 @@ impl Model {
             let mut damage = [[0.0; N]; 4];
             for l in 0..N {
                 let q = ids[l] as usize;
-                let (a, b) = sides(coh, ties, &self.x, q);
+                let (a, b) = sides(coh, ties, &self.nodes.x, q);
                 for p in 0..4 {
                     for k in 0..3 {
                         xa[k][p][l] = a[p][k];
@@ -652,8 +661,8 @@ impl Model {
                 for p in 0..4 {
                     let (a, b) = (coh.side_a[q][p] as usize, coh.side_b[q][p] as usize);
                     for k in 0..3 {
-                        self.f[a][k] += out.force[k][p][l];
-                        self.f[b][k] -= out.force_b[k][p][l];
+                        self.nodes.f[a][k] += out.force[k][p][l];
+                        self.nodes.f[b][k] -= out.force_b[k][p][l];
                     }
                 }
                 let s = &mut coh.state[q];

@@ -170,8 +170,8 @@ impl Model {
     pub(super) fn face_is_free(&self, e: usize, f: usize) -> bool {
         face_is_free(
             self.cohesive.as_ref(),
-            self.face_neighbours.as_deref(),
-            &self.hex,
+            self.contacts.face_neighbours.as_deref(),
+            &self.hexes.state,
             e,
             f,
         )
@@ -180,10 +180,15 @@ impl Model {
     /// Add n x n contact points on every free ice face (see the module's notes).
     pub fn add_face_points(&mut self, n: usize) {
         assert!((1..=4).contains(&n), "face points per edge: 1 to 4");
-        if self.cohesive.is_none() && self.face_neighbours.is_none() {
-            self.face_neighbours = Some(crate::solve::ice_contact::face_neighbours(&self.conn));
+        if self.cohesive.is_none() && self.contacts.face_neighbours.is_none() {
+            self.contacts.face_neighbours =
+                Some(crate::solve::ice_contact::face_neighbours(&self.hexes.conn));
         }
-        self.face_points = Some(FacePoints::new(n, self.conn.len(), self.x.len()));
+        self.contacts.face_points = Some(FacePoints::new(
+            n,
+            self.hexes.conn.len(),
+            self.nodes.x.len(),
+        ));
     }
 
     /// List the free faces again, after erosion or a crack: the points of a face that has
@@ -194,8 +199,8 @@ impl Model {
         let old = std::mem::take(&mut fp.free);
         let mut free = std::mem::take(&mut fp.spare_free);
         free.clear();
-        for e in 0..self.conn.len() {
-            if !self.hex[e].alive {
+        for e in 0..self.hexes.conn.len() {
+            if !self.hexes.state[e].alive {
                 continue;
             }
             for f in 0..6 {
@@ -213,7 +218,7 @@ impl Model {
                     if let Ok(j) = fp.state.nodes.binary_search(&(p as u32))
                         && fp.state.hits[j].active
                     {
-                        self.eroded_energy += fp.state.hits[j].stored;
+                        self.books.eroded_energy += fp.state.hits[j].stored;
                         fp.state.hits[j] = Default::default();
                         fp.state.tangential[j] = [0.0; 3];
                     }
@@ -236,19 +241,20 @@ impl Model {
         for &q in &free {
             let (e, f) = (q as usize / 6, q as usize % 6);
             for c in HEX_FACES[f] {
-                let node = self.conn[e][c] as usize;
+                let node = self.hexes.conn[e][c] as usize;
                 fp.faces_of_node[node] = fp.faces_of_node[node].saturating_add(1);
             }
         }
         let share = 4.0 / np as Real;
         for &q in &free {
             let (e, f) = (q as usize / 6, q as usize % 6);
-            let nodes = HEX_FACES[f].map(|c| self.conn[e][c] as usize);
+            let nodes = HEX_FACES[f].map(|c| self.hexes.conn[e][c] as usize);
             for k in 0..np {
                 let w = &fp.weights[k];
                 fp.m[q as usize * np + k] = (0..4)
                     .map(|i| {
-                        w[i] * self.mass[nodes[i]] * share / fp.faces_of_node[nodes[i]] as Real
+                        w[i] * self.nodes.mass[nodes[i]] * share
+                            / fp.faces_of_node[nodes[i]] as Real
                     })
                     .sum();
             }
@@ -256,7 +262,7 @@ impl Model {
         fp.spare_free = old;
         fp.free = free;
         fp.topology = self.counters.eroded_hexes + self.counters.deleted_cohesive;
-        fp.state.next_rebuild = self.step;
+        fp.state.next_rebuild = self.clock.step;
     }
 
     /// The face points as a checkpoint left them: the free faces and masses of the model
@@ -269,7 +275,7 @@ impl Model {
         offset: Vec<Real>,
         next_rebuild: u64,
     ) {
-        let Some(mut fp) = self.face_points.take() else {
+        let Some(mut fp) = self.contacts.face_points.take() else {
             return;
         };
         fp.free.clear();
@@ -280,13 +286,13 @@ impl Model {
         fp.state.nodes = nodes;
         fp.state.tangential = tangential;
         fp.state.next_rebuild = next_rebuild;
-        self.face_points = Some(fp);
+        self.contacts.face_points = Some(fp);
     }
 
     /// Step 3b for the face points (after the nodes' contact, with the same `dt`): their
     /// forces go to the face nodes, their energies and loads to the propeller contact's.
     pub(super) fn face_points_update(&mut self, dt: Real) {
-        let Some(mut fp) = self.face_points.take() else {
+        let Some(mut fp) = self.contacts.face_points.take() else {
             return;
         };
         let topology = self.counters.eroded_hexes + self.counters.deleted_cohesive;
@@ -295,13 +301,14 @@ impl Model {
         }
         let np = fp.per_face();
         let prop = self
+            .contacts
             .propeller
             .as_ref()
             .expect("face points need the propeller");
         // The points' positions and velocities from their faces' nodes: of every free
         // face when the candidates are rebuilt, else of the candidates alone (the others
         // are not read until the next rebuild).
-        let rebuild = self.step >= fp.state.next_rebuild;
+        let rebuild = self.clock.step >= fp.state.next_rebuild;
         {
             let FacePoints {
                 x,
@@ -312,7 +319,7 @@ impl Model {
                 state,
                 ..
             } = &mut fp;
-            let (xs, vs, conn) = (&self.x, &self.v, &self.conn);
+            let (xs, vs, conn) = (&self.nodes.x, &self.nodes.v, &self.hexes.conn);
             let at = |p: usize| -> (Vec3, Vec3) {
                 let q = p / np;
                 let (e, f) = (q / 6, q % 6);
@@ -351,9 +358,9 @@ impl Model {
                 &fp.x,
                 &fp.m,
                 &fp.held,
-                self.time,
+                self.clock.time,
                 dt,
-                self.step,
+                self.clock.step,
             );
             // A fresh point out of every blade's reach is outside: armed.
             let mut j = 0;
@@ -379,9 +386,9 @@ impl Model {
             &fp.v,
             &fp.m,
             &mut fp.f,
-            self.time,
+            self.clock.time,
             dt,
-            self.friction_mu,
+            self.contacts.friction_mu,
         );
         // Fresh points found inside are buried, and buried ones are pushed back only on
         // their penetration past the least they have had (see the module's notes).
@@ -395,7 +402,7 @@ impl Model {
                 m: mass,
                 ..
             } = &mut fp;
-            let time = self.time;
+            let time = self.clock.time;
             let ContactState {
                 nodes,
                 hits,
@@ -450,7 +457,7 @@ impl Model {
                     let (e, f) = (p / np / 6, p / np % 6);
                     let w = &weights[p % np];
                     for (i, c) in HEX_FACES[f].iter().enumerate() {
-                        let node = &mut self.f[self.conn[e][*c] as usize];
+                        let node = &mut self.nodes.f[self.hexes.conn[e][*c] as usize];
                         for d in 0..3 {
                             node[d] += w[i] * hit.force[d];
                         }
@@ -458,14 +465,14 @@ impl Model {
                 }
             }
         }
-        self.contact_energy += stored;
-        self.friction_energy += fric;
-        self.propeller_work += work;
+        self.books.contact_energy += stored;
+        self.books.friction_energy += fric;
+        self.books.propeller_work += work;
         self.counters.face_points_active = active;
         // The points' loads go to the propeller contact's sums (the time is counted there).
-        if let Some(c) = &mut self.contact {
-            contact::add_impulses(&mut c.load_sum, &fp.state.hits, prop, self.time, dt);
+        if let Some(c) = &mut self.contacts.propeller_state {
+            contact::add_impulses(&mut c.load_sum, &fp.state.hits, prop, self.clock.time, dt);
         }
-        self.face_points = Some(fp);
+        self.contacts.face_points = Some(fp);
     }
 }

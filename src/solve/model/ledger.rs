@@ -5,8 +5,8 @@ use super::*;
 
 impl Model {
     pub(super) fn kinetic_energy_plain(&mut self) -> Real {
-        let mass = &self.mass;
-        let v = &self.v;
+        let mass = &self.nodes.mass;
+        let v = &self.nodes.v;
         let s = &mut self.scratch[..v.len()];
         s.par_iter_mut().enumerate().for_each(|(i, k)| {
             let w = v[i];
@@ -20,9 +20,9 @@ impl Model {
     /// cohesive elements, and the contacts of the last evaluation.
     pub fn health(&self) -> Health {
         Health {
-            dt: self.dt,
-            steps: self.step,
-            live_hexes: self.hex.len() as u64 - self.counters.eroded_hexes,
+            dt: self.clock.dt,
+            steps: self.clock.step,
+            live_hexes: self.hexes.state.len() as u64 - self.counters.eroded_hexes,
             live_cohesive: self.cohesive.as_ref().map_or(0, |c| c.count as u64)
                 - self.counters.deleted_cohesive,
             contact_nodes: self.counters.contact_active,
@@ -42,7 +42,7 @@ impl Model {
         // The steps keep the cohesive stored energy for their own ledgers only.
         if let Some(coh) = &mut self.cohesive {
             let stored = &mut self.scratch[..coh.state.len()];
-            let (coh_ref, x) = (&*coh, &self.x);
+            let (coh_ref, x) = (&*coh, &self.nodes.x);
             stored
                 .par_iter_mut()
                 .enumerate()
@@ -59,9 +59,9 @@ impl Model {
 
     pub(super) fn ledger_with_kinetic_at(&mut self, kinetic: Real, shifted: bool) -> Ledger {
         let mat = self.material;
-        let n = self.hex.len();
+        let n = self.hexes.state.len();
         let s = &mut self.scratch[..n];
-        let hex = &self.hex;
+        let hex = &self.hexes.state;
         let sum =
             |s: &mut [Real], chunks: &mut Vec<Real>, f: &(dyn Fn(&HexState) -> Real + Sync)| {
                 s.par_iter_mut()
@@ -69,7 +69,7 @@ impl Model {
                     .for_each(|(o, h)| *o = f(h));
                 det_sum(s, chunks)
             };
-        let gauss = &self.gauss;
+        let gauss = &self.hexes.gauss;
         s.par_iter_mut().enumerate().for_each(|(e, o)| {
             *o = hex_elastic_energy(&mat, &hex[e], gauss.get(e));
         });
@@ -96,13 +96,18 @@ impl Model {
             fracture = det_sum(s, &mut self.chunk_sums);
         }
         // Gravity: work = sum m g . (x - x0) over live mass, plus what left with erosion.
-        let mut gravity_work = self.gravity_work_eroded;
+        let mut gravity_work = self.books.gravity_work_eroded;
         if self.effects.gravity {
             let g = self.options.gravity;
-            let nn = self.x.len();
+            let nn = self.nodes.x.len();
             let s = &mut self.scratch[..nn];
-            let (x, x0, v, mass) = (&self.x, &self.x0, &self.v, &self.mass);
-            let dt = self.dt;
+            let (x, x0, v, mass) = (
+                &self.nodes.x,
+                &self.nodes.x0,
+                &self.nodes.v,
+                &self.nodes.mass,
+            );
+            let dt = self.clock.dt;
             s.par_iter_mut().enumerate().for_each(|(i, o)| {
                 let mut xi = x[i];
                 if shifted {
@@ -115,7 +120,7 @@ impl Model {
             gravity_work += det_sum(s, &mut self.chunk_sums);
         }
         Ledger {
-            time: self.time,
+            time: self.clock.time,
             kinetic,
             elastic_bulk,
             elastic_cohesive,
@@ -123,20 +128,22 @@ impl Model {
             fracture,
             hourglass,
             bulk_viscosity,
-            friction: self.friction_energy,
-            contact: self.contact_energy + self.ice_contact.as_ref().map_or(0.0, |c| c.stored),
-            eroded: self.eroded_energy + released,
+            friction: self.books.friction_energy,
+            contact: self.books.contact_energy
+                + self.contacts.ice.as_ref().map_or(0.0, |c| c.stored),
+            eroded: self.books.eroded_energy + released,
             slept: self.sleep.as_ref().map_or(0.0, |s| s.slept),
             // With extrinsic fracture, the energy booked at the cuts (`model::extrinsic`).
-            external_work: self.external_work
+            external_work: self.books.external_work
                 + gravity_work
-                + self.propeller_work
+                + self.books.propeller_work
                 + self.cohesive.as_ref().map_or(0.0, |c| c.activated().1),
-            initial: self.initial_energy,
-            added_mass: self.added_mass,
-            mass_scaling: self.mass_scaling_energy,
-            added_mass_share: self.added_mass / self.ice_mass.max(Real::MIN_POSITIVE),
-            scaled_hexes: self.scaled_hexes,
+            initial: self.books.initial_energy,
+            added_mass: self.scaling.added_mass,
+            mass_scaling: self.scaling.energy,
+            added_mass_share: self.scaling.added_mass
+                / self.scaling.ice_mass.max(Real::MIN_POSITIVE),
+            scaled_hexes: self.scaling.scaled_hexes,
         }
     }
 }

@@ -36,7 +36,7 @@ use super::*;
 impl Model {
     /// The target's $\omega^2$ of the stable-step formula, or infinity without scaling.
     pub(super) fn scale_w2(&self) -> Real {
-        match self.mass_scaling_target {
+        match self.scaling.target {
             Some(t) => (2.0 * self.options.dt_safety / t).powi(2),
             None => Real::INFINITY,
         }
@@ -47,13 +47,13 @@ impl Model {
     pub(super) fn scale_masses(&mut self, pass: &mut Pass) -> Result<(), SolveError> {
         let target = self.scale_w2();
         let ties = self.cohesive.as_ref().is_some_and(|c| c.ties.is_some());
-        for e in 0..self.hex.len() {
-            if self.hex[e].flag != FLAG_SCALE {
+        for e in 0..self.hexes.state.len() {
+            if self.hexes.state[e].flag != FLAG_SCALE {
                 continue;
             }
-            self.hex[e].flag = FLAG_NONE;
-            let c = self.hex_const[e];
-            let w2 = self.hex[e].omega2 * c.detached + c.omega2_cohesive;
+            self.hexes.state[e].flag = FLAG_NONE;
+            let c = self.hexes.consts[e];
+            let w2 = self.hexes.state[e].omega2 * c.detached + c.omega2_cohesive;
             let s = w2 / target;
             if !(s > 1.0) {
                 continue;
@@ -61,47 +61,48 @@ impl Model {
             let base = self.material.density * c.volume0 / 8.0;
             let was_scaled = c.corner_mass > base;
             let dm = (s - 1.0) * c.corner_mass;
-            for &n in &self.conn[e] {
+            for &n in &self.hexes.conn[e] {
                 let n = n as usize;
-                let v = self.v[n];
-                self.mass_scaling_energy += 0.5 * dm * crate::math::dot(v, v);
-                self.mass[n] += dm;
-                self.added_node[n] += dm;
+                let v = self.nodes.v[n];
+                self.scaling.energy += 0.5 * dm * crate::math::dot(v, v);
+                self.nodes.mass[n] += dm;
+                self.scaling.added_node[n] += dm;
             }
             if let Some(t) = self.cohesive.as_mut().and_then(|c| c.ties.as_mut()) {
-                for &n in &self.conn[e] {
-                    t.refresh_mass(n, &self.mass);
+                for &n in &self.hexes.conn[e] {
+                    t.refresh_mass(n, &self.nodes.mass);
                 }
             }
-            let hc = &mut self.hex_const[e];
+            let hc = &mut self.hexes.consts[e];
             hc.corner_mass *= s;
             hc.density *= s;
             hc.wave_speed /= s.sqrt();
             hc.omega2_cohesive /= s;
             hc.dt0 *= s.sqrt();
-            self.hex[e].omega2 /= s;
-            self.added_mass += 8.0 * dm;
-            self.max_added_mass = self
+            self.hexes.state[e].omega2 /= s;
+            self.scaling.added_mass += 8.0 * dm;
+            self.scaling.max_added_mass = self
+                .scaling
                 .max_added_mass
-                .max(8.0 * (self.hex_const[e].corner_mass - base));
+                .max(8.0 * (self.hexes.consts[e].corner_mass - base));
             if !was_scaled {
-                self.scaled_hexes += 1;
+                self.scaling.scaled_hexes += 1;
             }
             if ties {
                 // The groups' masses changed: the loose factors and springs of the hexes at
                 // its corners follow them.
                 self.refresh_at_corners(e, pass);
             }
-            pass.fold(&self.hex[e], &self.hex_const[e], e);
+            pass.fold(&self.hexes.state[e], &self.hexes.consts[e], e);
         }
-        let share = self.added_mass / self.ice_mass;
+        let share = self.scaling.added_mass / self.scaling.ice_mass;
         if share > self.options.mass_scaling_max_share {
             return Err(SolveError::MassScaling {
-                time: self.time,
-                step: self.step,
+                time: self.clock.time,
+                step: self.clock.step,
                 share,
                 limit: self.options.mass_scaling_max_share,
-                hexes: self.scaled_hexes,
+                hexes: self.scaling.scaled_hexes,
             });
         }
         Ok(())
@@ -109,18 +110,18 @@ impl Model {
 
     /// An eroded hex takes its added mass with it (see the module's doc).
     pub(super) fn unscale_eroded(&mut self, e: usize) {
-        let c = &self.hex_const[e];
+        let c = &self.hexes.consts[e];
         let base = self.material.density * c.volume0 / 8.0;
         if c.corner_mass > base {
             let added = c.corner_mass - base;
-            for &n in &self.conn[e] {
-                let a = &mut self.added_node[n as usize];
+            for &n in &self.hexes.conn[e] {
+                let a = &mut self.scaling.added_node[n as usize];
                 *a = (*a - added).max(0.0);
             }
-            self.added_mass -= 8.0 * added;
-            self.scaled_hexes = self.scaled_hexes.saturating_sub(1);
-            if self.scaled_hexes == 0 {
-                self.added_mass = 0.0;
+            self.scaling.added_mass -= 8.0 * added;
+            self.scaling.scaled_hexes = self.scaling.scaled_hexes.saturating_sub(1);
+            if self.scaling.scaled_hexes == 0 {
+                self.scaling.added_mass = 0.0;
             }
         }
     }
@@ -128,15 +129,16 @@ impl Model {
     /// Whether every node's mass is its live hexes' corner masses (to a part in $10^9$):
     /// a state without added mass beyond the hexes' own.
     pub(crate) fn masses_are_the_hexes(&self) -> bool {
-        let mut sum = vec![0.0; self.mass.len()];
-        for (e, nodes) in self.conn.iter().enumerate() {
-            if self.hex[e].alive {
+        let mut sum = vec![0.0; self.nodes.mass.len()];
+        for (e, nodes) in self.hexes.conn.iter().enumerate() {
+            if self.hexes.state[e].alive {
                 for &n in nodes {
-                    sum[n as usize] += self.hex_const[e].corner_mass;
+                    sum[n as usize] += self.hexes.consts[e].corner_mass;
                 }
             }
         }
-        self.mass
+        self.nodes
+            .mass
             .iter()
             .zip(&sum)
             .all(|(&m, &s)| (m - s).abs() <= 1e-9 * m.max(s))

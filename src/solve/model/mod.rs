@@ -66,7 +66,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use crate::math::{Real, Vec3};
-use crate::mesh::ice::IceMesh;
+use crate::mesh::ice::{CohesiveSet, IceMesh};
 use crate::scene::{Effects, Materials};
 use crate::solve::cohesive::{self, CohesiveLaw};
 use crate::solve::crushing::{self, BulkMaterial};
@@ -88,6 +88,7 @@ mod face_points;
 mod ledger;
 mod mass_scaling;
 mod nodes;
+mod parts;
 mod sleep;
 mod thin;
 mod ties;
@@ -100,6 +101,7 @@ use bulk_reduced::*;
 pub use cohesive_pass::{CohState, CohesiveModel};
 pub use erosion::{FLAG_DT, FLAG_FAILED, FLAG_INVERTED, FLAG_NONE, FLAG_NONFINITE, FLAG_SCALE};
 pub use ledger::Health;
+pub use parts::{Books, Clock, Contacts, Hexes, MassScaling, Nodes};
 pub use sleep::{mean_awake_share, rebuild_interval};
 
 /// Chunk size of deterministic reductions.
@@ -302,91 +304,30 @@ pub struct Counters {
     pub thin_steps: u64,
 }
 
+/// The explicit model: its state in named parts (`model::parts`), the effects and
+/// options it was built with, and the working buffers of the step.
 #[derive(Debug, Clone)]
 pub struct Model {
     pub(crate) effects: Effects,
     pub(crate) options: SolverOptions,
     pub(crate) material: BulkMaterial,
-    // Nodes.
-    pub(crate) x0: Vec<Vec3>,
-    pub(crate) x: Vec<Vec3>,
-    pub(crate) v: Vec<Vec3>,
-    /// Nodal forces of the step; the cohesive pass writes them through a raw pointer, so
-    /// their length is private (read them with [`Model::forces`]).
-    pub(crate) f: Vec<Vec3>,
-    pub(crate) mass: Vec<Real>,
-    pub(crate) bc: Vec<NodeBc>,
-    /// (node, velocity, component mask).
-    pub(crate) prescribed: Vec<(u32, Vec3, [bool; 3])>,
-    // Hexes.
-    /// Hex connectivity: checked when the model is built and read without bounds checks
-    /// by the bulk kernels, so only [`Model::conn`] outside the crate.
-    pub(crate) conn: Vec<[u32; 8]>,
-    /// The node count when built (x and v keep it; checked per pass).
-    pub(crate) node_total: usize,
-    /// Every node belongs to exactly one hex (the fractured mesh).
-    pub(crate) disjoint: bool,
-    pub(crate) hex: Vec<HexState>,
-    pub(crate) hex_const: Vec<HexConst>,
-    /// With the fully integrated element, each hex's Gauss points (empty otherwise).
-    pub(crate) gauss: Vec<[GaussPoint; 8]>,
-    /// Shared mesh: per-corner forces and the node -> corner table (CSR).
-    corner_f: Vec<[Vec3; 8]>,
-    node_corner_start: Vec<u32>,
-    node_corners: Vec<u32>,
+    pub(crate) nodes: Nodes,
+    pub(crate) hexes: Hexes,
     pub(crate) cohesive: Option<CohesiveModel>,
-    /// The rigid propeller and the contact state (with `propeller_contact`).
-    pub(crate) propeller: Option<crate::solve::contact::Propeller>,
-    pub(crate) contact: Option<crate::solve::contact::ContactState>,
-    /// Ice-ice contact (with `ice_ice_contact`), and without fracture the face neighbours
-    /// it needs to tell free faces.
-    pub(crate) ice_contact: Option<crate::solve::ice_contact::IceContact>,
-    pub(crate) face_neighbours: Option<Vec<[u32; 6]>>,
+    pub(crate) contacts: Contacts,
     /// The thin-ice step estimate (`model::thin`; none for the intrinsic fractured mesh).
     pub(crate) thin: Option<thin::Thin>,
-    /// Contact points on the free ice faces (scene `contact.ice_face_points`).
-    pub(crate) face_points: Option<face_points::FacePoints>,
-    /// Coulomb coefficient propeller-ice when `friction` is named.
-    pub(crate) friction_mu: Option<Real>,
-    /// Cumulative friction dissipation and propeller work; penalty energy stored now.
-    pub(crate) friction_energy: Real,
-    pub(crate) propeller_work: Real,
-    pub(crate) contact_energy: Real,
-    // Time.
-    pub(crate) time: Real,
-    pub(crate) step: u64,
-    /// Delta t_{n-1/2}: the step that led to the current positions.
-    pub(crate) dt_prev: Real,
-    /// Delta t_{n-3/2}.
-    pub(crate) dt_prev2: Real,
-    /// Delta t_{n+1/2}: the step about to be taken (estimated at construction, then set
-    /// by each update).
-    pub(crate) dt: Real,
-    /// Hex that set the last time step.
-    pub(crate) dt_element: usize,
-    // Energy bookkeeping outside the elements.
-    pub(crate) initial_energy: Real,
-    pub(crate) external_work: Real,
-    pub(crate) eroded_energy: Real,
+    /// Sleeping ice (`numerics.sleep`, see `model::sleep`).
+    pub(crate) sleep: Option<sleep::Sleep>,
+    pub(crate) clock: Clock,
+    pub(crate) books: Books,
+    pub(crate) scaling: MassScaling,
     /// Erosions that took far more energy than the mean eroded hex, described for the
     /// run's log (drained by the caller; not part of the state).
     pub(crate) erosion_notes: Vec<String>,
-    pub(crate) gravity_work_eroded: Real,
-    /// Mass scaling (`model::mass_scaling`): its target step, the ice's mass at the build,
-    /// the mass added that is still in live hexes, the largest one hex took, the live hexes
-    /// that carry some, and the kinetic energy the added mass was given.
-    pub(crate) mass_scaling_target: Option<Real>,
-    pub(crate) ice_mass: Real,
-    pub(crate) added_mass: Real,
-    pub(crate) max_added_mass: Real,
-    pub(crate) scaled_hexes: u64,
-    pub(crate) mass_scaling_energy: Real,
-    /// Per node, the mass that mass scaling added and that is still there (empty without
-    /// scaling; see `model::thin`'s patches).
-    pub(crate) added_node: Vec<Real>,
+    /// Wall time and calls per stage (not part of the state but for the erosion and
+    /// deletion counts, which the checkpoint keeps).
     pub(crate) counters: Counters,
-    /// Sleeping ice (`numerics.sleep`, see `model::sleep`).
-    pub(crate) sleep: Option<sleep::Sleep>,
     scratch: Vec<Real>,
     chunk_sums: Vec<Real>,
 }
@@ -404,273 +345,76 @@ impl Model {
         let material = BulkMaterial::new(&materials.ice, effects.crushing);
         let nn = mesh.node_count();
         let ne = mesh.hex_count();
-        let disjoint = mesh.cohesive.is_some();
-        // The bulk kernels read nodes without bounds checks; with fracture they take hex
-        // e's nodes as 8e..8e+8.
-        assert!(
-            mesh.hexes.iter().flatten().all(|&n| (n as usize) < nn),
-            "a hex names a node out of range"
-        );
-        assert!(
-            !disjoint
-                || (nn == 8 * ne
-                    && (mesh.hexes.iter().enumerate())
-                        .all(|(e, c)| (0..8).all(|i| c[i] as usize == 8 * e + i))),
-            "a fractured mesh must number each hex's own nodes 8e..8e+8"
-        );
-        let mut hex = vec![HexState::default(); ne];
-        let mut hex_const = vec![HexConst::default(); ne];
-        let mut mass = vec![0.0; nn];
-        let c = material.wave_speed;
-        for e in 0..ne {
-            let xe = mesh.hexes[e].map(|n| mesh.nodes[n as usize]);
-            let b = hex8::b_vectors(&xe);
-            let vol = hex8::volume_from_b(&xe, &b);
-            let l = hex8::characteristic_length(&xe, vol);
-            hex[e] = HexState {
-                volume: vol,
-                alive: true,
-                omega2: timestep::hex_omega_at_rest(c, l, options.bulk_viscosity.1).powi(2),
-                ..Default::default()
-            };
-            hex_const[e] = HexConst {
-                corner_mass: material.density * vol / 8.0,
-                density: material.density,
-                omega2_cohesive: 0.0,
-                detached: 1.0,
-                thin: 1.0,
-                dt0: 0.0,
-                volume0: vol,
-                cbrt_volume0: vol.cbrt(),
-                wave_speed: c,
-            };
-        }
-        let mut cohesive = mesh
-            .cohesive
-            .as_ref()
+        let mut hexes = Hexes::build(mesh, &material, &options);
+        let mut cohesive = (mesh.cohesive.as_ref())
             .filter(|_| effects.fracture)
-            .map(|set| {
-                let extrinsic = options.cohesive == CohesiveForm::Extrinsic;
-                let laws = [0, 1, 2].map(|a| {
-                    if extrinsic {
-                        CohesiveLaw::extrinsic(&materials.cohesive, mesh.h[a])
-                    } else {
-                        CohesiveLaw::new(&materials.cohesive, mesh.h[a])
-                    }
-                });
-                // The cohesive pass reads nodes and elements without bounds checks.
-                let nn = mesh.nodes.len();
-                assert!(
-                    set.side_a
-                        .iter()
-                        .chain(&set.side_b)
-                        .flatten()
-                        .all(|&n| (n as usize) < nn),
-                    "a cohesive element names a node out of range"
-                );
-                assert!(set.groups.iter().all(|r| r.end <= set.len()));
-                assert!(set.area.len() == set.len() && set.side_b.len() == set.len());
-                // The kernel takes one law per colour group: a group is one axis.
-                for r in &set.groups {
-                    assert!(
-                        set.axis[r.clone()].windows(2).all(|w| w[0] == w[1]),
-                        "a cohesive colour group spans two axes"
-                    );
-                }
-                let mut hex_faces = vec![[u32::MAX; 6]; ne];
-                for q in 0..set.len() {
-                    let a = set.axis[q] as usize;
-                    let [ha, hb] = set.hexes[q];
-                    hex_faces[ha as usize][2 * a + 1] = q as u32;
-                    hex_faces[hb as usize][2 * a] = q as u32;
-                }
-                let per_layer = mesh.dims[0] * mesh.dims[1];
-                let mut layers = vec![std::array::from_fn::<_, 6, _>(|_| 0..0); mesh.dims[2]];
-                for (g, r) in set.groups.iter().enumerate() {
-                    let mut q = r.start;
-                    while q < r.end {
-                        let k = set.hexes[q][0] as usize / per_layer;
-                        let s0 = q;
-                        while q < r.end && set.hexes[q][0] as usize / per_layer == k {
-                            // The units' threads write disjoint nodes only if each face
-                            // joins its own hexes' nodes, in layer k (x, y) or k, k + 1 (z).
-                            let [ha, hb] = set.hexes[q];
-                            assert!(
-                                hb as usize / per_layer == k + usize::from(g >= 4)
-                                    && (0..4).all(|p| {
-                                        set.side_a[q][p] / 8 == ha && set.side_b[q][p] / 8 == hb
-                                    }),
-                                "cohesive element {q} does not join its own hexes' nodes"
-                            );
-                            q += 1;
-                        }
-                        assert!(
-                            layers[k][g].is_empty(),
-                            "a cohesive colour group is not in layer order"
-                        );
-                        layers[k][g] = s0..q;
-                    }
-                }
-                // The pass runs groups 0..4 of each layer and the z group of its parity:
-                // that must be every element, once.
-                let run: usize = (0..layers.len())
-                    .map(|k| {
-                        layers[k][..4].iter().map(|r| r.len()).sum::<usize>()
-                            + layers[k][4 + k % 2].len()
-                    })
-                    .sum();
-                assert_eq!(run, set.len(), "the cohesive pass would miss elements");
-                CohesiveModel {
-                    layers,
-                    count: set.len(),
-                    side_a: set.side_a.clone(),
-                    side_b: set.side_b.clone(),
-                    hexes: set.hexes.clone(),
-                    axis: set.axis.clone(),
-                    area: set.area.clone(),
-                    groups: set.groups.clone(),
-                    laws,
-                    state: vec![
-                        CohState {
-                            alive: true,
-                            ..Default::default()
-                        };
-                        set.len()
-                    ],
-                    hex_faces,
-                    ties: None,
-                    ext: extrinsic
-                        .then(|| extrinsic::Extrinsic::new(ne, &materials.cohesive, &material)),
-                }
-            });
+            .map(|set| CohesiveModel::build(set, mesh, materials, &material, options.cohesive));
         // Cohesive springs' frequency per hex (intrinsic: every face from the start; an
         // extrinsic face's from its activation).
         if let Some(coh) = cohesive.as_ref().filter(|c| !c.is_extrinsic()) {
-            for e in 0..ne {
-                hex_const[e].omega2_cohesive =
-                    extrinsic::faces_omega2(coh, e, hex_const[e].corner_mass, |_| true);
+            for (e, c) in hexes.consts.iter_mut().enumerate() {
+                c.omega2_cohesive = extrinsic::faces_omega2(coh, e, c.corner_mass, |_| true);
             }
         }
         // Mass scaling's target: given, or a multiple of the intact hexes' step.
-        let mass_scaling_target = options.mass_scaling_dt.or_else(|| {
+        let target = options.mass_scaling_dt.or_else(|| {
             options.mass_scaling_ratio.map(|r| {
-                let w2 = hex.iter().map(|h| h.omega2).fold(0.0, Real::max);
+                let w2 = hexes.state.iter().map(|h| h.omega2).fold(0.0, Real::max);
                 r * timestep::stable_dt(w2, options.dt_safety)
             })
         });
-        for e in 0..ne {
-            hex_const[e].dt0 =
-                timestep::stable_dt(hex[e].omega2 + hex_const[e].omega2_cohesive, 1.0);
+        for (h, c) in hexes.state.iter().zip(&mut hexes.consts) {
+            c.dt0 = timestep::stable_dt(h.omega2 + c.omega2_cohesive, 1.0);
         }
+        let mut nodes = Nodes::at_rest(&mesh.nodes);
         for e in 0..ne {
             for &n in &mesh.hexes[e] {
-                mass[n as usize] += hex_const[e].corner_mass;
+                nodes.mass[n as usize] += hexes.consts[e].corner_mass;
             }
         }
-        let (node_corner_start, node_corners) = if disjoint {
-            (Vec::new(), Vec::new())
-        } else {
-            let mut count = vec![0u32; nn + 1];
-            for h in &mesh.hexes {
-                for &n in h {
-                    count[n as usize + 1] += 1;
-                }
-            }
-            for i in 0..nn {
-                count[i + 1] += count[i];
-            }
-            let mut fill = count.clone();
-            let mut corners = vec![0u32; 8 * ne];
-            for (e, h) in mesh.hexes.iter().enumerate() {
-                for (c, &n) in h.iter().enumerate() {
-                    corners[fill[n as usize] as usize] = (8 * e + c) as u32;
-                    fill[n as usize] += 1;
-                }
-            }
-            (count, corners)
-        };
         if let Some(coh) = cohesive.as_mut().filter(|c| c.is_extrinsic()) {
-            coh.ties = Some(ties::Ties::new(mesh, &mass));
+            coh.ties = Some(ties::Ties::new(mesh, &nodes.mass));
         }
-        let mut m = Model {
-            effects,
-            options,
-            material,
-            x0: mesh.nodes.clone(),
-            x: mesh.nodes.clone(),
-            v: vec![[0.0; 3]; nn],
-            f: vec![[0.0; 3]; nn],
-            mass,
-            bc: vec![NodeBc::Free; nn],
-            prescribed: Vec::new(),
-            conn: mesh.hexes.clone(),
-            node_total: nn,
-            disjoint,
-            hex,
-            hex_const,
-            gauss: if options.element == Element::Full {
-                vec![[GaussPoint::default(); 8]; ne]
-            } else {
-                Vec::new()
-            },
-            corner_f: if disjoint {
-                Vec::new()
-            } else {
-                vec![[[0.0; 3]; 8]; ne]
-            },
-            node_corner_start,
-            node_corners,
-            cohesive,
-            propeller: None,
-            contact: None,
-            ice_contact: None,
-            face_neighbours: None,
-            face_points: None,
-            thin: None,
-            friction_mu: None,
-            friction_energy: 0.0,
-            propeller_work: 0.0,
-            contact_energy: 0.0,
-            time: 0.0,
-            step: 0,
-            dt_prev: 0.0,
-            dt_prev2: 0.0,
-            dt: 0.0,
-            dt_element: 0,
-            initial_energy: 0.0,
-            external_work: 0.0,
-            eroded_energy: 0.0,
-            erosion_notes: Vec::new(),
-            gravity_work_eroded: 0.0,
-            mass_scaling_target,
-            ice_mass: 0.0,
-            added_mass: 0.0,
-            max_added_mass: 0.0,
-            scaled_hexes: 0,
-            mass_scaling_energy: 0.0,
-            added_node: if mass_scaling_target.is_some() {
+        let scaling = MassScaling {
+            target,
+            ice_mass: nodes.mass.iter().sum(),
+            added_node: if target.is_some() {
                 vec![0.0; nn]
             } else {
                 Vec::new()
             },
-            counters: Counters::default(),
+            ..Default::default()
+        };
+        let mut m = Model {
+            effects,
+            options,
+            material,
+            nodes,
+            hexes,
+            cohesive,
+            contacts: Contacts::default(),
+            thin: None,
             sleep: None,
+            clock: Clock::default(),
+            books: Books::default(),
+            scaling,
+            erosion_notes: Vec::new(),
+            counters: Counters::default(),
             scratch: vec![0.0; nn.max(ne)],
             chunk_sums: vec![0.0; nn.max(ne).div_ceil(CHUNK)],
         };
-        m.ice_mass = m.mass.iter().sum();
         m.rebuild_thin();
-        m.dt = m.stable_dt().0;
+        m.clock.dt = m.stable_dt().0;
         m
     }
 
     /// The hexes' nodes (VTK order).
     pub fn conn(&self) -> &[[u32; 8]] {
-        &self.conn
+        &self.hexes.conn
     }
 
     pub fn node_count(&self) -> usize {
-        self.x.len()
+        self.nodes.x.len()
     }
 
     /// Add the rigid propeller with penalty contact against the ice, and friction
@@ -680,24 +424,27 @@ impl Model {
     pub fn add_propeller(&mut self, prop: crate::solve::contact::Propeller, mu: Option<Real>) {
         let mut state = crate::solve::contact::ContactState::default();
         state.load_sum = vec![[0.0; crate::solve::contact::LOAD_FIELDS]; prop.blades as usize + 1];
-        self.propeller = Some(prop);
-        self.contact = Some(state);
-        self.friction_mu = mu;
+        self.contacts.propeller = Some(prop);
+        self.contacts.propeller_state = Some(state);
+        self.contacts.friction_mu = mu;
     }
 
     /// Add ice-ice contact among the free faces of the ice, with friction coefficient `mu`
     /// if given (see `ice_contact`).
     pub fn add_ice_contact(&mut self, mu: Option<Real>) {
-        if !self.disjoint {
-            self.face_neighbours = Some(crate::solve::ice_contact::face_neighbours(&self.conn));
+        if !self.hexes.disjoint {
+            self.contacts.face_neighbours =
+                Some(crate::solve::ice_contact::face_neighbours(&self.hexes.conn));
         }
-        self.ice_contact = Some(crate::solve::ice_contact::IceContact::new(
-            &self.x, &self.conn, mu,
+        self.contacts.ice = Some(crate::solve::ice_contact::IceContact::new(
+            &self.nodes.x,
+            &self.hexes.conn,
+            mu,
         ));
     }
 
     pub fn hex_count(&self) -> usize {
-        self.conn.len()
+        self.hexes.conn.len()
     }
 
     /// With tied copies, `nodes` and every copy they move with (a boundary condition or
@@ -712,14 +459,14 @@ impl Model {
     /// The groups' boundary conditions from their nodes' (after they changed).
     fn refresh_tie_bc(&mut self) {
         if let Some(t) = self.cohesive.as_mut().and_then(|c| c.ties.as_mut()) {
-            t.refresh_bc(&self.bc);
+            t.refresh_bc(&self.nodes.bc);
         }
     }
 
     pub fn fix_nodes(&mut self, nodes: &[u32]) {
         for n in self.with_ties(nodes) {
-            self.bc[n as usize] = NodeBc::Fixed;
-            self.v[n as usize] = [0.0; 3];
+            self.nodes.bc[n as usize] = NodeBc::Fixed;
+            self.nodes.v[n as usize] = [0.0; 3];
         }
         self.refresh_tie_bc();
     }
@@ -727,11 +474,11 @@ impl Model {
     /// Prescribe velocity components (where `mask` is true) on `nodes`.
     pub fn prescribe_velocity(&mut self, nodes: &[u32], velocity: Vec3, mask: [bool; 3]) {
         for n in self.with_ties(nodes) {
-            self.prescribed.push((n, velocity, mask));
-            self.bc[n as usize] = NodeBc::Velocity;
+            self.nodes.prescribed.push((n, velocity, mask));
+            self.nodes.bc[n as usize] = NodeBc::Velocity;
             for d in 0..3 {
                 if mask[d] {
-                    self.v[n as usize][d] = velocity[d];
+                    self.nodes.v[n as usize][d] = velocity[d];
                 }
             }
         }
@@ -741,15 +488,16 @@ impl Model {
     /// Set an initial velocity (before the first step).
     pub fn set_velocity(&mut self, nodes: &[u32], velocity: Vec3) {
         for n in self.with_ties(nodes) {
-            self.v[n as usize] = velocity;
+            self.nodes.v[n as usize] = velocity;
         }
     }
 
     /// Stable step from the elements' last frequencies: (dt, element).
     fn stable_dt(&self) -> (Real, usize) {
-        self.hex
+        self.hexes
+            .state
             .par_iter()
-            .zip(&self.hex_const)
+            .zip(&self.hexes.consts)
             .enumerate()
             .filter(|(_, (h, _))| h.alive)
             .map(|(e, (h, c))| Pass {
@@ -775,8 +523,8 @@ impl Model {
     }
 
     fn advance(&mut self, want_ledger: bool) -> Result<Option<Ledger>, SolveError> {
-        if self.step == 0 {
-            self.initial_energy = self.kinetic_energy_plain();
+        if self.clock.step == 0 {
+            self.books.initial_energy = self.kinetic_energy_plain();
         }
         if self.sleep_due() {
             self.sleep_rebuild();
@@ -806,15 +554,15 @@ impl Model {
         }
         let t3 = Instant::now();
         self.counters.cohesive += t3 - t2;
-        if self.contact.is_some() {
+        if self.contacts.propeller_state.is_some() {
             self.contact_update();
-            if self.face_points.is_some() {
+            if self.contacts.face_points.is_some() {
                 self.face_points_update(self.penalty_dt());
             }
         }
         let t3b = Instant::now();
         self.counters.contact += t3b - t3;
-        if self.ice_contact.is_some() {
+        if self.contacts.ice.is_some() {
             self.ice_contact_update();
         }
         let t4 = Instant::now();
@@ -822,25 +570,25 @@ impl Model {
         // The step for the coming interval, its growth limited.
         let (dt_stable, e) = pass.stable_dt(self.options.dt_safety);
         let mut dt = dt_stable;
-        if self.step > 0 {
-            dt = dt.min(DT_GROWTH * self.dt_prev);
+        if self.clock.step > 0 {
+            dt = dt.min(DT_GROWTH * self.clock.dt_prev);
         }
         if !(dt.is_finite() && dt > 0.0)
-            || dt < DT_STOP * self.options.dt_safety * self.hex_const[e].dt0
+            || dt < DT_STOP * self.options.dt_safety * self.hexes.consts[e].dt0
         {
             return Err(SolveError::TimeStepCollapse {
                 dt,
                 element: e,
-                step: self.step,
-                time: self.time,
+                step: self.clock.step,
+                time: self.clock.time,
             });
         }
-        self.dt = dt;
-        self.dt_element = e;
-        if self.hex_const[e].thin > 1.0 {
+        self.clock.dt = dt;
+        self.clock.dt_element = e;
+        if self.hexes.consts[e].thin > 1.0 {
             self.counters.thin_steps += 1;
         }
-        if let Some(ic) = &mut self.ice_contact {
+        if let Some(ic) = &mut self.contacts.ice {
             ic.advance(dt);
         }
         if self.cohesive.as_ref().is_some_and(|c| c.ties.is_some()) {
@@ -850,9 +598,10 @@ impl Model {
         }
         self.counters.nodes += t4.elapsed();
         let ledger = if want_ledger {
-            let kinetic = det_sum(&self.scratch[..self.x.len()], &mut self.chunk_sums);
+            let kinetic = det_sum(&self.scratch[..self.nodes.x.len()], &mut self.chunk_sums);
             if !kinetic.is_finite() {
                 let index = self
+                    .nodes
                     .v
                     .iter()
                     .position(|w| !w.iter().all(|c| c.is_finite()))
@@ -860,8 +609,8 @@ impl Model {
                 return Err(SolveError::NonFinite {
                     what: "node",
                     index,
-                    step: self.step,
-                    time: self.time,
+                    step: self.clock.step,
+                    time: self.clock.time,
                 });
             }
             // Positions are at x_{n+1} already; the ledger is at t_n.
@@ -869,10 +618,10 @@ impl Model {
         } else {
             None
         };
-        self.time += dt;
-        self.dt_prev2 = self.dt_prev;
-        self.dt_prev = dt;
-        self.step += 1;
+        self.clock.time += dt;
+        self.clock.dt_prev2 = self.clock.dt_prev;
+        self.clock.dt_prev = dt;
+        self.clock.step += 1;
         self.counters.steps += 1;
         Ok(ledger)
     }

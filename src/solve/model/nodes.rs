@@ -14,7 +14,7 @@ impl Model {
         } else {
             [0.0; 3]
         };
-        (0.5 * (self.dt_prev + self.dt), self.dt, g)
+        (0.5 * (self.clock.dt_prev + self.clock.dt), self.clock.dt, g)
     }
 
     /// Step 4: accelerations, velocities (with boundary conditions), positions. With
@@ -23,15 +23,16 @@ impl Model {
     #[inline(never)]
     pub(super) fn node_update(&mut self, energy: bool) {
         let (dt_n, dt, g) = self.node_terms();
-        let scratch = &mut self.scratch[..self.x.len()];
+        let scratch = &mut self.scratch[..self.nodes.x.len()];
         let simd = simd::isa();
         let node_skip = self.sleep.as_ref().map_or(&[][..], |s| &s.node_skip[..]);
-        self.x
+        self.nodes
+            .x
             .par_chunks_mut(NODE_CHUNK)
-            .zip(self.v.par_chunks_mut(NODE_CHUNK))
-            .zip(self.f.par_chunks(NODE_CHUNK))
-            .zip(self.mass.par_chunks(NODE_CHUNK))
-            .zip(self.bc.par_chunks(NODE_CHUNK))
+            .zip(self.nodes.v.par_chunks_mut(NODE_CHUNK))
+            .zip(self.nodes.f.par_chunks(NODE_CHUNK))
+            .zip(self.nodes.mass.par_chunks(NODE_CHUNK))
+            .zip(self.nodes.bc.par_chunks(NODE_CHUNK))
             .zip(scratch.par_chunks_mut(NODE_CHUNK))
             .enumerate()
             .for_each(|(c, (((((x, v), f), mass), bc), ke))| {
@@ -67,22 +68,22 @@ impl Model {
     /// Prescribed velocities: the constraint force R = m (v_p - v_free)/dt_n does work
     /// R . (v_old + v_p)/2 dt_n.
     pub(super) fn apply_prescribed(&mut self, dt_n: Real, dt: Real) {
-        for &(n, vp, mask) in &self.prescribed {
+        for &(n, vp, mask) in &self.nodes.prescribed {
             let n = n as usize;
-            let m = self.mass[n];
-            let mut vnew = self.v[n];
+            let m = self.nodes.mass[n];
+            let mut vnew = self.nodes.v[n];
             for k in 0..3 {
                 if mask[k] {
                     let free = vnew[k];
                     let old = vp[k];
                     let r = m * (vp[k] - free) / dt_n.max(Real::MIN_POSITIVE);
-                    self.external_work += r * 0.5 * (old + vp[k]) * dt_n;
+                    self.books.external_work += r * 0.5 * (old + vp[k]) * dt_n;
                     vnew[k] = vp[k];
                 }
             }
-            self.v[n] = vnew;
+            self.nodes.v[n] = vnew;
             for k in 0..3 {
-                self.x[n][k] += dt * vnew[k];
+                self.nodes.x[n][k] += dt * vnew[k];
             }
         }
     }

@@ -90,8 +90,8 @@ pub(crate) struct Sleep {
 
 impl Sleep {
     fn new(look_ahead: Real, interval: Real, model: &Model) -> Self {
-        let ne = model.hex.len();
-        let nn = model.x.len();
+        let ne = model.hexes.state.len();
+        let nn = model.nodes.x.len();
         Sleep {
             look_ahead,
             interval,
@@ -99,7 +99,7 @@ impl Sleep {
             asleep: vec![false; ne],
             batch_skip: vec![false; ne.div_ceil(LANES)],
             node_skip: vec![false; nn.div_ceil(SKIP_BLOCK)],
-            bc_base: model.bc.clone(),
+            bc_base: model.nodes.bc.clone(),
             slept: 0.0,
             sleeping: 0,
             held: 0,
@@ -198,12 +198,12 @@ fn distance2(p: Vec3, cylinders: &[[Real; 3]]) -> Real {
 
 /// Per node of `m`, whether a hex it belongs to sleeps (`asleep`), into `held`.
 fn held_nodes(m: &Model, asleep: &[bool], held: &mut [bool]) {
-    if m.disjoint {
+    if m.hexes.disjoint {
         held.par_iter_mut()
             .enumerate()
             .for_each(|(n, h)| *h = asleep[n / 8]);
     } else {
-        let (start, corners) = (&m.node_corner_start, &m.node_corners);
+        let (start, corners) = (&m.hexes.node_corner_start, &m.hexes.node_corners);
         held.par_iter_mut().enumerate().for_each(|(n, h)| {
             *h = corners[start[n] as usize..start[n + 1] as usize]
                 .iter()
@@ -218,6 +218,7 @@ impl Model {
     /// would be awake, so it is refused.
     pub fn enable_sleep(&mut self, look_ahead: Real) {
         let prop = self
+            .contacts
             .propeller
             .as_ref()
             .expect("sleeping ice needs the propeller (its reach decides what sleeps)");
@@ -239,14 +240,14 @@ impl Model {
     pub fn is_held(&self, n: usize) -> bool {
         self.sleep
             .as_ref()
-            .is_some_and(|s| self.bc[n] == NodeBc::Fixed && s.bc_base[n] != NodeBc::Fixed)
+            .is_some_and(|s| self.nodes.bc[n] == NodeBc::Fixed && s.bc_base[n] != NodeBc::Fixed)
     }
 
     /// Whether a rebuild is due at the start of this step.
     pub(super) fn sleep_due(&self) -> bool {
         self.sleep
             .as_ref()
-            .is_some_and(|s| self.time >= s.next || self.dt_prev >= s.interval)
+            .is_some_and(|s| self.clock.time >= s.next || self.clock.dt_prev >= s.interval)
     }
 
     /// Decide which hexes sleep from the positions and the propeller's reach now.
@@ -255,20 +256,26 @@ impl Model {
             return;
         };
         let prop = self
+            .contacts
             .propeller
             .as_ref()
             .expect("sleeping needs the propeller");
-        reach_cylinders(prop, self.time, 2.0 * s.interval, &mut s.cylinders);
+        reach_cylinders(prop, self.clock.time, 2.0 * s.interval, &mut s.cylinders);
         let l2 = s.look_ahead * s.look_ahead;
         {
-            let (x, cyl) = (&self.x, &s.cylinders);
+            let (x, cyl) = (&self.nodes.x, &s.cylinders);
             s.held_mask
                 .par_iter_mut()
                 .enumerate()
                 .for_each(|(n, near)| *near = distance2(x[n], cyl) <= l2);
         }
         {
-            let (near, base, conn, hex) = (&s.held_mask, &s.bc_base, &self.conn, &self.hex);
+            let (near, base, conn, hex) = (
+                &s.held_mask,
+                &s.bc_base,
+                &self.hexes.conn,
+                &self.hexes.state,
+            );
             s.asleep.par_iter_mut().enumerate().for_each(|(e, a)| {
                 *a = hex[e].alive
                     && !conn[e]
@@ -278,7 +285,7 @@ impl Model {
         }
         // Held nodes (reuse `near`): a node of a sleeping hex.
         held_nodes(self, &s.asleep, &mut s.held_mask);
-        for (n, bc) in self.bc.iter_mut().enumerate() {
+        for (n, bc) in self.nodes.bc.iter_mut().enumerate() {
             *bc = if s.held_mask[n] {
                 NodeBc::Fixed
             } else {
@@ -288,23 +295,29 @@ impl Model {
         self.refresh_tie_bc();
         // Nodes that stop: their kinetic energy leaves (in node order, one thread).
         let ties = self.cohesive.as_ref().and_then(|c| c.ties.as_ref());
-        for n in 0..self.v.len() {
+        for n in 0..self.nodes.v.len() {
             let held = match ties {
                 Some(t) => t.group_bc(n as u32).unwrap_or(NodeBc::Fixed) == NodeBc::Fixed,
-                None => self.bc[n] == NodeBc::Fixed,
+                None => self.nodes.bc[n] == NodeBc::Fixed,
             };
             if held {
                 // Held nodes' forces are not read (their batch is skipped).
-                self.f[n] = [0.0; 3];
+                self.nodes.f[n] = [0.0; 3];
             }
-            let w = self.v[n];
+            let w = self.nodes.v[n];
             if held && w != [0.0; 3] {
-                s.slept += 0.5 * self.mass[n] * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-                self.v[n] = [0.0; 3];
+                s.slept += 0.5 * self.nodes.mass[n] * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+                self.nodes.v[n] = [0.0; 3];
             }
         }
         // A sleeping hex's terms carried to the next step would be booked at velocity 0.
-        for (h, _) in self.hex.iter_mut().zip(&s.asleep).filter(|(_, a)| **a) {
+        for (h, _) in self
+            .hexes
+            .state
+            .iter_mut()
+            .zip(&s.asleep)
+            .filter(|(_, a)| **a)
+        {
             h.bv_qv = 0.0;
             h.bv_ev = 0.0;
             h.hg_power = 0.0;
@@ -313,12 +326,12 @@ impl Model {
         s.held = s.held_mask.iter().filter(|&&h| h).count();
         s.min_sleeping = s.min_sleeping.min(s.sleeping);
         s.rebuilds += 1;
-        s.next = self.time + s.interval;
+        s.next = self.clock.time + s.interval;
         self.sleep = Some(s);
         self.refresh_sleep_skips();
         // The ice-ice contact's broad phase again, with every held pair once (its last
         // evaluation was made before these nodes were held).
-        if let Some(ic) = &mut self.ice_contact {
+        if let Some(ic) = &mut self.contacts.ice {
             ic.stale = true;
             ic.after_sleep = true;
         }
@@ -335,8 +348,8 @@ impl Model {
         s.next = next;
         s.slept = slept;
         held_nodes(self, asleep, &mut s.held_mask);
-        for n in 0..self.bc.len() {
-            self.bc[n] = if s.held_mask[n] {
+        for n in 0..self.nodes.bc.len() {
+            self.nodes.bc[n] = if s.held_mask[n] {
                 NodeBc::Fixed
             } else {
                 s.bc_base[n]
@@ -354,17 +367,17 @@ impl Model {
         let Some(s) = self.sleep.as_mut() else {
             return;
         };
-        let hex = &self.hex;
+        let hex = &self.hexes.state;
         for (k, skip) in s.batch_skip.iter_mut().enumerate() {
             let r = LANES * k..(LANES * (k + 1)).min(hex.len());
             *skip = r.clone().all(|e| s.asleep[e] || !hex[e].alive);
         }
         for (c, skip) in s.node_skip.iter_mut().enumerate() {
-            let r = SKIP_BLOCK * c..(SKIP_BLOCK * (c + 1)).min(self.bc.len());
-            *skip = self.bc[r].iter().all(|&b| b == NodeBc::Fixed);
+            let r = SKIP_BLOCK * c..(SKIP_BLOCK * (c + 1)).min(self.nodes.bc.len());
+            *skip = self.nodes.bc[r].iter().all(|&b| b == NodeBc::Fixed);
         }
         if let Some(t) = self.cohesive.as_mut().and_then(|c| c.ties.as_mut()) {
-            t.refresh_skip(&self.x);
+            t.refresh_skip(&self.nodes.x);
         }
         if std::env::var("ICEMILL_DEBUG_SLEEP").is_ok() {
             if let Some(t) = self.cohesive.as_ref().and_then(|c| c.ties.as_ref()) {

@@ -322,17 +322,17 @@ impl Model {
     /// intrinsic fractured mesh (each hex on its own nodes, its springs holding the step).
     fn thin_topology(&self) -> Option<Topology<'_>> {
         let coh = self.cohesive.as_ref();
-        if self.disjoint && coh.is_none_or(|c| c.ties.is_none()) {
+        if self.hexes.disjoint && coh.is_none_or(|c| c.ties.is_none()) {
             return None;
         }
         Some(Topology {
-            conn: &self.conn,
-            hex: &self.hex,
-            mass: &self.mass,
-            added: &self.added_node,
-            node_corner_start: &self.node_corner_start,
-            node_corners: &self.node_corners,
-            face_neighbours: self.face_neighbours.as_deref(),
+            conn: &self.hexes.conn,
+            hex: &self.hexes.state,
+            mass: &self.nodes.mass,
+            added: &self.scaling.added_node,
+            node_corner_start: &self.hexes.node_corner_start,
+            node_corners: &self.hexes.node_corners,
+            face_neighbours: self.contacts.face_neighbours.as_deref(),
             coh,
         })
     }
@@ -342,8 +342,9 @@ impl Model {
     pub(crate) fn rebuild_thin(&mut self) {
         if let Some(mut thin) = self.setup_thin() {
             thin.todo.clear();
-            thin.todo
-                .extend((0..self.conn.len() as u32).filter(|&e| self.hex[e as usize].alive));
+            thin.todo.extend(
+                (0..self.hexes.conn.len() as u32).filter(|&e| self.hexes.state[e as usize].alive),
+            );
             self.judge_thin(&mut thin, None, true);
             self.keep_thin(thin);
         }
@@ -357,7 +358,7 @@ impl Model {
         };
         for (e, &f) in factors.iter().enumerate() {
             let loose = self.loose_factor(e);
-            let c = &mut self.hex_const[e];
+            let c = &mut self.hexes.consts[e];
             c.thin = f;
             c.detached = loose.max(f);
         }
@@ -374,7 +375,7 @@ impl Model {
     pub(crate) fn thin_state(&self) -> (Vec<Real>, Vec<u32>) {
         match &self.thin {
             Some(t) => (
-                self.hex_const.iter().map(|c| c.thin).collect(),
+                self.hexes.consts.iter().map(|c| c.thin).collect(),
                 t.queue
                     .iter()
                     .copied()
@@ -389,13 +390,14 @@ impl Model {
     fn setup_thin(&mut self) -> Option<Thin> {
         self.thin_topology()?;
         // A plain mesh's faces from their neighbours.
-        if self.cohesive.is_none() && self.face_neighbours.is_none() {
-            self.face_neighbours = Some(crate::solve::ice_contact::face_neighbours(&self.conn));
+        if self.cohesive.is_none() && self.contacts.face_neighbours.is_none() {
+            self.contacts.face_neighbours =
+                Some(crate::solve::ice_contact::face_neighbours(&self.hexes.conn));
         }
         let mut thin = self
             .thin
             .take()
-            .unwrap_or_else(|| Thin::new(self.conn.len(), &self.material));
+            .unwrap_or_else(|| Thin::new(self.hexes.conn.len(), &self.material));
         thin.bound_omega2 = self.lone_hex_bound();
         Some(thin)
     }
@@ -403,9 +405,9 @@ impl Model {
     /// Keep the scratch; a plain mesh that cannot erode keeps its topology, so it keeps
     /// neither the faces nor the scratch.
     fn keep_thin(&mut self, thin: Thin) {
-        let once = self.cohesive.is_none() && !self.effects.erosion && self.ice_contact.is_none();
+        let once = self.cohesive.is_none() && !self.effects.erosion && self.contacts.ice.is_none();
         if once {
-            self.face_neighbours = None;
+            self.contacts.face_neighbours = None;
         } else {
             self.thin = Some(thin);
         }
@@ -418,8 +420,8 @@ impl Model {
         let mut shapes: std::collections::HashMap<[i64; 21], Real> =
             std::collections::HashMap::new();
         let mut bound: Real = 0.0;
-        for (e, nodes) in self.conn.iter().enumerate() {
-            let x = nodes.map(|n| self.x0[n as usize]);
+        for (e, nodes) in self.hexes.conn.iter().enumerate() {
+            let x = nodes.map(|n| self.nodes.x0[n as usize]);
             let mut d = [0.0; 21];
             for c in 1..8 {
                 for k in 0..3 {
@@ -442,7 +444,7 @@ impl Model {
                 });
                 stiffness_max_eigenvalue(&xs, self.material.lambda, self.material.shear)
             });
-            let mass0 = self.material.density * self.hex_const[e].volume0 / 8.0;
+            let mass0 = self.material.density * self.hexes.consts[e].volume0 / 8.0;
             bound = bound.max(unit * scale / mass0);
         }
         bound * (1.0 + 1e-6)
@@ -498,7 +500,7 @@ impl Model {
         thin.two_rings(round, &mut todo, |e, c, f| topo.around(e, c, f));
         thin.todo = todo;
         thin.changed = changed;
-        let hex = &self.hex;
+        let hex = &self.hexes.state;
         thin.todo.retain(|&e| hex[e as usize].alive);
         thin.todo.sort_unstable();
         self.judge_thin(&mut thin, pass, false);
@@ -540,7 +542,7 @@ impl Model {
         if let Some(pass) = pass {
             for &e in &todo {
                 let e = e as usize;
-                pass.fold(&self.hex[e], &self.hex_const[e], e);
+                pass.fold(&self.hexes.state[e], &self.hexes.consts[e], e);
             }
         }
         thin.todo = todo;
@@ -560,7 +562,7 @@ impl Model {
                 continue;
             }
             thin.waiting[e] = false;
-            if !self.hex[e].alive {
+            if !self.hexes.state[e].alive {
                 continue;
             }
             let f = self.thin_factor(thin, e);
@@ -571,7 +573,7 @@ impl Model {
 
     fn set_thin(&mut self, e: usize, factor: Real) {
         let loose = self.loose_factor(e);
-        let hc = &mut self.hex_const[e];
+        let hc = &mut self.hexes.consts[e];
         hc.thin = factor;
         hc.detached = loose.max(factor);
     }
@@ -582,7 +584,7 @@ impl Model {
     /// lowers its step's frequency by it (were $F$ taken with the scaled hex against an
     /// unscaled patch, it would grow with the hex's mass and ask for more without end).
     fn thin_scale(&self, e: usize) -> Real {
-        let xe = self.conn[e].map(|n| self.x0[n as usize]);
+        let xe = self.hexes.conn[e].map(|n| self.nodes.x0[n as usize]);
         let b = hex8::b_vectors(&xe);
         let l = hex8::characteristic_length(&xe, hex8::volume_from_b(&xe, &b));
         let c = self.material.wave_speed;
@@ -594,7 +596,7 @@ impl Model {
         let topo = self
             .thin_topology()
             .expect("the thin estimate has a topology");
-        let w2 = patch_omega2(&topo, thin, e, &self.x0);
+        let w2 = patch_omega2(&topo, thin, e, &self.nodes.x0);
         (w2 * self.thin_scale(e)).max(1.0)
     }
 

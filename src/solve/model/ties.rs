@@ -382,7 +382,7 @@ impl Model {
             .as_mut()
             .and_then(|c| c.ties.as_mut())
             .expect("tied copies");
-        let (x, v, f) = (&self.x, &self.v, &self.f);
+        let (x, v, f) = (&self.nodes.x, &self.nodes.v, &self.nodes.f);
         let skip = &ties.skip;
         ties.gv
             .par_chunks_mut(GROUP_CHUNK)
@@ -422,12 +422,13 @@ impl Model {
             .as_ref()
             .and_then(|c| c.ties.as_ref())
             .expect("tied copies");
-        let scratch = &mut self.scratch[..self.x.len()];
+        let scratch = &mut self.scratch[..self.nodes.x.len()];
         let node_skip = self.sleep.as_ref().map_or(&[][..], |s| &s.node_skip[..]);
-        self.x
+        self.nodes
+            .x
             .par_chunks_mut(NODE_CHUNK)
-            .zip(self.v.par_chunks_mut(NODE_CHUNK))
-            .zip(self.mass.par_chunks(NODE_CHUNK))
+            .zip(self.nodes.v.par_chunks_mut(NODE_CHUNK))
+            .zip(self.nodes.mass.par_chunks(NODE_CHUNK))
             .zip(ties.group_of.par_chunks(NODE_CHUNK))
             .zip(scratch.par_chunks_mut(NODE_CHUNK))
             .enumerate()

@@ -40,15 +40,15 @@ fn free_vibration(element: Element, share: f64, seed: u64) -> (f64, f64) {
     }
     m.rebuild_extrinsic();
     // Random velocities, the same for the copies of a group.
-    for k in 0..m.v.len() {
-        m.v[k] = [rnd() - 0.5, rnd() - 0.5, rnd() - 0.5].map(|c| 1e-3 * c);
+    for k in 0..m.nodes.v.len() {
+        m.nodes.v[k] = [rnd() - 0.5, rnd() - 0.5, rnd() - 0.5].map(|c| 1e-3 * c);
     }
     if let Some(t) = m.cohesive.as_ref().unwrap().ties.as_ref() {
         let group_of = t.group_of.clone();
         let mut first = std::collections::HashMap::new();
-        for k in 0..m.v.len() {
-            let v0 = *first.entry(group_of[k]).or_insert(m.v[k]);
-            m.v[k] = v0;
+        for k in 0..m.nodes.v.len() {
+            let v0 = *first.entry(group_of[k]).or_insert(m.nodes.v[k]);
+            m.nodes.v[k] = v0;
         }
     }
     let e0 = m.ledger();

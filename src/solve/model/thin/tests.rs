@@ -58,7 +58,7 @@ fn a_lone_hex_takes_the_element_bound_and_thick_ice_none() {
             false,
         );
         let m = Model::new(&mesh, &mats, Effects::default(), SolverOptions::default());
-        for c in &m.hex_const {
+        for c in &m.hexes.consts {
             let want = if n == 1 { r } else { 1.0 };
             assert!(
                 (c.thin - want).abs() < 1e-3 * want,
@@ -86,9 +86,9 @@ fn the_bound_of_a_cube_is_the_lone_hexs_factor() {
     let m = Model::new(&mesh, &mats, Effects::default(), SolverOptions::default());
     let thin = Thin {
         bound_omega2: m.lone_hex_bound(),
-        ..Thin::new(m.conn.len(), &m.material)
+        ..Thin::new(m.hexes.conn.len(), &m.material)
     };
-    for e in 0..m.conn.len() {
+    for e in 0..m.hexes.conn.len() {
         let f = m.thin_upper(&thin, e);
         assert!((f / r - 1.0).abs() < 1e-5, "hex {e}: bound {f}, r = {r}");
     }
@@ -123,7 +123,7 @@ fn many_changes_cost_a_walk_each_and_a_budget_of_patches_per_step() {
         SolverOptions::default(),
     );
     let per_step = m.thin.as_ref().unwrap().per_step;
-    let odd: Vec<usize> = (0..m.conn.len())
+    let odd: Vec<usize> = (0..m.hexes.conn.len())
         .filter(|&e| (e % n + e / n % n + e / (n * n)) % 2 == 1)
         .collect();
     let (patches0, judged0) = (m.counters.thin_patches, m.thin.as_ref().unwrap().judged);
@@ -137,8 +137,10 @@ fn many_changes_cost_a_walk_each_and_a_budget_of_patches_per_step() {
         odd.len()
     );
     assert_eq!(m.counters.thin_patches, patches0, "patches outside a step");
-    let live: Vec<usize> = (0..m.conn.len()).filter(|&e| m.hex[e].alive).collect();
-    let bounds: Vec<Real> = live.iter().map(|&e| m.hex_const[e].thin).collect();
+    let live: Vec<usize> = (0..m.hexes.conn.len())
+        .filter(|&e| m.hexes.state[e].alive)
+        .collect();
+    let bounds: Vec<Real> = live.iter().map(|&e| m.hexes.consts[e].thin).collect();
     let waiting = m.thin.as_ref().unwrap().queue.len();
     assert_eq!(waiting, live.len(), "every hex left is thin and waits");
     let mut steps = 0;
@@ -158,7 +160,7 @@ fn many_changes_cost_a_walk_each_and_a_budget_of_patches_per_step() {
     let mut eager = m.clone();
     eager.rebuild_thin();
     for (k, &e) in live.iter().enumerate() {
-        let (lazy, now) = (m.hex_const[e].thin, eager.hex_const[e].thin);
+        let (lazy, now) = (m.hexes.consts[e].thin, eager.hexes.consts[e].thin);
         assert_eq!(
             lazy.to_bits(),
             now.to_bits(),
@@ -197,11 +199,11 @@ fn highest_mode(dims: [usize; 3], element: Element, base: bool) -> Real {
         ..SolverOptions::default()
     };
     let mut m0 = Model::new(&mesh, &Materials::spec_defaults(), effects, opts);
-    let fixed: Vec<u32> = (0..m0.x.len() as u32)
-        .filter(|&i| base && m0.x0[i as usize][2] < 1e-9)
+    let fixed: Vec<u32> = (0..m0.nodes.x.len() as u32)
+        .filter(|&i| base && m0.nodes.x0[i as usize][2] < 1e-9)
         .collect();
     m0.fix_nodes(&fixed);
-    let n = m0.x.len();
+    let n = m0.nodes.x.len();
     let mut s = 12345u64;
     let mut rnd = || {
         s ^= s << 13;
@@ -212,7 +214,7 @@ fn highest_mode(dims: [usize; 3], element: Element, base: bool) -> Real {
     let mut u: Vec<Vec3> = (0..n).map(|_| [rnd(), rnd(), rnd()]).collect();
     let norm = |u: &[Vec3]| -> Real {
         (0..n)
-            .map(|i| m0.mass[i] * crate::math::dot(u[i], u[i]))
+            .map(|i| m0.nodes.mass[i] * crate::math::dot(u[i], u[i]))
             .sum()
     };
     let (mut lam, mut dt) = (0.0, 0.0);
@@ -223,13 +225,15 @@ fn highest_mode(dims: [usize; 3], element: Element, base: bool) -> Real {
             u[i as usize] = [0.0; 3];
         }
         let mut m = m0.clone();
-        m.v.copy_from_slice(&u);
+        m.nodes.v.copy_from_slice(&u);
         m.step().unwrap();
         dt = m.dt_prev();
         m.step().unwrap();
-        let w: Vec<Vec3> = (0..n).map(|i| crate::math::sub(u[i], m.v[i])).collect();
+        let w: Vec<Vec3> = (0..n)
+            .map(|i| crate::math::sub(u[i], m.nodes.v[i]))
+            .collect();
         let uw: Real = (0..n)
-            .map(|i| m0.mass[i] * crate::math::dot(u[i], w[i]))
+            .map(|i| m0.nodes.mass[i] * crate::math::dot(u[i], w[i]))
             .sum();
         lam = uw / norm(&u) / (dt * dt);
         u = w;
