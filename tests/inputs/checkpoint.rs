@@ -16,7 +16,7 @@ fn through_a_checkpoint(
         next_field: 0,
         next_checkpoint: 0,
     };
-    write(&path, a, &schedule, 0).unwrap();
+    write(&path, &mut a.clone(), &schedule, 0).unwrap();
     read(&path, &mut b, &[0]).unwrap();
     b
 }
@@ -49,6 +49,46 @@ fn gauss_points_survive_a_checkpoint() {
     }
     assert_eq!(a.v(), b.v());
     assert_eq!(a.gauss(), b.gauss());
+}
+
+/// Fields are read by name: a checkpoint whose field is renamed (its checksum made good
+/// again) is refused with the name of the field it lacks, and one whose field has
+/// another size than the model's with that field's name and both sizes: not resumed.
+#[test]
+fn a_checkpoint_that_lacks_a_field_or_has_one_of_another_size_is_refused_by_its_name() {
+    use icemill::solve::checkpoint::{Schedule, fingerprint, read, write};
+    let mesh = block([2, 1, 1], 0.01, false);
+    let new = || model(&mesh, &["crushing"]);
+    let mut a = new();
+    a.step().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("checkpoint.bin");
+    write(&path, &mut a, &Schedule::default(), 5).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    // `name` (u16 length, then its bytes) changed into `other`, the checksum made good.
+    let edit = |name: &str, change: &dyn Fn(&mut Vec<u8>, usize)| {
+        let mut key = (name.len() as u16).to_le_bytes().to_vec();
+        key.extend_from_slice(name.as_bytes());
+        let at = bytes.windows(key.len()).position(|w| w == key).expect(name);
+        let mut b = bytes[..bytes.len() - 8].to_vec();
+        change(&mut b, at + key.len());
+        let sum = fingerprint(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
+        std::fs::write(&path, &b).unwrap();
+        read(&path, &mut new(), &[5]).unwrap_err().to_string()
+    };
+    let renamed = edit("clock.dt_prev", &|b, end| b[end - 1] = b'x');
+    assert!(renamed.contains("field clock.dt_prev missing"), "{renamed}");
+    // hexes.eps_p: one hex less (its last number dropped).
+    let shorter = edit("hexes.eps_p", &|b, end| {
+        let count = u64::from_le_bytes(b[end..end + 8].try_into().unwrap());
+        b[end..end + 8].copy_from_slice(&(count - 1).to_le_bytes());
+        b.drain(end + 16 + 8 * (count as usize - 1)..end + 16 + 8 * count as usize);
+    });
+    assert!(
+        shorter.contains("field hexes.eps_p: 1 entries, this model has 2"),
+        "{shorter}"
+    );
 }
 
 /// The stiffness form carries its hourglass forces from step to step: a checkpoint must
@@ -92,17 +132,24 @@ fn stiffness_hourglass_forces_survive_a_checkpoint() {
 /// the two go on stepping to the same bits.
 #[test]
 fn every_field_of_a_milling_model_survives_a_checkpoint() {
-    every_field_survives(false);
+    every_field_survives(false, false);
 }
 
 /// The same with mass scaling on: the hexes' mass terms and the books survive (the tied
 /// groups' masses of extrinsic fracture: `tests/verification/mass_scaling.rs` resumes the quick scene).
 #[test]
 fn every_field_of_a_mass_scaled_milling_model_survives_a_checkpoint() {
-    every_field_survives(true);
+    every_field_survives(true, false);
 }
 
-fn every_field_survives(scaled: bool) {
+/// The same with sleeping ice and contact points on the free ice faces: the sleeping
+/// hexes and their books, the points' candidates, flags and offsets survive.
+#[test]
+fn every_field_of_a_milling_model_with_sleep_and_face_points_survives_a_checkpoint() {
+    every_field_survives(false, true);
+}
+
+fn every_field_survives(scaled: bool, sleep_and_points: bool) {
     // Intrinsic fracture: its cohesive elements are damaged this early in the milling
     // (extrinsic faces are not; `tests/verification/cohesive/extrinsic.rs` resumes after activations).
     let mut scene = early_milling();
@@ -111,6 +158,12 @@ fn every_field_survives(scaled: bool) {
         // Intrinsic springs hold the step 5x below the hexes': a target above theirs.
         scene.time.mass_scaling_ratio = Some(0.3);
         scene.time.mass_scaling_max_share = 10.0;
+    }
+    if sleep_and_points {
+        scene.numerics.sleep = Some(icemill::scene::SleepSpec { look_ahead: 0.01 });
+        scene.contact.ice_face_points = 2;
+        // Till the blade is through the first faces (buried points with offsets).
+        scene.time.end = 0.004;
     }
     let set = icemill::mesh::build(&scene).unwrap();
     let new = || icemill::run::build_model(&scene, &set).unwrap();
@@ -127,6 +180,13 @@ fn every_field_survives(scaled: bool) {
     assert!(coh.state.iter().any(|c| c.damage.iter().any(|&d| d > 0.0)));
     assert!(a.ice_contact().unwrap().rebuilds > 0);
     assert_eq!(scaled, a.scaled_hexes() > 0, "mass added");
+    if sleep_and_points {
+        assert!(a.sleeping_hexes() > 0, "ice asleep");
+        assert!(
+            a.counters().face_points_active > 0,
+            "face points in contact"
+        );
+    }
     // What is not state: the stage timers and kernel call counts (the checkpointed
     // counters, erosion and deletions, are compared).
     let state = |m: &icemill::solve::Model| {
@@ -142,6 +202,11 @@ fn every_field_survives(scaled: bool) {
         // Work arrays that each step overwrites before it reads them.
         for field in WORK_ARRAYS {
             text = drop_field(&text, field);
+        }
+        if sleep_and_points {
+            for (open, field) in SLEEP_AND_POINTS_WORK {
+                text = drop_field_of(&text, open, field);
+            }
         }
         text
     };
@@ -169,9 +234,10 @@ fn every_field_survives(scaled: bool) {
 
 /// The model's arrays that each step overwrites before reading them: the nodal forces, the
 /// shared-node corner forces, the reductions' scratch, both contacts' per-pair results of
-/// their last evaluation and the scratch of their list rebuilds. They are not state (and if
+/// their last evaluation and the scratch of their list rebuilds (with sleeping ice, what held
+/// ice can reach). They are not state (and if
 /// one were read before it is written, the two runs of the test above would part).
-const WORK_ARRAYS: [&str; 14] = [
+const WORK_ARRAYS: [&str; 18] = [
     "f",
     "corner_f",
     "scratch",
@@ -186,7 +252,52 @@ const WORK_ARRAYS: [&str; 14] = [
     "load",
     "boxes",
     "spare_pairs",
+    "hex_held",
+    "hex_touching",
+    "node_touching",
+    "spare_hits",
 ];
+
+/// The work arrays of sleeping ice and the face points, by their struct: the swept
+/// cylinders of a rebuild; the points' positions, velocities and held flags, filled for
+/// the candidates each step (for every free face at a rebuild) before they are read, and
+/// named as the nodes' are (their forces `f` go with [`WORK_ARRAYS`]).
+const SLEEP_AND_POINTS_WORK: [(&str, &str); 4] = [
+    ("Sleep {", "cylinders"),
+    ("FacePoints {", "x"),
+    ("FacePoints {", "v"),
+    ("FacePoints {", "held"),
+];
+
+/// `text` (a Debug form) without the field `name: [...]` of the struct that opens at
+/// the first `open` (its first such field after it).
+fn drop_field_of(text: &str, open: &str, name: &str) -> String {
+    let from = text.find(open).expect("the struct in the Debug form");
+    let key = format!(", {name}: [");
+    let start = from + text[from..].find(&key).expect("the field in the struct");
+    let mut text = text.to_string();
+    let end = balanced_end(&text, start + key.len() - 1);
+    text.replace_range(start..end, "");
+    text
+}
+
+/// The index past the bracket that closes the one at `open`.
+fn balanced_end(text: &str, open: usize) -> usize {
+    let mut depth = 0;
+    for (i, c) in text[open..].char_indices() {
+        match c {
+            '[' => depth += 1,
+            ']' => {
+                depth -= 1;
+                if depth == 0 {
+                    return open + i + 1;
+                }
+            }
+            _ => {}
+        }
+    }
+    text.len()
+}
 
 /// `text` (a Debug form) without every field `name: [...]` (brackets balanced).
 fn drop_field(text: &str, name: &str) -> String {
@@ -197,21 +308,7 @@ fn drop_field(text: &str, name: &str) -> String {
     );
     let mut text = text.to_string();
     while let Some(start) = text.find(&key) {
-        let mut depth = 0;
-        let mut end = start + key.len() - 1;
-        for (i, c) in text[end..].char_indices() {
-            match c {
-                '[' => depth += 1,
-                ']' => {
-                    depth -= 1;
-                    if depth == 0 {
-                        end += i + 1;
-                        break;
-                    }
-                }
-                _ => {}
-            }
-        }
+        let end = balanced_end(&text, start + key.len() - 1);
         text.replace_range(start..end, "");
     }
     text

@@ -25,7 +25,7 @@ fn checkpoint_bytes() -> (Vec<u8>, impl Fn() -> icemill::solve::Model) {
         next_field: 1,
         next_checkpoint: 1,
     };
-    write(&path, &a, &schedule, 7).unwrap();
+    write(&path, &mut a, &schedule, 7).unwrap();
     (std::fs::read(&path).unwrap(), new)
 }
 

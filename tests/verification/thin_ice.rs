@@ -204,7 +204,7 @@ fn a_checkpoint_with_thin_ice_resumes_to_the_same_bits() {
         assert!(a.dt() < 0.9 * thick, "the rod sets the step");
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("checkpoint.bin");
-        write(&path, &a, &Schedule::default(), 3).unwrap();
+        write(&path, &mut a, &Schedule::default(), 3).unwrap();
         let (mut b, _) = block_on_base(Element::Full, fracture);
         read(&path, &mut b, &[3]).unwrap();
         for _ in 0..500 {

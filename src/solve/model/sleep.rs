@@ -80,7 +80,7 @@ pub(crate) struct Sleep {
     pub(crate) held: usize,
     pub(crate) rebuilds: u64,
     /// Fewest sleeping hexes after a rebuild (the largest live region) since the start of
-    /// this process.
+    /// the run (kept by the checkpoint, as the rebuilds' count).
     pub(crate) min_sleeping: usize,
     /// Per node: held (after a rebuild; during one, near the reach first).
     pub(crate) held_mask: Vec<bool>,

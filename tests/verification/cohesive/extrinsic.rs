@@ -306,7 +306,7 @@ fn a_checkpoint_after_the_first_activations_resumes_to_the_same_bits() {
     );
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("checkpoint.bin");
-    write(&path, &a, &Schedule::default(), 7).unwrap();
+    write(&path, &mut a, &Schedule::default(), 7).unwrap();
     let (mut b, _) = fragment(0, Element::Full);
     read(&path, &mut b, &[7]).unwrap();
     for _ in 0..800 {
