@@ -21,6 +21,7 @@
 //!
 //! and `DIR/report.md`, which embeds the plots.
 
+pub mod columns;
 pub mod compare;
 mod energy;
 pub mod lsdyna;
@@ -51,24 +52,10 @@ use signal::{FilterError, Peak, Stats};
 
 /// The friction part of a blade's force (its magnitude), as named in `loads.csv` (after
 /// `bladeK_`); the rest of the force is the ice's crushing pressure.
-pub const FRICTION: &str = "friction_F_N";
+pub const FRICTION: &str = columns::FRICTION.name;
 /// The column suffix of the ice nodes in contact with a blade (`blade0_contact_nodes`).
-pub const CONTACT_NODES: &str = "contact_nodes";
-
-/// The six DOF and the two resultants, as named in `loads.csv` (after `bladeK_`).
-pub const DOFS: [&str; 8] = [
-    "Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm", "F_N", "M_Nm",
-];
-
-/// A blade's moment about its spindle point, as named in `loads.csv` (after `bladeK_`),
-/// where the run wrote it: components, their resultant, the spindle torque.
-pub const SPINDLE_DOFS: [&str; 5] = [
-    "spindle_Mx_Nm",
-    "spindle_My_Nm",
-    "spindle_Mz_Nm",
-    "spindle_M_Nm",
-    "spindle_torque_Nm",
-];
+pub const CONTACT_NODES: &str = columns::CONTACT_NODES.name;
+pub use columns::{DOFS, SPINDLE_DOFS};
 
 /// What `icemill post` does.
 #[derive(Debug, Clone)]

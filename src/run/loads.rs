@@ -5,65 +5,31 @@ use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
+use crate::post::columns::{self, PartLoads};
 use crate::scene::Scene;
 use crate::solve::model::Model;
 
-/// Header of `loads.csv`: per blade, 6 DOF in the global frame and in the frame turning
-/// with that blade; then the sums over the blades and the resultants; the friction part
-/// and the nodes in contact; and, with `spindle` (a propeller that names its spindle
-/// axes), each blade's moment about its spindle point ([`SPINDLE_COLUMNS`]).
+/// Header of `loads.csv` (its columns: `post::columns`): per blade, 6 DOF in the global
+/// frame and in the frame turning with that blade; then the sums over the blades and the
+/// resultants; the friction part and the nodes in contact; and, with `spindle` (a
+/// propeller that names its spindle axes), each blade's moment about its spindle point.
 pub fn loads_header(blades: u32, spindle: bool) -> String {
-    let dof = ["Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm"];
     let mut h = vec!["time_s".to_string()];
-    for k in 0..blades {
-        for d in dof {
-            h.push(format!("blade{k}_{d}"));
-        }
-        for d in dof {
-            h.push(format!("blade{k}_rot_{d}"));
-        }
-        h.push(format!("blade{k}_F_N"));
-        h.push(format!("blade{k}_M_Nm"));
-    }
-    for d in dof {
-        h.push(format!("total_{d}"));
-    }
-    h.push("total_F_N".into());
-    h.push("total_M_Nm".into());
-    // The friction part of each blade's force (its magnitude), then of the total.
-    for k in 0..blades {
-        h.push(format!("blade{k}_friction_F_N"));
-    }
-    h.push("total_friction_F_N".into());
-    // The ice nodes in contact with each blade, then with all of them.
-    for k in 0..blades {
-        h.push(format!("blade{k}_contact_nodes"));
-    }
-    h.push("total_contact_nodes".into());
-    if spindle {
-        for k in 0..blades {
-            for d in SPINDLE_COLUMNS {
-                h.push(format!("blade{k}_{d}"));
-            }
-        }
-    }
+    h.extend(
+        columns::layout(blades, spindle)
+            .iter()
+            .map(|(part, c)| columns::name(*part, c)),
+    );
     h.join(",")
 }
 
-/// A blade's moment about its spindle point (SPEC section 6), after `blade{k}_`: in the
-/// global frame, in the blade's turning frame, its resultant, and the spindle torque, its
-/// component about the outward spindle axis (right-handed about the axis from the hub
-/// toward the tip). The moment about the propeller centre keeps its names (`Mx_Nm`, ...).
-pub const SPINDLE_COLUMNS: [&str; 8] = [
-    "spindle_Mx_Nm",
-    "spindle_My_Nm",
-    "spindle_Mz_Nm",
-    "spindle_rot_Mx_Nm",
-    "spindle_rot_My_Nm",
-    "spindle_rot_Mz_Nm",
-    "spindle_M_Nm",
-    "spindle_torque_Nm",
-];
+/// A blade's moment about its spindle point, as named in `loads.csv` after `blade{k}_`.
+pub const SPINDLE_COLUMNS: [&str; 8] = {
+    let s = columns::SPINDLE;
+    [
+        s[0].name, s[1].name, s[2].name, s[3].name, s[4].name, s[5].name, s[6].name, s[7].name,
+    ]
+};
 
 /// One `loads.csv` row at time t: the mean load over the steps since the last row (their
 /// impulse over their time), not the load of the last step alone. A contact force changes
@@ -72,60 +38,52 @@ pub const SPINDLE_COLUMNS: [&str; 8] = [
 /// frames are taken at the middle of the row's interval.
 /// With `spindle`, each blade's moment about its spindle point too ([`loads_header`]).
 pub fn loads_row(m: &mut Model, scene: &Scene, t: f64, spindle: bool) -> Option<String> {
+    use crate::solve::contact::{self, CONTACT_NODES, LOAD_FIELDS, SPINDLE_M};
     let (prop, state) = (
         m.contacts.propeller.as_ref()?,
         m.contacts.propeller_state.as_mut()?,
     );
     let (loads, mid) = match state.take_mean_loads() {
         Some((mean, span)) => (mean, t - 0.5 * span),
-        None => (crate::solve::contact::blade_loads(prop, &state.hits, t), t),
+        None => (contact::blade_loads(prop, &state.hits, t), t),
     };
-    let mut row = vec![format!("{t:.9e}")];
-    let mut total = [0.0; crate::solve::contact::LOAD_FIELDS];
-    let norm = |a: &[f64]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let hand = scene.propeller.hand;
+    let mut total = [0.0; LOAD_FIELDS];
+    let mut parts = Vec::with_capacity(prop.blades as usize);
     for k in 0..prop.blades {
         let l = loads[k as usize];
-        let g: [f64; 6] = l[..6].try_into().expect("six DOF");
-        let r = crate::solve::contact::to_blade_frame(prop, &g, k, mid, scene.propeller.hand);
-        for v in g.iter().chain(r.iter()) {
-            row.push(format!("{v:.6e}"));
+        let global: [f64; 6] = l[..6].try_into().expect("six DOF");
+        let mut part = PartLoads {
+            global,
+            rot: contact::to_blade_frame(prop, &global, k, mid, hand),
+            friction: [l[6], l[7], l[8]],
+            contact_nodes: l[CONTACT_NODES],
+            ..Default::default()
+        };
+        if spindle {
+            let at = SPINDLE_M;
+            let g = [l[0], l[1], l[2], l[at], l[at + 1], l[at + 2]];
+            let r = contact::to_blade_frame(prop, &g, k, mid, hand);
+            let axis = prop.spindle_axis(k, mid).unwrap_or_default();
+            part.spindle = [g[3], g[4], g[5]];
+            part.spindle_rot = [r[3], r[4], r[5]];
+            part.spindle_torque = crate::math::dot(axis, part.spindle);
         }
-        row.push(format!("{:.6e}", norm(&g[0..3])));
-        row.push(format!("{:.6e}", norm(&g[3..6])));
+        parts.push(part);
         for d in 0..total.len() {
             total[d] += l[d];
         }
     }
-    for v in &total[..6] {
-        row.push(format!("{v:.6e}"));
-    }
-    row.push(format!("{:.6e}", norm(&total[0..3])));
-    row.push(format!("{:.6e}", norm(&total[3..6])));
-    for k in 0..prop.blades as usize {
-        row.push(format!("{:.6e}", norm(&loads[k][6..9])));
-    }
-    row.push(format!("{:.6e}", norm(&total[6..9])));
-    let nodes = crate::solve::contact::CONTACT_NODES;
-    for l in &loads[..prop.blades as usize] {
-        row.push(format!("{:.6e}", l[nodes]));
-    }
-    row.push(format!("{:.6e}", total[nodes]));
-    if spindle {
-        let at = crate::solve::contact::SPINDLE_M;
-        for k in 0..prop.blades {
-            let l = &loads[k as usize];
-            let g = [l[0], l[1], l[2], l[at], l[at + 1], l[at + 2]];
-            let r = crate::solve::contact::to_blade_frame(prop, &g, k, mid, scene.propeller.hand);
-            let axis = prop.spindle_axis(k, mid).unwrap_or_default();
-            for v in g[3..].iter().chain(&r[3..]) {
-                row.push(format!("{v:.6e}"));
-            }
-            row.push(format!("{:.6e}", norm(&g[3..6])));
-            row.push(format!(
-                "{:.6e}",
-                crate::math::dot(axis, [g[3], g[4], g[5]])
-            ));
-        }
+    let total = PartLoads {
+        global: total[..6].try_into().expect("six DOF"),
+        friction: [total[6], total[7], total[8]],
+        contact_nodes: total[CONTACT_NODES],
+        ..Default::default()
+    };
+    let mut row = vec![format!("{t:.9e}")];
+    for (part, c) in columns::layout(prop.blades, spindle) {
+        let l = part.map_or(&total, |k| &parts[k as usize]);
+        row.push(format!("{:.6e}", (c.get)(l)));
     }
     Some(row.join(","))
 }
@@ -137,6 +95,6 @@ pub(super) fn has_spindle_columns(path: &Path) -> bool {
         .and_then(|f| BufReader::new(f).lines().next()?.ok());
     first.is_some_and(|h| {
         h.split(',')
-            .any(|c| c == format!("blade0_{}", SPINDLE_COLUMNS[0]))
+            .any(|c| c == columns::name(Some(0), &columns::SPINDLE[0]))
     })
 }
