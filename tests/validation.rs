@@ -703,9 +703,10 @@ fn committed_sweeps_split_their_work_over_each_pass() {
 /// `validation/pass_pairs.py`): S3's pass peaks recomputed from its loads, then each of its
 /// uncut passes paired with S4's pass of the same blade whose force peaks within a quarter
 /// of a blade pass of it. The committed table is those pairs' peaks and ratios, and the
-/// mean over the pairs; and what it is committed for: S3's mean paired peak lies below
-/// S4's, by under 6%, for the force (filtered and raw) and for the moment about each
-/// point: refining from S4 does not raise the peaks, and moves them by about 4%.
+/// mean over the pairs; and what it is committed for: at least the goal's five pairs, and
+/// S3's mean paired peak within 5% of S4's for the force and for the moment about each
+/// point (the raw force below S4's by under 8%): refining from S4 moves the peaks by
+/// under 5%.
 #[test]
 fn committed_model_test_at_s3_pairs_its_passes_with_s4s() {
     let (s3, s4) = (
@@ -742,7 +743,7 @@ fn committed_model_test_at_s3_pairs_its_passes_with_s4s() {
             }
         }
     }
-    assert!(pairs.len() >= 3, "{} pairs", pairs.len());
+    assert!(pairs.len() >= 5, "{} pairs: the goal's five", pairs.len());
     let committed = table(&s3.join("against_model-test-s4.csv"));
     assert_eq!(
         committed.1.len(),
@@ -782,12 +783,17 @@ fn committed_model_test_at_s3_pairs_its_passes_with_s4s() {
             "{l}: mean ratio {ratio} against {}",
             x / y
         );
-        if *l != "spindle_torque_Nm" {
-            assert!(
-                (0.94..1.0).contains(&(x / y)),
-                "{l}: S3's mean paired peak is {:.4} of S4's, outside [0.94, 1)",
-                x / y
-            );
-        }
+        // The goal: within 5% for the force and the moment about each point; the raw
+        // force (S3's sharper contact noise filtered by neither) below S4 by under 8%.
+        let bound = match *l {
+            "F_raw_N" => 0.92..1.0,
+            "spindle_torque_Nm" => continue,
+            _ => 0.95..1.05,
+        };
+        assert!(
+            bound.contains(&(x / y)),
+            "{l}: S3's mean paired peak is {:.4} of S4's, outside {bound:?}",
+            x / y
+        );
     }
 }
