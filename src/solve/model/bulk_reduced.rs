@@ -61,6 +61,13 @@ pub const LANES: usize = 4;
 /// dropped when the lanes are written back. Each lane's arithmetic is the IEEE sequence
 /// of a hex alone, so a result does not depend on the batch (or on the CPU's vector
 /// width).
+///
+/// One body of about 200 lines, kept whole on measurement: split into an hourglass
+/// stage and a store stage, both `#[inline(always)]` (the same bits), the step of the S3
+/// block without fracture took 175 against 167 ns per hex (`icemill bench solve --size S3
+/// --threads 1 --element reduced --fracture false --steps 40 --repeat 3`, fastest of three
+/// runs each; AMD EPYC, 2026-12-25; the compiler orders the in-line stages' code
+/// differently). That is within this machine's noise, and not free.
 #[inline(always)]
 pub(super) fn hex_batch(
     e0: usize,
@@ -71,7 +78,14 @@ pub(super) fn hex_batch(
     out: &mut [Vec3],
 ) -> Pass {
     const N: usize = LANES;
-    let BulkParams { mat, times, .. } = *p;
+    let BulkParams {
+        mat,
+        hg: (hg_form, qh),
+        times,
+        erosion,
+        scale_w2,
+        ..
+    } = *p;
     let n = h.len();
     debug_assert!((1..=N).contains(&n) && c.len() == n && out.len() == 8 * n);
     let dt = times.half;
@@ -106,13 +120,91 @@ pub(super) fn hex_batch(
         viscous,
         omega2,
     } = viscosity(&hs, &cs, &vol, &len, &ev, p);
+    // The per-hex scalars as lanes first, so that the arithmetic below is vector code.
+    let mut cw = [0.0; N];
+    let mut vol0 = [0.0; N];
+    let mut cbrt0 = [0.0; N];
+    for l in 0..N {
+        cw[l] = cs[l].wave_speed;
+        vol0[l] = cs[l].volume0;
+        cbrt0[l] = cs[l].cbrt_volume0;
+    }
+    let mut a_h = [0.0; N];
+    for l in 0..N {
+        // a_h = Q rho c V^(2/3) / 4 = Q c m V^(-1/3) / 4, with V^(-1/3) linearised about
+        // V0 (ice's volume changes by well under 1%: J2 plasticity keeps it elastic).
+        let r = vol[l] / vol0[l];
+        a_h[l] =
+            0.25 * qh * cw[l] * (rho[l] * vol[l]) * (1.0 - (r - 1.0) / 3.0).max(0.5) / cbrt0[l];
+    }
+    let mut old_force = [[[0.0; N]; 3]; 4];
+    let mut power0 = [0.0; N];
+    let mut hg0 = [0.0; N];
     let avx2 = cfg!(target_arch = "x86_64") && p.simd.avx2();
-    let Hourglass {
-        modes,
-        old_force,
-        power0,
-        hg0,
-    } = hourglass_lanes(&hs, &cs, &xc, &vc, &lg, &b, &vol, &rho, &eps_p, p, avx2);
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is only set under AVX2.
+        let flat = unsafe {
+            simd::avx2::gather12(hs.map(|h| h.hg_force.as_flattened().try_into().unwrap()))
+        };
+        for a in 0..4 {
+            for k in 0..3 {
+                old_force[a][k] = flat[3 * a + k];
+            }
+        }
+    }
+    for l in 0..N {
+        if !avx2 {
+            for a in 0..4 {
+                for k in 0..3 {
+                    old_force[a][k][l] = hs[l].hg_force[a][k];
+                }
+            }
+        }
+        power0[l] = hs[l].hg_power;
+        hg0[l] = hs[l].hourglass;
+    }
+    // With crushing, no mode's hourglass force passes what the element's current flow
+    // stress can carry (see hourglass::strength_cap).
+    let cap = mat.crush.map(|law| {
+        let mut flow = [0.0; N];
+        for l in 0..N {
+            // CrushLaw::flow_stress, branch-free.
+            let soft = law.yield_stress
+                - (law.yield_stress - law.residual_stress) * eps_p[l] / law.crushed_strain;
+            flow[l] = if eps_p[l] >= law.crushed_strain {
+                law.residual_stress
+            } else {
+                soft
+            };
+        }
+        hourglass::strength_cap(&flow, &vol, &cbrt0)
+    });
+    let cap = cap.as_ref();
+    let modes = match hg_form {
+        HourglassForm::Viscous => {
+            let rule = hourglass::Rule::Viscous { a_h: &a_h };
+            hourglass::modes(&xc, &vc, &lg, &vol, &rule, cap)
+        }
+        HourglassForm::Stiffness => {
+            // Carried with the element's spin, so a spinning chip keeps its hourglass
+            // force in its own frame.
+            let kappa = hourglass::stiffness(qh, mat.lambda + 2.0 * mat.shear, &b, &vol);
+            let mut spin = [[0.0; N]; 3];
+            for l in 0..N {
+                spin[0][l] = 0.5 * (lg[0][1][l] - lg[1][0][l]);
+                spin[1][l] = 0.5 * (lg[1][2][l] - lg[2][1][l]);
+                spin[2][l] = 0.5 * (lg[0][2][l] - lg[2][0][l]);
+            }
+            let rule = hourglass::Rule::Stiffness {
+                kappa: &kappa,
+                spin: &spin,
+                old: &old_force,
+                dt,
+            };
+            hourglass::modes(&xc, &vc, &lg, &vol, &rule, cap)
+        }
+    };
     let (rates, force) = (modes.rates, modes.force);
     // The nodal forces: those of the stress less the bulk viscosity and the hourglass
     // forces' linear part (one tensor), then their base part.
@@ -141,199 +233,6 @@ pub(super) fn hex_batch(
         hourglass[l] = hg0[l] + 0.5 * (full * on[l] + fix * power0[l] + dt * power[l]);
     }
     let dt_e = stable_steps(&omega2, c);
-    store_lanes(
-        e0,
-        h,
-        c,
-        out,
-        p,
-        avx2,
-        Lanes {
-            stress: &stress,
-            eps_p: &eps_p,
-            dwp: &dwp,
-            vol: &vol,
-            viscous: &viscous,
-            q: &q,
-            ev: &ev,
-            omega2: &omega2,
-            fc: &fc,
-            force: &force,
-            hourglass: &hourglass,
-            power: &power,
-            dt_e: &dt_e,
-        },
-    )
-}
-
-/// The hourglass stage of [`hex_batch`]: the coefficient $a_h$, last step's generalized
-/// forces and power, the strength cap, and the modes' rates and forces. In line (as
-/// [`store_lanes`]): the batch is one function to the compiler, split for the reader
-/// (`icemill bench solve` measured the same cost per hex-step, docs/performance.md).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn hourglass_lanes(
-    hs: &[&HexState; LANES],
-    cs: &[&HexConst; LANES],
-    xc: &Coords<LANES>,
-    vc: &Coords<LANES>,
-    lg: &[[[Real; LANES]; 3]; 3],
-    b: &Coords<LANES>,
-    vol: &[Real; LANES],
-    rho: &[Real; LANES],
-    eps_p: &[Real; LANES],
-    p: &BulkParams,
-    avx2: bool,
-) -> Hourglass {
-    const N: usize = LANES;
-    let dt = p.times.half;
-    // The per-hex scalars as lanes first, so that the arithmetic below is vector code.
-    let mut cw = [0.0; N];
-    let mut vol0 = [0.0; N];
-    let mut cbrt0 = [0.0; N];
-    for l in 0..N {
-        cw[l] = cs[l].wave_speed;
-        vol0[l] = cs[l].volume0;
-        cbrt0[l] = cs[l].cbrt_volume0;
-    }
-    let mut a_h = [0.0; N];
-    for l in 0..N {
-        // a_h = Q rho c V^(2/3) / 4 = Q c m V^(-1/3) / 4, with V^(-1/3) linearised about
-        // V0 (ice's volume changes by well under 1%: J2 plasticity keeps it elastic).
-        let r = vol[l] / vol0[l];
-        a_h[l] =
-            0.25 * p.hg.1 * cw[l] * (rho[l] * vol[l]) * (1.0 - (r - 1.0) / 3.0).max(0.5) / cbrt0[l];
-    }
-    let mut old_force = [[[0.0; N]; 3]; 4];
-    let mut power0 = [0.0; N];
-    let mut hg0 = [0.0; N];
-    #[cfg(target_arch = "x86_64")]
-    if avx2 {
-        // SAFETY: `avx2` is only set under AVX2.
-        let flat = unsafe {
-            simd::avx2::gather12(hs.map(|h| h.hg_force.as_flattened().try_into().unwrap()))
-        };
-        for a in 0..4 {
-            for k in 0..3 {
-                old_force[a][k] = flat[3 * a + k];
-            }
-        }
-    }
-    for l in 0..N {
-        if !avx2 {
-            for a in 0..4 {
-                for k in 0..3 {
-                    old_force[a][k][l] = hs[l].hg_force[a][k];
-                }
-            }
-        }
-        power0[l] = hs[l].hg_power;
-        hg0[l] = hs[l].hourglass;
-    }
-    // With crushing, no mode's hourglass force passes what the element's current flow
-    // stress can carry (see hourglass::strength_cap).
-    let cap = p.mat.crush.map(|law| {
-        let mut flow = [0.0; N];
-        for l in 0..N {
-            // CrushLaw::flow_stress, branch-free.
-            let soft = law.yield_stress
-                - (law.yield_stress - law.residual_stress) * eps_p[l] / law.crushed_strain;
-            flow[l] = if eps_p[l] >= law.crushed_strain {
-                law.residual_stress
-            } else {
-                soft
-            };
-        }
-        hourglass::strength_cap(&flow, &vol, &cbrt0)
-    });
-    let cap = cap.as_ref();
-    let modes = match p.hg.0 {
-        HourglassForm::Viscous => {
-            let rule = hourglass::Rule::Viscous { a_h: &a_h };
-            hourglass::modes(&xc, &vc, &lg, &vol, &rule, cap)
-        }
-        HourglassForm::Stiffness => {
-            // Carried with the element's spin, so a spinning chip keeps its hourglass
-            // force in its own frame.
-            let kappa = hourglass::stiffness(p.hg.1, p.mat.lambda + 2.0 * p.mat.shear, &b, &vol);
-            let mut spin = [[0.0; N]; 3];
-            for l in 0..N {
-                spin[0][l] = 0.5 * (lg[0][1][l] - lg[1][0][l]);
-                spin[1][l] = 0.5 * (lg[1][2][l] - lg[2][1][l]);
-                spin[2][l] = 0.5 * (lg[0][2][l] - lg[2][0][l]);
-            }
-            let rule = hourglass::Rule::Stiffness {
-                kappa: &kappa,
-                spin: &spin,
-                old: &old_force,
-                dt,
-            };
-            hourglass::modes(&xc, &vc, &lg, &vol, &rule, cap)
-        }
-    };
-    Hourglass {
-        modes,
-        old_force,
-        power0,
-        hg0,
-    }
-}
-
-/// What [`hourglass_lanes`] gives the batch.
-struct Hourglass {
-    modes: hourglass::Modes<LANES>,
-    old_force: [[[Real; LANES]; 3]; 4],
-    power0: [Real; LANES],
-    hg0: [Real; LANES],
-}
-
-/// The batch's results by lane, for [`store_lanes`].
-struct Lanes<'a> {
-    stress: &'a [[Real; LANES]; 6],
-    eps_p: &'a [Real; LANES],
-    dwp: &'a [Real; LANES],
-    vol: &'a [Real; LANES],
-    viscous: &'a [Real; LANES],
-    q: &'a [Real; LANES],
-    ev: &'a [Real; LANES],
-    omega2: &'a [Real; LANES],
-    fc: &'a [[[Real; LANES]; 8]; 3],
-    force: &'a [[[Real; LANES]; 3]; 4],
-    hourglass: &'a [Real; LANES],
-    power: &'a [Real; LANES],
-    dt_e: &'a [Real; LANES],
-}
-
-/// The store stage of [`hex_batch`]: each accepted lane's state and nodal forces, its
-/// erosion judged, and the hourglass forces back (scattered under AVX2).
-#[inline(always)]
-fn store_lanes(
-    e0: usize,
-    h: &mut [HexState],
-    c: &[HexConst],
-    out: &mut [Vec3],
-    p: &BulkParams,
-    avx2: bool,
-    r: Lanes,
-) -> Pass {
-    const N: usize = LANES;
-    let n = h.len();
-    let lane = |l: usize| if l < n { l } else { 0 };
-    let Lanes {
-        stress,
-        eps_p,
-        dwp,
-        vol,
-        viscous,
-        q,
-        ev,
-        omega2,
-        fc,
-        force,
-        hourglass,
-        power,
-        dt_e,
-    } = r;
     // The lanes whose results are stored (their hourglass forces go back below).
     let mut stored = [false; N];
     let mut pass = Pass::default();
@@ -365,16 +264,7 @@ fn store_lanes(
         h.hourglass = hourglass[l];
         h.hg_power = power[l];
         h.omega2 = omega2[l];
-        judge(
-            h,
-            &c[l],
-            e0 + l,
-            p.erosion,
-            p.mat,
-            dt_e[l],
-            p.scale_w2,
-            &mut pass,
-        );
+        judge(h, &c[l], e0 + l, erosion, mat, dt_e[l], scale_w2, &mut pass);
     }
     #[cfg(target_arch = "x86_64")]
     if avx2 {
