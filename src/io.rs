@@ -34,6 +34,64 @@ pub enum OutputError {
     Vtk { path: PathBuf, message: String },
 }
 
+/// A column of one of the run's series (`energy.csv`, `loads.csv`): its name, unit, how
+/// its numbers are written, and its value from a row's record. A series' columns are one
+/// table that its writer and its readers share.
+pub struct Column<T> {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub format: Num,
+    pub get: fn(&T) -> f64,
+}
+
+// By hand: a derive would ask `T: Clone`.
+impl<T> Clone for Column<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for Column<T> {}
+
+/// How a column's numbers are written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Num {
+    /// Scientific, with this many digits after the point.
+    Sci(usize),
+    /// A count (written as an integer).
+    Count,
+}
+
+impl<T> Column<T> {
+    /// The value of `record` in this column, as written.
+    pub fn write(&self, out: &mut String, record: &T) {
+        use std::fmt::Write as _;
+        let v = (self.get)(record);
+        // Writing to a String does not fail.
+        let _ = match self.format {
+            Num::Sci(digits) => write!(out, "{v:.digits$e}"),
+            Num::Count => write!(out, "{}", v as u64),
+        };
+    }
+}
+
+/// The header of `columns`, joined by commas.
+pub fn header<T>(columns: &[Column<T>]) -> String {
+    let names: Vec<&str> = columns.iter().map(|c| c.name).collect();
+    names.join(",")
+}
+
+/// A row of `record` in `columns`, joined by commas.
+pub fn row<T>(columns: &[Column<T>], record: &T) -> String {
+    let mut out = String::with_capacity(16 * columns.len());
+    for (i, c) in columns.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        c.write(&mut out, record);
+    }
+    out
+}
+
 /// A CSV writer over a file being written.
 pub type CsvWriter<'a> = csv::Writer<&'a mut dyn Write>;
 

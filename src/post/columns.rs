@@ -30,19 +30,19 @@ pub struct PartLoads {
 }
 
 /// A column: its name after the part's prefix, its unit, and its value from the part.
-#[derive(Clone, Copy)]
-pub struct Column {
-    pub name: &'static str,
-    pub unit: &'static str,
-    pub get: fn(&PartLoads) -> f64,
-}
+pub type Column = crate::io::Column<PartLoads>;
 
 fn norm(a: &[f64]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 const fn col(name: &'static str, unit: &'static str, get: fn(&PartLoads) -> f64) -> Column {
-    Column { name, unit, get }
+    Column {
+        name,
+        unit,
+        format: crate::io::Num::Sci(6),
+        get,
+    }
 }
 
 /// The six DOF and the two resultants (global frame).

@@ -6,20 +6,13 @@ use std::path::Path;
 use super::*;
 
 /// What the ledger holds or has dissipated: the terms its plot draws, summed against
-/// what was supplied (`external_work_J`, `initial_J`, `mass_scaling_J`).
-const LEDGER_TERMS: [&str; 11] = [
-    "kinetic_J",
-    "elastic_bulk_J",
-    "elastic_cohesive_J",
-    "plastic_J",
-    "fracture_J",
-    "hourglass_J",
-    "bulk_viscosity_J",
-    "friction_J",
-    "contact_J",
-    "eroded_J",
-    "slept_J",
-];
+/// what was supplied (`external_work_J`, `initial_J`, `mass_scaling_J`), as named in
+/// `energy.csv` (`solve::energy::LEDGER_COLUMNS`).
+fn ledger_terms() -> impl Iterator<Item = &'static str> {
+    crate::solve::energy::LEDGER_COLUMNS[crate::solve::energy::TERMS]
+        .iter()
+        .map(|c| c.name)
+}
 
 /// The energy ledger over time, `plots_dir/energy.{png,svg}` (every term, their sum and
 /// what was supplied), and its balance error, `balance.{png,svg}`; none if energy.csv has
@@ -30,11 +23,11 @@ pub(super) fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, 
         return Ok(Vec::new());
     };
     let mut stems = vec!["energy".to_string()];
-    let terms = LEDGER_TERMS;
+    let terms: Vec<&str> = ledger_terms().collect();
     // Everything the system holds or has dissipated, against what was supplied: the two
     // sides of the balance.
     let mut accounted = vec![0.0; et.len()];
-    for n in terms {
+    for &n in &terms {
         if let Some(y) = energy.col(n) {
             for (a, v) in accounted.iter_mut().zip(y) {
                 *a += v;

@@ -80,12 +80,12 @@ pub fn loads_row(m: &mut Model, scene: &Scene, t: f64, spindle: bool) -> Option<
         contact_nodes: total[CONTACT_NODES],
         ..Default::default()
     };
-    let mut row = vec![format!("{t:.9e}")];
+    let mut row = format!("{t:.9e}");
     for (part, c) in columns::layout(prop.blades, spindle) {
-        let l = part.map_or(&total, |k| &parts[k as usize]);
-        row.push(format!("{:.6e}", (c.get)(l)));
+        row.push(',');
+        c.write(&mut row, part.map_or(&total, |k| &parts[k as usize]));
     }
-    Some(row.join(","))
+    Some(row)
 }
 
 /// Whether the header of the loads.csv at `path` has the spindle point's columns.

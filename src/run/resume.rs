@@ -37,7 +37,7 @@ impl Start {
         io::write_atomic(&paths.scene, |w| w.write_all(scene_yaml.as_bytes()))?;
         write_mesh_json(set, scene, dir)?;
         io::write_atomic(&paths.energy, |w| {
-            writeln!(w, "{},{}", Ledger::CSV_HEADER, Health::CSV_HEADER)
+            writeln!(w, "{},{}", Ledger::csv_header(), Health::csv_header())
         })?;
         io::write_atomic(&paths.timing, |w| writeln!(w, "{TIMING_HEADER}"))?;
         if model.contacts.propeller.is_some() {
@@ -157,7 +157,7 @@ pub(super) fn resume(
             // Rows printed with 10 digits: rows before the checkpoint started a step
             // earlier, so half a step separates them from the checkpoint's time.
             let header = (p == &paths.energy)
-                .then(|| format!("{},{}", Ledger::CSV_HEADER, Health::CSV_HEADER));
+                .then(|| format!("{},{}", Ledger::csv_header(), Health::csv_header()));
             truncate_rows(
                 p,
                 model.clock.time - 0.5 * model.clock.dt_prev,

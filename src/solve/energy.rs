@@ -13,6 +13,7 @@
 
 use serde::Serialize;
 
+use crate::io::{Column, Num};
 use crate::math::Real;
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -77,31 +78,13 @@ impl Ledger {
         }
     }
 
-    pub const CSV_HEADER: &'static str = "time_s,kinetic_J,elastic_bulk_J,elastic_cohesive_J,plastic_J,fracture_J,hourglass_J,bulk_viscosity_J,friction_J,contact_J,eroded_J,slept_J,external_work_J,initial_J,balance_error,added_mass_kg,mass_scaling_J,added_mass_share,scaled_hexes";
+    /// `energy.csv`'s ledger columns ([`LEDGER_COLUMNS`]).
+    pub fn csv_header() -> String {
+        crate::io::header(&LEDGER_COLUMNS)
+    }
 
     pub fn csv_row(&self) -> String {
-        format!(
-            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.9e},{:.6e},{}",
-            self.time,
-            self.kinetic,
-            self.elastic_bulk,
-            self.elastic_cohesive,
-            self.plastic,
-            self.fracture,
-            self.hourglass,
-            self.bulk_viscosity,
-            self.friction,
-            self.contact,
-            self.eroded,
-            self.slept,
-            self.external_work,
-            self.initial,
-            self.balance_error(),
-            self.added_mass,
-            self.mass_scaling,
-            self.added_mass_share,
-            self.scaled_hexes
-        )
+        crate::io::row(&LEDGER_COLUMNS, self)
     }
 
     /// Warnings an analyst must see (SPEC §7): (kind, text).
@@ -132,6 +115,51 @@ impl Ledger {
         w
     }
 }
+
+const fn col(
+    name: &'static str,
+    unit: &'static str,
+    format: Num,
+    get: fn(&Ledger) -> f64,
+) -> Column<Ledger> {
+    Column {
+        name,
+        unit,
+        format,
+        get,
+    }
+}
+
+/// `energy.csv`'s ledger columns, in order (the run's health follows them,
+/// `model::Health`): the terms, what was supplied, the balance error and mass scaling's
+/// books.
+pub const LEDGER_COLUMNS: [Column<Ledger>; 19] = [
+    col("time_s", "s", Num::Sci(9), |l| l.time),
+    col("kinetic_J", "J", Num::Sci(9), |l| l.kinetic),
+    col("elastic_bulk_J", "J", Num::Sci(9), |l| l.elastic_bulk),
+    col("elastic_cohesive_J", "J", Num::Sci(9), |l| {
+        l.elastic_cohesive
+    }),
+    col("plastic_J", "J", Num::Sci(9), |l| l.plastic),
+    col("fracture_J", "J", Num::Sci(9), |l| l.fracture),
+    col("hourglass_J", "J", Num::Sci(9), |l| l.hourglass),
+    col("bulk_viscosity_J", "J", Num::Sci(9), |l| l.bulk_viscosity),
+    col("friction_J", "J", Num::Sci(9), |l| l.friction),
+    col("contact_J", "J", Num::Sci(9), |l| l.contact),
+    col("eroded_J", "J", Num::Sci(9), |l| l.eroded),
+    col("slept_J", "J", Num::Sci(9), |l| l.slept),
+    col("external_work_J", "J", Num::Sci(9), |l| l.external_work),
+    col("initial_J", "J", Num::Sci(9), |l| l.initial),
+    col("balance_error", "1", Num::Sci(6), |l| l.balance_error()),
+    col("added_mass_kg", "kg", Num::Sci(6), |l| l.added_mass),
+    col("mass_scaling_J", "J", Num::Sci(9), |l| l.mass_scaling),
+    col("added_mass_share", "1", Num::Sci(6), |l| l.added_mass_share),
+    col("scaled_hexes", "1", Num::Count, |l| l.scaled_hexes as f64),
+];
+
+/// The ledger's terms: what the system holds or has dissipated (columns 1 to 11 of
+/// [`LEDGER_COLUMNS`]), summed against what was supplied.
+pub const TERMS: std::ops::Range<usize> = 1..12;
 
 /// The balance error a run warns about, as a fraction.
 pub const BALANCE_LIMIT: Real = 0.05;

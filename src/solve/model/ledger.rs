@@ -2,6 +2,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::*;
+use crate::io::{Column, Num};
 
 impl Model {
     pub(super) fn kinetic_energy_plain(&mut self) -> Real {
@@ -165,19 +166,39 @@ pub struct Health {
 }
 
 impl Health {
-    pub const CSV_HEADER: &'static str = "dt_s,steps,live_hexes,live_cohesive,contact_nodes,ice_contact_pairs,activated_cohesive,sleeping_hexes";
+    /// `energy.csv`'s health columns, after the ledger's ([`HEALTH_COLUMNS`]).
+    pub fn csv_header() -> String {
+        crate::io::header(&HEALTH_COLUMNS)
+    }
 
     pub fn csv_row(&self) -> String {
-        format!(
-            "{:.6e},{},{},{},{},{},{},{}",
-            self.dt,
-            self.steps,
-            self.live_hexes,
-            self.live_cohesive,
-            self.contact_nodes,
-            self.ice_contact_pairs,
-            self.activated_cohesive,
-            self.sleeping_hexes
-        )
+        crate::io::row(&HEALTH_COLUMNS, self)
     }
 }
+
+const fn count(name: &'static str, get: fn(&Health) -> f64) -> Column<Health> {
+    Column {
+        name,
+        unit: "1",
+        format: Num::Count,
+        get,
+    }
+}
+
+/// `energy.csv`'s columns of the run's health, in order, after the ledger's
+/// (`solve::energy::LEDGER_COLUMNS`).
+pub const HEALTH_COLUMNS: [Column<Health>; 8] = [
+    Column {
+        name: "dt_s",
+        unit: "s",
+        format: Num::Sci(6),
+        get: |h| h.dt,
+    },
+    count("steps", |h| h.steps as f64),
+    count("live_hexes", |h| h.live_hexes as f64),
+    count("live_cohesive", |h| h.live_cohesive as f64),
+    count("contact_nodes", |h| h.contact_nodes as f64),
+    count("ice_contact_pairs", |h| h.ice_contact_pairs as f64),
+    count("activated_cohesive", |h| h.activated_cohesive as f64),
+    count("sleeping_hexes", |h| h.sleeping_hexes as f64),
+];
