@@ -3,19 +3,55 @@
 
 use std::time::Instant;
 
+use crate::io::{Column, Num};
 use crate::solve::model::Counters;
 
 /// Where run.json splits the cost per simulated ms: the blade's entry before, milling after.
 pub(super) const SPLIT_TIME: f64 = 5e-3;
 
-/// Header of `timing.csv`: per output row, the wall time since the previous row, its
+/// One row of `timing.csv`: per output row, the wall time since the previous row, its
 /// steps, and the time of each stage of the step over them. Wall times are not results:
 /// they differ from run to run, so they are kept out of `energy.csv` (which a resumed run
 /// reproduces bitwise).
-pub const TIMING_HEADER: &str =
-    "time_s,wall_s,steps,bulk_s,erosion_s,cohesive_s,contact_s,ice_contact_s,nodes_s,other_s";
+pub struct TimingRow {
+    pub time: f64,
+    pub wall: f64,
+    pub steps: u64,
+    /// Bulk, erosion, cohesive, contact, ice-ice contact, nodes (s).
+    pub stages: [f64; 6],
+    /// The wall time outside the stages (outputs, checkpoints, the thin estimate).
+    pub other: f64,
+}
 
-/// The wall clock of the output rows (see [`TIMING_HEADER`]).
+const fn col(name: &'static str, format: Num, get: fn(&TimingRow) -> f64) -> Column<TimingRow> {
+    Column {
+        name,
+        unit: "s",
+        format,
+        get,
+    }
+}
+
+/// `timing.csv`'s columns, in order.
+pub const TIMING_COLUMNS: [Column<TimingRow>; 10] = [
+    col("time_s", Num::Sci(9), |r| r.time),
+    col("wall_s", Num::Sci(6), |r| r.wall),
+    Column {
+        name: "steps",
+        unit: "1",
+        format: Num::Count,
+        get: |r| r.steps as f64,
+    },
+    col("bulk_s", Num::Sci(6), |r| r.stages[0]),
+    col("erosion_s", Num::Sci(6), |r| r.stages[1]),
+    col("cohesive_s", Num::Sci(6), |r| r.stages[2]),
+    col("contact_s", Num::Sci(6), |r| r.stages[3]),
+    col("ice_contact_s", Num::Sci(6), |r| r.stages[4]),
+    col("nodes_s", Num::Sci(6), |r| r.stages[5]),
+    col("other_s", Num::Sci(6), |r| r.other),
+];
+
+/// The wall clock of the output rows (see [`TIMING_COLUMNS`]).
 pub(super) struct Clock {
     at: Instant,
     last: Counters,
@@ -42,15 +78,15 @@ impl Clock {
             d(c.nodes, l.nodes),
         ];
         let other = (wall - stages.iter().sum::<f64>()).max(0.0);
-        let row = format!(
-            "{t:.9e},{wall:.6e},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{other:.6e}",
-            c.steps - l.steps,
-            stages[0],
-            stages[1],
-            stages[2],
-            stages[3],
-            stages[4],
-            stages[5]
+        let row = crate::io::row(
+            &TIMING_COLUMNS,
+            &TimingRow {
+                time: t,
+                wall,
+                steps: c.steps - l.steps,
+                stages,
+                other,
+            },
         );
         self.at = Instant::now();
         self.last = *c;

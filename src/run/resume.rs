@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use super::files::{Paths, column_sum, last_row_time, truncate_rows, write_mesh_json};
-use super::{RunError, TIMING_HEADER, fingerprint, loads_header};
+use super::{RunError, TIMING_COLUMNS, fingerprint, loads_header};
 use crate::io;
 use crate::mesh::MeshSet;
 use crate::scene::Scene;
@@ -39,7 +39,9 @@ impl Start {
         io::write_atomic(&paths.energy, |w| {
             writeln!(w, "{},{}", Ledger::csv_header(), Health::csv_header())
         })?;
-        io::write_atomic(&paths.timing, |w| writeln!(w, "{TIMING_HEADER}"))?;
+        io::write_atomic(&paths.timing, |w| {
+            writeln!(w, "{}", io::header(&TIMING_COLUMNS))
+        })?;
         if model.contacts.propeller.is_some() {
             let header = loads_header(scene.propeller.blades, has_spindle(model));
             io::write_atomic(&paths.loads, |w| writeln!(w, "{header}"))?;
