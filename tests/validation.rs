@@ -797,3 +797,136 @@ fn committed_model_test_at_s3_pairs_its_passes_with_s4s() {
         );
     }
 }
+
+/// The advance's turn at S3 (`validation/advance-s3/`, written by
+/// `validation/advance_s3.py`): the key blade's mean loads over the first steady pass at
+/// 0.8 m/s (the committed S3 run, 0.05-0.10 s) and at 0.5 m/s (the model test at S3,
+/// 0.10-0.15 s), and S4's same cases (`sheet-advance-steady/`), posted again from their
+/// committed loads, are the committed table's, with each size's ratio 0.8 / 0.5; and
+/// what it is committed for: CLAIM
+#[test]
+fn committed_advance_at_s3_is_its_loads() {
+    let t = table(Path::new("validation/advance-s3/advance.csv"));
+    let cases = [
+        ("S3", "0.5", "validation/model-test-s3", [0.10, 0.15]),
+        (
+            "S3",
+            "0.8",
+            "validation/advance-s3/advance_mps=0.8",
+            [0.05, 0.10],
+        ),
+        (
+            "S4",
+            "0.5",
+            "validation/sheet-advance-steady/cases/advance_mps=0.5",
+            [0.10, 0.15],
+        ),
+        (
+            "S4",
+            "0.8",
+            "validation/sheet-advance-steady/cases/advance_mps=0.8",
+            [0.05, 0.10],
+        ),
+    ];
+    let dofs = ["Fx_N", "My_Nm", "F_N", "M_Nm"];
+    let col = |name: &str| t.0.iter().position(|n| n == name).unwrap();
+    let mut means = std::collections::BTreeMap::new();
+    let mut works = std::collections::BTreeMap::new();
+    for (size, adv, case, window) in cases {
+        let dir = post_again_over(Path::new(case), Some(window));
+        let post = json(&dir.path().join("post/post.json"));
+        let key = post["key_blade"].as_u64().unwrap();
+        let row =
+            t.1.iter()
+                .find(|r| r[0] == size && r[1] == adv)
+                .unwrap_or_else(|| panic!("{size} {adv} m/s in advance.csv"));
+        assert_eq!(row[col("key_blade")], key.to_string(), "{size} {adv}");
+        let eroded = post["removal"]["eroded_share"].as_f64().unwrap();
+        let c: f64 = row[col("eroded_share")].parse().unwrap();
+        assert!(
+            close(c, eroded, 1e-5),
+            "{size} {adv} m/s eroded share: {c} against {eroded}"
+        );
+        // The propeller's work over the window and its crushing, friction and fracture
+        // shares, from energy.csv's rows nearest the window's ends.
+        let energy = table(&Path::new(case).join("energy.csv"));
+        let times = column(&energy, "time_s");
+        let at = |name: &str, x: f64| {
+            let i = (0..times.len())
+                .min_by(|&a, &b| (times[a] - x).abs().total_cmp(&(times[b] - x).abs()))
+                .unwrap();
+            column(&energy, name)[i]
+        };
+        let work = |name: &str| at(name, window[1]) - at(name, window[0]);
+        let total = work("external_work_J");
+        let c: f64 = row[col("work_J")].parse().unwrap();
+        assert!(
+            close(c, total, 1e-5),
+            "{size} {adv} m/s work: {c} against {total}"
+        );
+        for (share, term) in [
+            ("crushing_share", "plastic_J"),
+            ("friction_share", "friction_J"),
+            ("fracture_share", "fracture_J"),
+        ] {
+            // Written to six decimals.
+            let (c, x): (f64, f64) = (row[col(share)].parse().unwrap(), work(term) / total);
+            assert!(
+                (c - x).abs() < 1e-6,
+                "{size} {adv} m/s {share}: {c} against {x}"
+            );
+        }
+        works.insert((size, adv), total);
+        for dof in dofs {
+            let m = post["stats"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|s| s["group"] == format!("blade{key}") && s["dof"] == dof)
+                .unwrap()["filtered"]["mean"]
+                .as_f64()
+                .unwrap();
+            let c: f64 = row[col(&format!("{dof}_mean"))].parse().unwrap();
+            assert!(close(c, m, 1e-5), "{size} {adv} m/s {dof}: {c} against {m}");
+            means.insert((size, adv, dof), m);
+        }
+    }
+    for size in ["S3", "S4"] {
+        let row =
+            t.1.iter()
+                .find(|r| r[0] == size && r[1] == "ratio")
+                .unwrap();
+        for dof in dofs {
+            let ratio = means[&(size, "0.8", dof)] / means[&(size, "0.5", dof)];
+            let c: f64 = row[col(&format!("{dof}_mean"))].parse().unwrap();
+            assert!(close(c, ratio, 1e-5), "{size} {dof}: {c} against {ratio}");
+        }
+    }
+    let ratio = |size| means[&(size, "0.8", "F_N")] / means[&(size, "0.5", "F_N")];
+    assert!(
+        ratio("S3") < 1.0 && ratio("S4") < 1.0,
+        "{} {}",
+        ratio("S3"),
+        ratio("S4")
+    );
+    assert!(
+        ratio("S3") <= ratio("S4"),
+        "{} {}",
+        ratio("S3"),
+        ratio("S4")
+    );
+    for size in ["S3", "S4"] {
+        let row =
+            t.1.iter()
+                .find(|r| r[0] == size && r[1] == "ratio")
+                .unwrap();
+        let eroded: f64 = row[col("eroded_share")].parse().unwrap();
+        assert!(eroded < 0.6, "{size}: the eroded share's ratio {eroded}");
+        let ratio = works[&(size, "0.8")] / works[&(size, "0.5")];
+        let c: f64 = row[col("work_J")].parse().unwrap();
+        assert!(
+            close(c, ratio, 1e-5),
+            "{size} work ratio: {c} against {ratio}"
+        );
+    }
+}
