@@ -108,7 +108,7 @@ mod tests {
     #[test]
     fn every_ledger_curve_has_its_own_colour() {
         let dir = tempfile::tempdir().unwrap();
-        let mut names = LEDGER_TERMS.to_vec();
+        let mut names: Vec<&str> = ledger_terms().collect();
         names.extend(["external_work_J", "initial_J"]);
         let mut csv = format!("time_s,{}\n", names.join(","));
         for i in 0..100 {
