@@ -126,21 +126,17 @@ pub fn name(part: Option<u32>, c: &Column) -> String {
 }
 
 /// Every column of a run's `loads.csv` in order, after `time_s`: (part, column), where
-/// part is `Some(k)` for blade k and None for the total.
-pub fn layout(blades: u32, spindle: bool) -> Vec<(Option<u32>, Column)> {
-    let mut out = Vec::new();
-    for k in 0..blades {
-        out.extend(BLADE.map(|c| (Some(k), c)));
-    }
-    out.extend(TOTAL.map(|c| (None, c)));
-    for c in [FRICTION, CONTACT_NODES] {
-        out.extend((0..blades).map(|k| (Some(k), c)));
-        out.push((None, c));
-    }
-    if spindle {
-        for k in 0..blades {
-            out.extend(SPINDLE.map(|c| (Some(k), c)));
-        }
-    }
-    out
+/// part is `Some(k)` for blade k and None for the total. An iterator: a row takes it
+/// without allocating.
+pub fn layout(blades: u32, spindle: bool) -> impl Iterator<Item = (Option<u32>, Column)> {
+    let per_blade = |cols: &'static [Column]| {
+        (0..blades).flat_map(move |k| cols.iter().map(move |&c| (Some(k), c)))
+    };
+    let blades_then_total =
+        move |c: Column| (0..blades).map(move |k| (Some(k), c)).chain([(None, c)]);
+    per_blade(&BLADE)
+        .chain(TOTAL.iter().map(|&c| (None, c)))
+        .chain(blades_then_total(FRICTION))
+        .chain(blades_then_total(CONTACT_NODES))
+        .chain(per_blade(if spindle { &SPINDLE } else { &[] }))
 }

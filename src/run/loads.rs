@@ -15,21 +15,9 @@ use crate::solve::model::Model;
 /// propeller that names its spindle axes), each blade's moment about its spindle point.
 pub fn loads_header(blades: u32, spindle: bool) -> String {
     let mut h = vec!["time_s".to_string()];
-    h.extend(
-        columns::layout(blades, spindle)
-            .iter()
-            .map(|(part, c)| columns::name(*part, c)),
-    );
+    h.extend(columns::layout(blades, spindle).map(|(part, c)| columns::name(part, &c)));
     h.join(",")
 }
-
-/// A blade's moment about its spindle point, as named in `loads.csv` after `blade{k}_`.
-pub const SPINDLE_COLUMNS: [&str; 8] = {
-    let s = columns::SPINDLE;
-    [
-        s[0].name, s[1].name, s[2].name, s[3].name, s[4].name, s[5].name, s[6].name, s[7].name,
-    ]
-};
 
 /// One `loads.csv` row at time t: the mean load over the steps since the last row (their
 /// impulse over their time), not the load of the last step alone. A contact force changes

@@ -33,7 +33,7 @@ use crate::solve::model::{Model, SolveError, SolverOptions};
 
 pub use clock::{TIMING_COLUMNS, TimingRow, peak_rss_mb};
 pub use files::{MeshJson, write_mesh, write_mesh_json};
-pub use loads::{SPINDLE_COLUMNS, loads_header, loads_row};
+pub use loads::{loads_header, loads_row};
 pub use signals::{Polling, signal_name, stop_on_signals};
 pub use summary::RunSummary;
 

@@ -4,8 +4,7 @@
 //! rebuilt from the scene (`_`). `tests/inputs/checkpoint.rs` checks that a model read
 //! back is the written one, field by field.
 
-use super::{Schedule, Stored, Walk};
-use crate::math::Vec3;
+use super::{Schedule, Walk};
 use crate::solve::contact::ContactState;
 use crate::solve::full::GaussPoint;
 use crate::solve::model::{
@@ -376,6 +375,3 @@ fn face_points<W: Walk>(w: &mut W, model: &mut Model) -> Option<FacePointState> 
     w.column("offset", &mut s.offset, |o| o);
     Some(s)
 }
-
-/// Three numbers a vector.
-const _: () = assert!(<Vec3 as Stored>::WIDTH == 3);

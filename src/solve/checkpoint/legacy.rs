@@ -100,11 +100,12 @@ pub(super) fn format(bytes: &[u8]) -> Option<u32> {
 /// The arrays of a legacy body, in order; Err names the one cut short.
 struct Arrays<'a> {
     body: &'a [u8],
+    version: u32,
 }
 
 impl Arrays<'_> {
     fn next(&mut self, what: &str) -> Result<Vec<f64>, String> {
-        let cut = || format!("{what} (format {{14,15,16}})");
+        let cut = || format!("{what} (format {})", self.version);
         let (len, rest) = self.body.split_at_checked(8).ok_or_else(cut)?;
         let len = u64::from_le_bytes(len.try_into().unwrap()) as usize;
         let (data, rest) = rest
@@ -159,7 +160,7 @@ fn put(e: &mut Entries, name: &str, width: usize, data: Vec<f64>) -> Result<(), 
 /// A legacy body (after the magic and the fingerprint) as format 17's named fields, for
 /// `model` (its sections say which of the positional arrays, written always, are read).
 pub(super) fn entries(body: &[u8], version: u32, model: &Model) -> Result<Entries, String> {
-    let mut a = Arrays { body };
+    let mut a = Arrays { body, version };
     let mut e = Entries::new();
     put(&mut e, "nodes.x", 3, a.next("positions")?)?;
     put(&mut e, "nodes.v", 3, a.next("velocities")?)?;
