@@ -322,6 +322,11 @@ pub(crate) struct PostArgs {
     /// run wrote it, else centre).
     #[arg(long, value_enum)]
     pub(crate) moment_point: Option<icemill::post::MomentPoint>,
+    /// Add the water's load (the `hydrodynamic_load` effect's B-series open-water share) to
+    /// the loads of a run solved without it, before anything is computed from them: what
+    /// the run would have written with it named, since the water's load moves no ice.
+    #[arg(long)]
+    pub(crate) hydrodynamic: bool,
 }
 
 impl PostArgs {
@@ -344,6 +349,7 @@ impl PostArgs {
             measured: self.measured.clone(),
             compare: self.compare,
             moment_point: self.moment_point,
+            hydrodynamic: self.hydrodynamic,
         })
     }
 }

@@ -44,6 +44,10 @@
 //!   `friction`); with `ice_ice_contact`, `*CONTACT_ERODING_SINGLE_SURFACE` on the ice
 //!   part with its own friction.
 //! - **Gravity** with `gravity`: `*LOAD_BODY_Z` of 9.81 m/s^2 (downwards, -z).
+//! - **The water's load** with `hydrodynamic_load`: no card. It acts on the driven
+//!   propeller alone and changes no motion; the deck's header states each blade's share
+//!   (`solve::hydrodynamic`), to add to `RCFORC`'s blade forces as icemill adds it to
+//!   `loads.csv`.
 //! - **Time and outputs**: `*CONTROL_TERMINATION` at `time.end_s` with DTMIN 0.1 and
 //!   `*CONTROL_TIMESTEP` ERODE 1 with `erosion` (icemill erodes a hex whose step falls
 //!   below a tenth of its first), else DTMIN 0.001 (icemill stops there);
@@ -185,6 +189,15 @@ fn deck(scene: &Scene, mesh: &MeshSet) -> Deck {
         scene.file.display(),
         fx.names().join(", ")
     ));
+    if let Some(w) = crate::solve::hydrodynamic::OpenWater::of_scene(scene) {
+        d.note(&format!(
+            "hydrodynamic_load: no card (it acts on the driven propeller only). Add to each blade's RCFORC\nforce the B-series open-water share: thrust {:.6e} N along -x, and a tangential force\nagainst the rotation of {:.6e} N at {:.6e} m on the blade's spindle axis (J = {:.4}).",
+            w.thrust_n / w.blades as f64,
+            w.torque_nm / (w.blades as f64 * w.radius_m),
+            w.radius_m,
+            w.advance_ratio
+        ));
+    }
     controls(&mut d, scene, mesh);
     materials(&mut d, scene, mesh);
     geometry(&mut d, scene, mesh);

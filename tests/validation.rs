@@ -38,6 +38,21 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * b.abs().max(1e-12)
 }
 
+/// The peaks per pass that the pass tables commit, in their order.
+const PASS_LOADS: [&str; 5] = [
+    "F_N",
+    "F_raw_N",
+    "M_Nm",
+    "spindle_M_Nm",
+    "spindle_torque_Nm",
+];
+
+/// Whether three committed cells are `a`, `b` and `a / b` (each within `rel`).
+fn a_b_ratio(cells: &[String], a: f64, b: f64, rel: f64) -> bool {
+    let c: Vec<f64> = cells.iter().map(|v| v.parse().unwrap()).collect();
+    close(c[0], a, rel) && close(c[1], b, rel) && close(c[2], a / b, rel)
+}
+
 /// The row a study compares with: in a mesh study the finest mesh; in a sweep the base
 /// case, the one whose swept values are the study's scene's own.
 fn reference_row(dir: &Path, t: &(Vec<String>, Vec<Vec<String>>)) -> usize {
@@ -308,6 +323,17 @@ fn post_again(case: &Path) -> tempfile::TempDir {
 
 /// `post_again` over `window` (the scene's where `None`).
 fn post_again_over(case: &Path, window: Option<[f64; 2]>) -> tempfile::TempDir {
+    post_again_with(
+        case,
+        icemill::post::PostOptions {
+            window,
+            ..Default::default()
+        },
+    )
+}
+
+/// `post_again` with the options `opts`.
+fn post_again_with(case: &Path, opts: icemill::post::PostOptions) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     for f in [
         "scene.yaml",
@@ -323,10 +349,6 @@ fn post_again_over(case: &Path, window: Option<[f64; 2]>) -> tempfile::TempDir {
         std::fs::copy(case.join(f), dir.path().join(f))
             .unwrap_or_else(|e| panic!("{}: {e}", case.join(f).display()));
     }
-    let opts = icemill::post::PostOptions {
-        window,
-        ..Default::default()
-    };
     icemill::post::post(dir.path(), &opts).unwrap();
     dir
 }
@@ -750,24 +772,15 @@ fn committed_model_test_at_s3_pairs_its_passes_with_s4s() {
         pairs.len() + 1,
         "the pairs and their mean"
     );
-    let loads = [
-        "F_N",
-        "F_raw_N",
-        "M_Nm",
-        "spindle_M_Nm",
-        "spindle_torque_Nm",
-    ];
+    let loads = PASS_LOADS;
     for (row, (a, b)) in committed.1.iter().zip(&pairs) {
         assert_eq!(row[0], a[0], "blade");
         for (k, l) in loads.iter().enumerate() {
             let (x, y) = (at(&fine, a, l), at(&coarse, b, l));
-            let c: Vec<f64> = row[2 + 3 * k..5 + 3 * k]
-                .iter()
-                .map(|v| v.parse().unwrap())
-                .collect();
+            let cells = &row[2 + 3 * k..5 + 3 * k];
             assert!(
-                close(c[0], x, 1e-5) && close(c[1], y, 1e-5) && close(c[2], x / y, 1e-5),
-                "{l} blade {}: {c:?} against {x} {y}",
+                a_b_ratio(cells, x, y, 1e-5),
+                "{l} blade {}: {cells:?} against {x} {y}",
                 a[0]
             );
         }
@@ -798,54 +811,66 @@ fn committed_model_test_at_s3_pairs_its_passes_with_s4s() {
     }
 }
 
-/// The advance's turn at S3 (`validation/advance-s3/`, written by
-/// `validation/advance_s3.py`): the key blade's mean loads over the first steady pass at
-/// 0.8 m/s (the committed S3 run, 0.05-0.10 s) and at 0.5 m/s (the model test at S3,
-/// 0.10-0.15 s), and S4's same cases (`sheet-advance-steady/`), posted again from their
-/// committed loads, are the committed table's, with each size's ratio 0.8 / 0.5; and
-/// what it is committed for: CLAIM
-#[test]
-fn committed_advance_at_s3_is_its_loads() {
-    let t = table(Path::new("validation/advance-s3/advance.csv"));
-    let cases = [
-        ("S3", "0.5", "validation/model-test-s3", [0.10, 0.15]),
-        (
-            "S3",
-            "0.8",
-            "validation/advance-s3/advance_mps=0.8",
-            [0.05, 0.10],
-        ),
-        (
-            "S4",
-            "0.5",
-            "validation/sheet-advance-steady/cases/advance_mps=0.5",
-            [0.10, 0.15],
-        ),
-        (
-            "S4",
-            "0.8",
-            "validation/sheet-advance-steady/cases/advance_mps=0.8",
-            [0.05, 0.10],
-        ),
-    ];
+/// The key blade's mean loads and the propeller's work of a sweep's turn
+/// (`validation/turns_s3.py`), by (size, value) and (size, value, DOF).
+struct Turn {
+    table: (Vec<String>, Vec<Vec<String>>),
+    means: std::collections::BTreeMap<(String, String, String), f64>,
+    works: std::collections::BTreeMap<(String, String), f64>,
+}
+
+impl Turn {
+    fn col(&self, name: &str) -> usize {
+        self.table.0.iter().position(|n| n == name).unwrap()
+    }
+
+    /// The committed row of `size` and `value` (a case's value, or `V/BASE` for a ratio).
+    fn row(&self, size: &str, value: &str) -> &Vec<String> {
+        self.table
+            .1
+            .iter()
+            .find(|r| r[0] == size && r[1] == value)
+            .unwrap_or_else(|| panic!("{size} {value} in the table"))
+    }
+
+    fn ratio(&self, size: &str, value: &str, base: &str, dof: &str) -> f64 {
+        let m = |v: &str| self.means[&(size.to_string(), v.to_string(), dof.to_string())];
+        m(value) / m(base)
+    }
+}
+
+/// A sweep's turn (written by `validation/turns_s3.py`): every case, posted again from its
+/// committed loads over its window, gives the committed row (the key blade, its Fx, My, F
+/// and M means, the eroded share, the propeller's work over the window and its crushing,
+/// friction and fracture shares from `energy.csv`), and each ratio row `V/BASE` is the
+/// cases' ratio.
+fn turn_table(path: &str, cases: &[(&str, &str, &str, [f64; 2])], base: &str) -> Turn {
+    let mut turn = Turn {
+        table: table(Path::new(path)),
+        means: Default::default(),
+        works: Default::default(),
+    };
+    let (mut means, mut works) = (
+        std::collections::BTreeMap::new(),
+        std::collections::BTreeMap::new(),
+    );
     let dofs = ["Fx_N", "My_Nm", "F_N", "M_Nm"];
-    let col = |name: &str| t.0.iter().position(|n| n == name).unwrap();
-    let mut means = std::collections::BTreeMap::new();
-    let mut works = std::collections::BTreeMap::new();
-    for (size, adv, case, window) in cases {
+    for &(size, value, case, window) in cases {
         let dir = post_again_over(Path::new(case), Some(window));
         let post = json(&dir.path().join("post/post.json"));
         let key = post["key_blade"].as_u64().unwrap();
-        let row =
-            t.1.iter()
-                .find(|r| r[0] == size && r[1] == adv)
-                .unwrap_or_else(|| panic!("{size} {adv} m/s in advance.csv"));
-        assert_eq!(row[col("key_blade")], key.to_string(), "{size} {adv}");
+        let row = turn.row(size, value).clone();
+        let cell = |name: &str| -> f64 { row[turn.col(name)].parse().unwrap() };
+        assert_eq!(
+            row[turn.col("key_blade")],
+            key.to_string(),
+            "{size} {value}"
+        );
         let eroded = post["removal"]["eroded_share"].as_f64().unwrap();
-        let c: f64 = row[col("eroded_share")].parse().unwrap();
         assert!(
-            close(c, eroded, 1e-5),
-            "{size} {adv} m/s eroded share: {c} against {eroded}"
+            close(cell("eroded_share"), eroded, 1e-5),
+            "{size} {value} eroded share: {} against {eroded}",
+            cell("eroded_share")
         );
         // The propeller's work over the window and its crushing, friction and fracture
         // shares, from energy.csv's rows nearest the window's ends.
@@ -859,10 +884,10 @@ fn committed_advance_at_s3_is_its_loads() {
         };
         let work = |name: &str| at(name, window[1]) - at(name, window[0]);
         let total = work("external_work_J");
-        let c: f64 = row[col("work_J")].parse().unwrap();
         assert!(
-            close(c, total, 1e-5),
-            "{size} {adv} m/s work: {c} against {total}"
+            close(cell("work_J"), total, 1e-5),
+            "{size} {value} work: {} against {total}",
+            cell("work_J")
         );
         for (share, term) in [
             ("crushing_share", "plastic_J"),
@@ -870,13 +895,14 @@ fn committed_advance_at_s3_is_its_loads() {
             ("fracture_share", "fracture_J"),
         ] {
             // Written to six decimals.
-            let (c, x): (f64, f64) = (row[col(share)].parse().unwrap(), work(term) / total);
+            let x = work(term) / total;
             assert!(
-                (c - x).abs() < 1e-6,
-                "{size} {adv} m/s {share}: {c} against {x}"
+                (cell(share) - x).abs() < 1e-6,
+                "{size} {value} {share}: {} against {x}",
+                cell(share)
             );
         }
-        works.insert((size, adv), total);
+        works.insert((size.to_string(), value.to_string()), total);
         for dof in dofs {
             let m = post["stats"]
                 .as_array()
@@ -886,23 +912,68 @@ fn committed_advance_at_s3_is_its_loads() {
                 .unwrap()["filtered"]["mean"]
                 .as_f64()
                 .unwrap();
-            let c: f64 = row[col(&format!("{dof}_mean"))].parse().unwrap();
-            assert!(close(c, m, 1e-5), "{size} {adv} m/s {dof}: {c} against {m}");
-            means.insert((size, adv, dof), m);
+            let c = cell(&format!("{dof}_mean"));
+            assert!(close(c, m, 1e-5), "{size} {value} {dof}: {c} against {m}");
+            means.insert((size.to_string(), value.to_string(), dof.to_string()), m);
         }
     }
-    for size in ["S3", "S4"] {
-        let row =
-            t.1.iter()
-                .find(|r| r[0] == size && r[1] == "ratio")
-                .unwrap();
+    (turn.means, turn.works) = (means, works);
+    for &(size, value, _, _) in cases.iter().filter(|c| c.1 != base) {
+        let row = turn.row(size, &format!("{value}/{base}")).clone();
+        let cell = |name: &str| -> f64 { row[turn.col(name)].parse().unwrap() };
         for dof in dofs {
-            let ratio = means[&(size, "0.8", dof)] / means[&(size, "0.5", dof)];
-            let c: f64 = row[col(&format!("{dof}_mean"))].parse().unwrap();
-            assert!(close(c, ratio, 1e-5), "{size} {dof}: {c} against {ratio}");
+            let ratio = turn.ratio(size, value, base, dof);
+            let c = cell(&format!("{dof}_mean"));
+            assert!(
+                close(c, ratio, 1e-5),
+                "{size} {value}/{base} {dof}: {c} against {ratio}"
+            );
         }
+        let work = |v: &str| turn.works[&(size.to_string(), v.to_string())];
+        let ratio = work(value) / work(base);
+        assert!(
+            close(cell("work_J"), ratio, 1e-5),
+            "{size} {value}/{base} work ratio: {} against {ratio}",
+            cell("work_J")
+        );
     }
-    let ratio = |size| means[&(size, "0.8", "F_N")] / means[&(size, "0.5", "F_N")];
+    turn
+}
+
+/// The advance's turn at S3 (`validation/advance-s3/`): the key blade's mean loads over the
+/// first steady pass at 0.8 m/s (the committed S3 run, 0.05-0.10 s) and at 0.5 m/s (the
+/// model test at S3, 0.10-0.15 s), and S4's same cases (`sheet-advance-steady/`), are the
+/// committed table's ([`turn_table`]); and what it is committed for: the plateau (0.8 m/s
+/// carries less than 0.5 m/s's mean force) at both sizes, no shallower at S3, with the
+/// eroded share falling by more than 40%.
+#[test]
+fn committed_advance_at_s3_is_its_loads() {
+    let turn = turn_table(
+        "validation/advance-s3/advance.csv",
+        &[
+            ("S3", "0.5", "validation/model-test-s3", [0.10, 0.15]),
+            (
+                "S3",
+                "0.8",
+                "validation/advance-s3/advance_mps=0.8",
+                [0.05, 0.10],
+            ),
+            (
+                "S4",
+                "0.5",
+                "validation/sheet-advance-steady/cases/advance_mps=0.5",
+                [0.10, 0.15],
+            ),
+            (
+                "S4",
+                "0.8",
+                "validation/sheet-advance-steady/cases/advance_mps=0.8",
+                [0.05, 0.10],
+            ),
+        ],
+        "0.5",
+    );
+    let ratio = |size| turn.ratio(size, "0.8", "0.5", "F_N");
     assert!(
         ratio("S3") < 1.0 && ratio("S4") < 1.0,
         "{} {}",
@@ -916,17 +987,128 @@ fn committed_advance_at_s3_is_its_loads() {
         ratio("S4")
     );
     for size in ["S3", "S4"] {
-        let row =
-            t.1.iter()
-                .find(|r| r[0] == size && r[1] == "ratio")
-                .unwrap();
-        let eroded: f64 = row[col("eroded_share")].parse().unwrap();
+        let eroded: f64 = turn.row(size, "0.8/0.5")[turn.col("eroded_share")]
+            .parse()
+            .unwrap();
         assert!(eroded < 0.6, "{size}: the eroded share's ratio {eroded}");
-        let ratio = works[&(size, "0.8")] / works[&(size, "0.5")];
-        let c: f64 = row[col("work_J")].parse().unwrap();
-        assert!(
-            close(c, ratio, 1e-5),
-            "{size} work ratio: {c} against {ratio}"
+    }
+}
+
+/// The water's load on the model test's peaks (`validation/hydrodynamic/`): each committed
+/// model test posted over its committed window as committed and with `--hydrodynamic`
+/// gives the committed passes and means. The water's share is one force of known size on
+/// every blade, so no raw peak moves by more than it, and because the ice's force on a
+/// blade in the ice points nearly as the water's does (forward, against the rotation), the
+/// mean peak rises by most of it; the spindle torque, to which a share on the spindle axis
+/// adds nothing, stays.
+#[test]
+fn committed_water_load_is_the_open_water_share_on_the_model_tests_peaks() {
+    let root = Path::new("validation/hydrodynamic");
+    let passes = table(&root.join("passes.csv"));
+    let means = table(&root.join("means.csv"));
+    let loads = PASS_LOADS;
+    for (size, case) in [
+        ("S4", "validation/model-test-s4"),
+        ("S3", "validation/model-test-s3"),
+    ] {
+        let case = Path::new(case);
+        let post = json(&case.join("post/post.json"));
+        let w = &post["window_s"];
+        let window = Some([w[0].as_f64().unwrap(), w[1].as_f64().unwrap()]);
+        let uncut = |opts: icemill::post::PostOptions| {
+            let dir = post_again_with(case, opts);
+            let t = table(&dir.path().join("post/pass_peaks.csv"));
+            let at =
+                |r: &[String], name: &str| r[t.0.iter().position(|n| n == name).unwrap()].clone();
+            t.1.iter()
+                .filter(|r| at(r, "cut") == "false")
+                .map(|r| {
+                    let key = (at(r, "blade"), at(r, "pass"));
+                    let v: Vec<f64> = loads.iter().map(|l| at(r, l).parse().unwrap()).collect();
+                    (key, (at(r, "F_N_time_s"), v))
+                })
+                .collect::<std::collections::BTreeMap<_, _>>()
+        };
+        let dry = uncut(icemill::post::PostOptions {
+            window,
+            ..Default::default()
+        });
+        let wet = uncut(icemill::post::PostOptions {
+            window,
+            hydrodynamic: true,
+            ..Default::default()
+        });
+        let dry_scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[]).unwrap();
+        let named = format!(
+            "effects=[{}, hydrodynamic_load]",
+            dry_scene.effects.names().join(", ")
         );
+        let scene = icemill::scene::Scene::load(&case.join("scene.yaml"), &[named]).unwrap();
+        let water = icemill::solve::hydrodynamic::OpenWater::of_scene(&scene).unwrap();
+        let z = water.blades as f64;
+        let share = ((water.thrust_n / z).powi(2)
+            + (water.torque_nm / (z * water.radius_m)).powi(2))
+        .sqrt();
+        let committed: Vec<&Vec<String>> = passes.1.iter().filter(|r| r[0] == size).collect();
+        let both: Vec<_> = dry.keys().filter(|k| wet.contains_key(*k)).collect();
+        assert_eq!(
+            committed.len(),
+            both.len(),
+            "{size}: the passes neither post cuts"
+        );
+        assert!(both.len() >= 5, "{size}: {} passes", both.len());
+        let mut sum = [[0.0; 2]; 5];
+        for (row, k) in committed.iter().zip(&both) {
+            assert_eq!((&row[1], &row[2]), (&k.0, &k.1), "{size}: the pass");
+            let (d, w) = (&dry[*k], &wet[*k]);
+            assert_eq!(row[3], d.0, "{size} {k:?}: the peak's time");
+            for (i, l) in loads.iter().enumerate() {
+                let c: [f64; 2] = [
+                    row[4 + 2 * i].parse().unwrap(),
+                    row[5 + 2 * i].parse().unwrap(),
+                ];
+                assert!(
+                    close(c[0], d.1[i], 1e-6) && close(c[1], w.1[i], 1e-6),
+                    "{size} {k:?} {l}: committed {c:?}, posted {} {}",
+                    d.1[i],
+                    w.1[i]
+                );
+                sum[i][0] += d.1[i];
+                sum[i][1] += w.1[i];
+            }
+            // The raw force's peak moves by at most the share (|a + h| <= |a| + |h|).
+            let raw = w.1[1] - d.1[1];
+            assert!(
+                raw.abs() <= share * (1.0 + 1e-4),
+                "{size} {k:?}: raw F moved by {raw}, the share is {share}"
+            );
+            assert!(
+                close(w.1[4], d.1[4], 1e-5),
+                "{size} {k:?}: the spindle torque"
+            );
+        }
+        let n = both.len() as f64;
+        let gain = (sum[0][1] - sum[0][0]) / n;
+        assert!(
+            gain > 0.8 * share && gain <= share * (1.0 + 1e-3),
+            "{size}: the mean filtered F peak rose by {gain}, the share is {share}"
+        );
+        let m = means.1.iter().find(|r| r[0] == size).unwrap();
+        assert_eq!(m[1], both.len().to_string());
+        for i in 0..5 {
+            let (a, b) = (sum[i][0] / n, sum[i][1] / n);
+            // Committed dry, wet, and wet / dry.
+            let cells = &m[2 + 3 * i..5 + 3 * i];
+            assert!(
+                a_b_ratio(
+                    &[cells[1].clone(), cells[0].clone(), cells[2].clone()],
+                    b,
+                    a,
+                    1e-5
+                ),
+                "{size} {}: committed {cells:?} against {a} {b}",
+                loads[i]
+            );
+        }
     }
 }

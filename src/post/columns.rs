@@ -10,6 +10,10 @@
 //! | [`CONTACT_NODES`] | each blade, then the total | the ice nodes in contact |
 //! | [`SPINDLE`] | each blade, with a propeller that names its spindle axes | the moment about the spindle point (SPEC section 6), global and turning, its resultant and the spindle torque |
 
+use crate::math::Vec3;
+use crate::scene::Hand;
+use crate::solve::contact::{self, Propeller};
+
 /// One part's loads over a row's interval, from which its columns are taken.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PartLoads {
@@ -27,6 +31,47 @@ pub struct PartLoads {
     pub spindle: [f64; 3],
     pub spindle_rot: [f64; 3],
     pub spindle_torque: f64,
+}
+
+/// Blade k's loads at time `mid` from its six DOF about the propeller centre (global
+/// frame) and, where the propeller names spindle axes, its moment about its spindle
+/// point: the turning frame's components and the spindle torque follow from them.
+impl PartLoads {
+    pub fn of_blade(
+        prop: &Propeller,
+        k: u32,
+        mid: f64,
+        hand: Hand,
+        global: [f64; 6],
+        about_spindle: Option<[f64; 3]>,
+    ) -> PartLoads {
+        let mut part = PartLoads {
+            global,
+            rot: contact::to_blade_frame(prop, &global, k, mid, hand),
+            ..Default::default()
+        };
+        if let Some(ms) = about_spindle {
+            let g = [global[0], global[1], global[2], ms[0], ms[1], ms[2]];
+            let r = contact::to_blade_frame(prop, &g, k, mid, hand);
+            let axis = prop.spindle_axis(k, mid).unwrap_or_default();
+            part.spindle = ms;
+            part.spindle_rot = [r[3], r[4], r[5]];
+            part.spindle_torque = crate::math::dot(axis, ms);
+        }
+        part
+    }
+}
+
+/// Add a blade's share of the water's load (`OpenWater::blade_load`: its force, its
+/// moment about the centre and about the spindle point) to its six DOF about the centre
+/// and its moment about the spindle point.
+pub fn add_share(share: [Vec3; 3], global: &mut [f64; 6], about_spindle: &mut [f64; 3]) {
+    let [f, m, ms] = share;
+    for d in 0..3 {
+        global[d] += f[d];
+        global[3 + d] += m[d];
+        about_spindle[d] += ms[d];
+    }
 }
 
 /// A column: its name after the part's prefix, its unit, and its value from the part.

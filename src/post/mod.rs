@@ -33,6 +33,7 @@ mod report_md;
 pub mod signal;
 mod tables;
 pub mod view;
+pub mod water;
 mod window;
 
 pub use pipeline::*;
@@ -75,6 +76,9 @@ pub struct PostOptions {
     /// The point the measured moment is taken about; `None`: the spindle point where the
     /// run wrote its moment about it, else the centre.
     pub moment_point: Option<MomentPoint>,
+    /// Add the water's load to the loads of a run solved without `hydrodynamic_load`
+    /// before anything is computed from them ([`water::add_water`]).
+    pub hydrodynamic: bool,
 }
 
 /// The point a blade's moment is taken about (SPEC section 6).
@@ -128,6 +132,7 @@ impl Default for PostOptions {
             measured: None,
             compare: compare::Compare::default(),
             moment_point: None,
+            hydrodynamic: false,
         }
     }
 }
@@ -285,6 +290,11 @@ impl Table {
         Ok(t)
     }
 
+    /// The index in `cols` of the column `name`.
+    pub fn col_index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
     pub fn col(&self, name: &str) -> Option<&[f64]> {
         self.names
             .iter()
@@ -406,6 +416,10 @@ pub struct PeakMeans {
 #[derive(Debug, Clone, Serialize)]
 pub struct PostSummary {
     pub scene: String,
+    /// The water's load the blades' loads carry (`hydrodynamic_load`, or added by
+    /// `--hydrodynamic` where `hydrodynamic_added`), else null.
+    pub hydrodynamic: Option<crate::solve::hydrodynamic::OpenWater>,
+    pub hydrodynamic_added: bool,
     pub window_s: [f64; 2],
     pub cutoff_hz: f64,
     pub order: usize,

@@ -34,7 +34,16 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
             return post_without_loads(dir, &scene, opts);
         }
     }
-    let loads = Table::read_run_series(&loads_path)?;
+    let mut loads = Table::read_run_series(&loads_path)?;
+    let hydrodynamic = if opts.hydrodynamic {
+        Some(super::water::add_water(
+            &mut loads,
+            &scene,
+            &dir.join("scene.yaml"),
+        )?)
+    } else {
+        crate::solve::hydrodynamic::OpenWater::of_scene(&scene)
+    };
     let shown = loads_path.display().to_string();
     let table_err = |message: String| PostError::Table {
         path: shown.clone(),
@@ -161,6 +170,8 @@ pub fn post(dir: &Path, opts: &PostOptions) -> Result<PostSummary, PostError> {
         .and_then(|g| contact_patch(&stats, key, g.hex, scene.effects.fracture));
     let summary = PostSummary {
         scene: scene.name.clone(),
+        hydrodynamic,
+        hydrodynamic_added: opts.hydrodynamic,
         window_s: window,
         cutoff_hz: opts.cutoff_hz,
         order: opts.order,

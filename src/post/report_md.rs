@@ -10,7 +10,7 @@ use super::*;
 /// function per section.
 pub(super) fn report_md(dir: &Path, scene: &Scene, s: &PostSummary) -> Result<String, PostError> {
     let mut r = String::new();
-    run_header(&mut r, dir, scene);
+    run_header(&mut r, dir, scene, s);
     if !s.stats.is_empty() {
         loads_section(&mut r, scene, s);
         window_notes(&mut r, scene, s);
@@ -32,7 +32,7 @@ fn plots_section(r: &mut String, s: &PostSummary, lead: &str) {
 }
 
 /// The scene, the mesh, the run's cost, its energy at the end, its balance and its warnings.
-fn run_header(r: &mut String, dir: &Path, scene: &Scene) {
+fn run_header(r: &mut String, dir: &Path, scene: &Scene, s: &PostSummary) {
     let json = |name: &str| -> Option<serde_json::Value> {
         serde_json::from_slice(&std::fs::read(dir.join(name)).ok()?).ok()
     };
@@ -49,6 +49,25 @@ fn run_header(r: &mut String, dir: &Path, scene: &Scene) {
         scene.motion.advance_mps,
         scene.ice.cutting_depth * 1e3
     );
+    if let Some(w) = &s.hydrodynamic {
+        let how = if s.hydrodynamic_added {
+            "added by `icemill post --hydrodynamic` to a run solved without it"
+        } else {
+            "`hydrodynamic_load`"
+        };
+        let _ = writeln!(
+            r,
+            "The blades' loads include the water's ({how}): the B-series' open-water thrust {:.2} N and torque {:.3} N m at J = {:.3} (K_T {:.4}, K_Q {:.5}, water {} kg/m3), shared by the {} blades, each share at {:.1} mm on the blade's spindle axis; the ice's blockage of the flow is left out.\n",
+            w.thrust_n,
+            w.torque_nm,
+            w.advance_ratio,
+            w.kt,
+            w.kq,
+            w.water_density_kgpm3,
+            w.blades,
+            w.radius_m * 1e3
+        );
+    }
     if let Some(m) = &mesh {
         let i = &m["ice"];
         let _ = writeln!(

@@ -129,8 +129,15 @@ pub(super) fn post_without_loads(
     let plots_dir = dir.join("post").join("plots");
     io::create_dir(&plots_dir)?;
     let plots = energy_chart(dir, &plots_dir)?;
+    if opts.hydrodynamic {
+        return Err(PostError::Option(
+            "--hydrodynamic: the run has no loads to add the water's to (its scene has no propeller contact)".into(),
+        ));
+    }
     let summary = PostSummary {
         scene: scene.name.clone(),
+        hydrodynamic: None,
+        hydrodynamic_added: false,
         window_s: opts.window.unwrap_or(scene.post.window),
         cutoff_hz: opts.cutoff_hz,
         order: opts.order,

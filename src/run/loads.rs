@@ -7,6 +7,8 @@ use std::path::Path;
 
 use crate::post::columns::{self, PartLoads};
 use crate::scene::Scene;
+use crate::solve::contact;
+use crate::solve::hydrodynamic::OpenWater;
 use crate::solve::model::Model;
 
 /// Header of `loads.csv` (its columns: `post::columns`): per blade, 6 DOF in the global
@@ -26,7 +28,7 @@ pub fn loads_header(blades: u32, spindle: bool) -> String {
 /// frames are taken at the middle of the row's interval.
 /// With `spindle`, each blade's moment about its spindle point too ([`loads_header`]).
 pub fn loads_row(m: &mut Model, scene: &Scene, t: f64, spindle: bool) -> Option<String> {
-    use crate::solve::contact::{self, CONTACT_NODES, LOAD_FIELDS, SPINDLE_M};
+    use crate::solve::contact::{CONTACT_NODES, LOAD_FIELDS, SPINDLE_M};
     let (prop, state) = (
         m.contacts.propeller.as_ref()?,
         m.contacts.propeller_state.as_mut()?,
@@ -36,27 +38,21 @@ pub fn loads_row(m: &mut Model, scene: &Scene, t: f64, spindle: bool) -> Option<
         None => (contact::blade_loads(prop, &state.hits, t), t),
     };
     let hand = scene.propeller.hand;
+    let water = OpenWater::of_scene(scene);
     let mut total = [0.0; LOAD_FIELDS];
     let mut parts = Vec::with_capacity(prop.blades as usize);
     for k in 0..prop.blades {
-        let l = loads[k as usize];
-        let global: [f64; 6] = l[..6].try_into().expect("six DOF");
-        let mut part = PartLoads {
-            global,
-            rot: contact::to_blade_frame(prop, &global, k, mid, hand),
-            friction: [l[6], l[7], l[8]],
-            contact_nodes: l[CONTACT_NODES],
-            ..Default::default()
-        };
-        if spindle {
-            let at = SPINDLE_M;
-            let g = [l[0], l[1], l[2], l[at], l[at + 1], l[at + 2]];
-            let r = contact::to_blade_frame(prop, &g, k, mid, hand);
-            let axis = prop.spindle_axis(k, mid).unwrap_or_default();
-            part.spindle = [g[3], g[4], g[5]];
-            part.spindle_rot = [r[3], r[4], r[5]];
-            part.spindle_torque = crate::math::dot(axis, part.spindle);
+        let mut l = loads[k as usize];
+        let mut global: [f64; 6] = l[..6].try_into().expect("six DOF");
+        let mut about_spindle = [l[SPINDLE_M], l[SPINDLE_M + 1], l[SPINDLE_M + 2]];
+        if let Some(w) = &water {
+            columns::add_share(w.blade_load(prop, k, mid), &mut global, &mut about_spindle);
+            l[..6].copy_from_slice(&global);
         }
+        let mut part =
+            PartLoads::of_blade(prop, k, mid, hand, global, spindle.then_some(about_spindle));
+        part.friction = [l[6], l[7], l[8]];
+        part.contact_nodes = l[CONTACT_NODES];
         parts.push(part);
         for d in 0..total.len() {
             total[d] += l[d];

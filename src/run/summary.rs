@@ -14,6 +14,9 @@ use crate::solve::model::Model;
 pub struct RunSummary {
     pub scene: String,
     pub effects: Vec<&'static str>,
+    /// With `hydrodynamic_load`: the open-water operating point whose share each blade's
+    /// loads carry (`solve::hydrodynamic`), else null.
+    pub hydrodynamic: Option<crate::solve::hydrodynamic::OpenWater>,
     pub hexes: usize,
     pub cohesive_elements: usize,
     pub nodes: usize,
@@ -131,6 +134,7 @@ impl RunSummary {
         RunSummary {
             scene: scene.name.clone(),
             effects: scene.effects.names(),
+            hydrodynamic: crate::solve::hydrodynamic::OpenWater::of_scene(scene),
             hexes: model.hex_count(),
             cohesive_elements: nc as usize,
             nodes: model.node_count(),

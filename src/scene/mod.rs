@@ -254,6 +254,13 @@ pub struct Materials {
     pub ice: IceMaterial,
     pub cohesive: CohesiveMaterial,
     pub propeller: SteelMaterial,
+    pub water: WaterMaterial,
+}
+
+/// The water the propeller turns in (the `hydrodynamic_load` effect's).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaterMaterial {
+    pub density: Real,
 }
 
 impl Materials {
@@ -316,6 +323,7 @@ effects!(
     friction,
     ice_ice_contact,
     gravity,
+    hydrodynamic_load,
 );
 
 impl Effects {
@@ -476,11 +484,20 @@ impl Scene {
         s.raw.post = raw::RawPost::default();
         s.raw.time.mass_scaling_dt_s = None;
         // Without the keys that came with dynamic scaling, so that a checkpoint written
-        // before them still belongs to its scene.
+        // before them still belongs to its scene; and without the water's block where no
+        // effect takes it (it came with `hydrodynamic_load`, which moves no ice anyway).
+        let dry = !self.effects.hydrodynamic_load;
+        let mut in_water = false;
         s.resolved_yaml()
             .lines()
             .filter(|l| {
-                !(l.starts_with("  mass_scaling_ratio:")
+                if l.starts_with("  water:") {
+                    in_water = dry;
+                } else if !l.starts_with("    ") {
+                    in_water = false;
+                }
+                !(in_water
+                    || l.starts_with("  mass_scaling_ratio:")
                     || l.starts_with("  mass_scaling_max_share:"))
             })
             .fold(String::new(), |mut y, l| {

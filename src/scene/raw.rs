@@ -243,6 +243,8 @@ pub struct RawMaterials {
     pub ice: RawIceMaterial,
     pub cohesive: RawCohesive,
     pub propeller: RawSteel,
+    /// The water, for the `hydrodynamic_load` effect.
+    pub water: RawWater,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
@@ -343,6 +345,21 @@ impl Default for RawSteel {
             density_kgpm3: 7850.0,
             youngs_modulus_gpa: 200.0,
             poisson_ratio: 0.3,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawWater {
+    /// Default 1000 kg/m3 (an ice tank's fresh water).
+    pub density_kgpm3: f64,
+}
+
+impl Default for RawWater {
+    fn default() -> Self {
+        RawWater {
+            density_kgpm3: 1000.0,
         }
     }
 }

@@ -230,6 +230,14 @@ fn resolve_with_rules(
     let contact = contact_section(&mut c, &raw.contact);
     let motion = motion_section(&mut c, &raw.motion);
     let effects = effects_section(&mut c, &raw.effects, &contact);
+    hydrodynamic_check(
+        &mut c,
+        &effects,
+        source.as_ref(),
+        raw.propeller.blades,
+        diameter,
+        &motion,
+    );
     let time = time_section(&mut c, &raw.time);
     let numerics = numerics_section(&mut c, &raw.numerics, &effects);
     let post = post_section(&mut c, &raw.post, time.end);

@@ -15,6 +15,7 @@ pub mod estimate;
 pub mod full;
 pub mod hex8;
 pub mod hourglass;
+pub mod hydrodynamic;
 pub mod ice_contact;
 pub mod model;
 

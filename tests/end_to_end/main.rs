@@ -11,6 +11,7 @@ mod common;
 mod cli;
 mod export;
 mod frames;
+mod hydrodynamic;
 mod post;
 mod readme;
 mod solve_cli;

@@ -560,3 +560,71 @@ fn deeply_nested_or_huge_scenes_are_refused_at_once() {
     );
     assert!(Scene::from_str(&quoted, Path::new("q.yaml"), &[]).is_ok());
 }
+
+/// `hydrodynamic_load` is the Wageningen B-series' open-water load: it is refused for a
+/// user's STL (no pitch ratio, blade area ratio nor spindle axes), outside the series'
+/// ranges, at an advance ratio its polynomials do not cover, and without the contact
+/// whose blade loads it joins; each refusal names the field, its value and the range.
+#[test]
+fn the_hydrodynamic_load_is_refused_where_the_b_series_does_not_hold() {
+    let named = |t: &str| t.replace("ice_ice_contact]", "ice_ice_contact, hydrodynamic_load]");
+    let s = Scene::from_str(&named(BASELINE), Path::new("b.yaml"), &[]).unwrap();
+    assert!(s.effects.hydrodynamic_load);
+    assert_eq!(s.materials.water.density, 1000.0);
+    let m = err(&named(&edit("pitch_ratio: 0.76", "pitch_ratio: 0.45")), &[]);
+    assert_has(
+        &m,
+        &[
+            "`propeller.generator.pitch_ratio` = 0.45",
+            "[0.5, 1.4]",
+            "hydrodynamic_load",
+        ],
+    );
+    let m = err(&named(&edit("ear: 0.669", "ear: 0.2")), &[]);
+    assert_has(&m, &["`propeller.generator.ear` = 0.2", "[0.3, 1.05]"]);
+    let m = err(&named(BASELINE), &["motion.advance_mps=5"]);
+    assert_has(
+        &m,
+        &["`motion.advance_mps`", "J = V / (n D) = 3.333", "[0, 1.5]"],
+    );
+    let m = err(&named(BASELINE), &["effects=[crushing, hydrodynamic_load]"]);
+    assert_has(&m, &["`effects`", "`propeller_contact`"]);
+    let m = err(&named(BASELINE), &["materials.water.density_kgpm3=-1"]);
+    assert_has(&m, &["`materials.water.density_kgpm3` = -1"]);
+    // A user's STL: a closed tetrahedron is surface enough for the scene's checks.
+    let dir = tempfile::tempdir().unwrap();
+    let stl = dir.path().join("tet.stl");
+    let v = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+    let mut text = String::from("solid t\n");
+    for f in [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]] {
+        text.push_str(" facet normal 0 0 0\n  outer loop\n");
+        for i in f {
+            let p: [f64; 3] = v[i];
+            text.push_str(&format!("   vertex {} {} {}\n", p[0], p[1], p[2]));
+        }
+        text.push_str("  endloop\n endfacet\n");
+    }
+    text.push_str("endsolid t\n");
+    std::fs::write(&stl, text).unwrap();
+    let start = BASELINE.find("  generator:\n").unwrap();
+    let end = BASELINE.find("\nice:").unwrap();
+    let scene = format!(
+        "{}  stl: {{path: tet.stl, unit: mm}}\n{}",
+        &BASELINE[..start],
+        &BASELINE[end + 1..]
+    );
+    Scene::from_str(&scene, &dir.path().join("s.yaml"), &[]).expect("the STL scene is valid");
+    let m = match Scene::from_str(&named(&scene), &dir.path().join("s.yaml"), &[]) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert_has(
+        &m,
+        &["`effects`", "`propeller.stl`", "`propeller.generator`"],
+    );
+}

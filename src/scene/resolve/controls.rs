@@ -108,6 +108,88 @@ pub(super) fn effects_section(
     effects
 }
 
+/// `hydrodynamic_load`: the B-series open-water load needs the generator's propeller
+/// (its pitch ratio, blade area ratio and spindle axes) inside the series' ranges, at an
+/// advance ratio the polynomials cover, and the propeller's contact (its loads).
+pub(super) fn hydrodynamic_check(
+    c: &mut Check,
+    effects: &Effects,
+    source: Option<&PropellerSource>,
+    blades: u32,
+    diameter: f64,
+    motion: &Motion,
+) {
+    use crate::solve::hydrodynamic::{ADVANCE_RATIO, AREA_RATIO, BLADES, PITCH_RATIO};
+    if !effects.hydrodynamic_load {
+        return;
+    }
+    if !effects.propeller_contact {
+        c.fail(
+            "effects",
+            "[.., hydrodynamic_load, ..]",
+            "the water's load is added to the blades' loads, which `propeller_contact` writes: name it too",
+        );
+    }
+    let within = |v: f64, [lo, hi]: [f64; 2]| v.is_finite() && (lo..=hi).contains(&v);
+    let pre = "propeller.generator";
+    match source {
+        Some(PropellerSource::Stl { .. }) => c.fail(
+            "effects",
+            "[.., hydrodynamic_load, ..] with `propeller.stl`",
+            "the open-water load is the Wageningen B-series' for the generator's pitch ratio, \
+             blade area ratio and spindle axes, which a user's STL does not give: leave \
+             `hydrodynamic_load` out, or use `propeller.generator`",
+        ),
+        Some(PropellerSource::Generator(g)) => {
+            if !within(g.pitch_ratio, PITCH_RATIO) {
+                c.fail(
+                    &format!("{pre}.pitch_ratio"),
+                    g.pitch_ratio,
+                    format!(
+                        "must be in [{}, {}] with `hydrodynamic_load` (the B-series' range)",
+                        PITCH_RATIO[0], PITCH_RATIO[1]
+                    ),
+                );
+            }
+            if !within(g.ear, AREA_RATIO) {
+                c.fail(
+                    &format!("{pre}.ear"),
+                    g.ear,
+                    format!(
+                        "must be in [{}, {}] with `hydrodynamic_load` (the B-series' range)",
+                        AREA_RATIO[0], AREA_RATIO[1]
+                    ),
+                );
+            }
+            if !(BLADES[0]..=BLADES[1]).contains(&blades) {
+                c.fail(
+                    "propeller.blades",
+                    blades,
+                    format!(
+                        "must be {} to {} with `hydrodynamic_load` (the B-series' range)",
+                        BLADES[0], BLADES[1]
+                    ),
+                );
+            }
+        }
+        None => {}
+    }
+    let j = motion.advance_mps / (motion.rotation_rps * diameter);
+    if !within(j, ADVANCE_RATIO) {
+        c.fail(
+            "motion.advance_mps",
+            format!(
+                "{} (with rotation_rps {}: J = V / (n D) = {j:.3})",
+                motion.advance_mps, motion.rotation_rps
+            ),
+            format!(
+                "J must be in [{}, {}] with `hydrodynamic_load` (where the B-series' polynomials hold)",
+                ADVANCE_RATIO[0], ADVANCE_RATIO[1]
+            ),
+        );
+    }
+}
+
 /// `time`: the end (required), the intervals, the step's safety and mass scaling.
 pub(super) fn time_section(c: &mut Check, t: &raw::RawTime) -> TimeSpec {
     let end = c.required(

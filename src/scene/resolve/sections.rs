@@ -438,10 +438,21 @@ pub(super) fn materials_section(
         ) * 1e9,
         poisson_ratio: poisson(c, "materials.propeller.poisson_ratio", s.poisson_ratio),
     };
+    let water = WaterMaterial {
+        density: c.range(
+            "materials.water.density_kgpm3",
+            m.water.density_kgpm3,
+            0.0,
+            1e4,
+            true,
+            "kg/m3",
+        ),
+    };
     Materials {
         ice,
         cohesive,
         propeller: steel,
+        water,
     }
 }
 
