@@ -1112,3 +1112,78 @@ fn committed_water_load_is_the_open_water_share_on_the_model_tests_peaks() {
         }
     }
 }
+
+/// The rotation's turn at S3 (`validation/rotation-s3/`): the key blade's mean loads over
+/// the first steady pass at 3 and 4 rps (the committed S3 runs) and at 5 rps (the model
+/// test at S3, 0.10-0.15 s), and S4's same cases (`sheet-rotation/`), are the committed
+/// table's ([`turn_table`]); and what it is committed for: the turn survives refinement
+/// (at both sizes 3 rps carries less than 5 rps's mean force and 4 rps more), and the
+/// eroded share of the swept ice, which the turn follows, is the same at both sizes
+/// within 5% at every speed, falling by more than half from 5 to 3 rps.
+#[test]
+fn committed_rotation_at_s3_is_its_loads() {
+    let turn = turn_table(
+        "validation/rotation-s3/rotation.csv",
+        &[
+            (
+                "S3",
+                "3",
+                "validation/rotation-s3/rotation_rps=3",
+                [1.0 / 12.0, 1.0 / 6.0],
+            ),
+            (
+                "S3",
+                "4",
+                "validation/rotation-s3/rotation_rps=4",
+                [0.125, 0.1875],
+            ),
+            ("S3", "5", "validation/model-test-s3", [0.10, 0.15]),
+            (
+                "S4",
+                "3",
+                "validation/sheet-rotation/cases/rotation_rps=3",
+                [1.0 / 12.0, 1.0 / 6.0],
+            ),
+            (
+                "S4",
+                "4",
+                "validation/sheet-rotation/cases/rotation_rps=4",
+                [0.125, 0.1875],
+            ),
+            (
+                "S4",
+                "5",
+                "validation/sheet-rotation/cases/rotation_rps=5",
+                [0.10, 0.15],
+            ),
+        ],
+        "5",
+    );
+    for size in ["S3", "S4"] {
+        let (slow, mid) = (
+            turn.ratio(size, "3", "5", "F_N"),
+            turn.ratio(size, "4", "5", "F_N"),
+        );
+        assert!(slow < 1.0 && mid > 1.0, "{size}: 3/5 {slow}, 4/5 {mid}");
+        let eroded: f64 = turn.row(size, "3/5")[turn.col("eroded_share")]
+            .parse()
+            .unwrap();
+        assert!(
+            eroded < 0.5,
+            "{size}: the eroded share's ratio 3/5 {eroded}"
+        );
+    }
+    for rps in ["3", "4", "5"] {
+        let share = |size| -> f64 {
+            turn.row(size, rps)[turn.col("eroded_share")]
+                .parse()
+                .unwrap()
+        };
+        assert!(
+            close(share("S3"), share("S4"), 0.05),
+            "{rps} rps: the eroded share {} at S3, {} at S4",
+            share("S3"),
+            share("S4")
+        );
+    }
+}
