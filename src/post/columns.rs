@@ -9,6 +9,7 @@
 //! | [`FRICTION`] | each blade, then the total | the friction part of the force (its magnitude) |
 //! | [`CONTACT_NODES`] | each blade, then the total | the ice nodes in contact |
 //! | [`SPINDLE`] | each blade, with a propeller that names its spindle axes | the moment about the spindle point (SPEC section 6), global and turning, its resultant and the spindle torque |
+//! | [`SIDES`] | each blade | the ice nodes in contact and the force's resultant on the blade's back, face and edges (`solve::contact::Side`) |
 
 use crate::math::Vec3;
 use crate::scene::Hand;
@@ -31,6 +32,10 @@ pub struct PartLoads {
     pub spindle: [f64; 3],
     pub spindle_rot: [f64; 3],
     pub spindle_torque: f64,
+    /// The ice nodes in contact on the blade's back, face and edges (means over the
+    /// interval), and the force on each (N, global frame).
+    pub side_nodes: [f64; 3],
+    pub side_force: [[f64; 3]; 3],
 }
 
 /// Blade k's loads at time `mid` from its six DOF about the propeller centre (global
@@ -140,6 +145,38 @@ pub const SPINDLE: [Column; 8] = [
     col("spindle_torque_Nm", "N m", |l| l.spindle_torque),
 ];
 
+/// Each blade's contact by side: the nodes in contact and the force's resultant on its
+/// back, face and edges.
+pub const SIDES: [Column; 6] = [
+    col("back_contact_nodes", "1", |l| l.side_nodes[0]),
+    col("face_contact_nodes", "1", |l| l.side_nodes[1]),
+    col("edge_contact_nodes", "1", |l| l.side_nodes[2]),
+    col("back_F_N", "N", |l| norm(&l.side_force[0])),
+    col("face_F_N", "N", |l| norm(&l.side_force[1])),
+    col("edge_F_N", "N", |l| norm(&l.side_force[2])),
+];
+
+/// Which of the optional groups a `loads.csv` has: a fresh run's every group its
+/// propeller gives; a run resumed from an earlier icemill's file keeps that file's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// [`SPINDLE`]: with a propeller that names its spindle axes.
+    pub spindle: bool,
+    /// [`SIDES`]: from 2026-12-25.
+    pub sides: bool,
+}
+
+impl Layout {
+    /// The groups in the header line `header`.
+    pub fn of_header(header: &str) -> Layout {
+        let has = |c: &Column| header.split(',').any(|h| h == name(Some(0), c));
+        Layout {
+            spindle: has(&SPINDLE[0]),
+            sides: has(&SIDES[0]),
+        }
+    }
+}
+
 /// The names of the six DOF and the resultants, as the readers take them (after
 /// `bladeK_` or `total_`).
 pub const DOFS: [&str; 8] = [
@@ -173,7 +210,7 @@ pub fn name(part: Option<u32>, c: &Column) -> String {
 /// Every column of a run's `loads.csv` in order, after `time_s`: (part, column), where
 /// part is `Some(k)` for blade k and None for the total. An iterator: a row takes it
 /// without allocating.
-pub fn layout(blades: u32, spindle: bool) -> impl Iterator<Item = (Option<u32>, Column)> {
+pub fn layout(blades: u32, groups: Layout) -> impl Iterator<Item = (Option<u32>, Column)> {
     let per_blade = |cols: &'static [Column]| {
         (0..blades).flat_map(move |k| cols.iter().map(move |&c| (Some(k), c)))
     };
@@ -183,5 +220,6 @@ pub fn layout(blades: u32, spindle: bool) -> impl Iterator<Item = (Option<u32>, 
         .chain(TOTAL.iter().map(|&c| (None, c)))
         .chain(blades_then_total(FRICTION))
         .chain(blades_then_total(CONTACT_NODES))
-        .chain(per_blade(if spindle { &SPINDLE } else { &[] }))
+        .chain(per_blade(if groups.spindle { &SPINDLE } else { &[] }))
+        .chain(per_blade(if groups.sides { &SIDES } else { &[] }))
 }

@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 use super::RunError;
 use super::clock::{Clock, progress};
 use super::files::Paths;
-use super::loads::{has_spindle_columns, loads_row};
-use super::resume::has_spindle;
+use super::loads::{file_layout, loads_row};
+use super::resume::fresh_layout;
 use crate::io::OutputError;
+use crate::post::columns::Layout;
 use crate::scene::Scene;
 use crate::solve::energy::Ledger;
 use crate::solve::model::{Element, Model};
@@ -54,16 +55,16 @@ pub(super) struct Outputs {
     timing: Series,
     loads: Option<Series>,
     log: Series,
-    /// Whether `loads.csv` has the spindle point's columns.
-    spindle: bool,
+    /// The optional groups of `loads.csv`'s columns.
+    groups: Layout,
     quiet: bool,
     pub bar: indicatif::ProgressBar,
 }
 
 impl Outputs {
     /// Open the series that a fresh run has just written or a resume has cut back. A run
-    /// resumed from an earlier icemill's loads.csv, without the spindle point's columns,
-    /// goes on without them: its rows keep one layout.
+    /// resumed from an earlier icemill's loads.csv, without the spindle point's or the
+    /// sides' columns, goes on without them: its rows keep one layout.
     pub fn open(
         paths: &Paths,
         scene: &Scene,
@@ -71,7 +72,17 @@ impl Outputs {
         resume: bool,
         quiet: bool,
     ) -> Result<Outputs, RunError> {
-        let spindle = has_spindle(model) && (!resume || has_spindle_columns(&paths.loads));
+        // A resumed run keeps its file's groups (an earlier icemill's may lack some).
+        let fresh = fresh_layout(model);
+        let groups = if resume {
+            let file = file_layout(&paths.loads);
+            Layout {
+                spindle: fresh.spindle && file.spindle,
+                sides: fresh.sides && file.sides,
+            }
+        } else {
+            fresh
+        };
         Ok(Outputs {
             energy: Series::open(&paths.energy)?,
             timing: Series::open(&paths.timing)?,
@@ -80,7 +91,7 @@ impl Outputs {
                 None => None,
             },
             log: Series::open(&paths.log)?,
-            spindle,
+            groups,
             quiet,
             bar: progress(quiet, scene.time.end),
         })
@@ -163,7 +174,7 @@ impl Outputs {
             .row(format_args!("{}", clock.row(l.time, &model.counters)))?;
         if let (Some(f), Some(row)) = (
             self.loads.as_mut(),
-            loads_row(model, scene, l.time, self.spindle),
+            loads_row(model, scene, l.time, self.groups),
         ) {
             f.row(format_args!("{row}"))?;
         }

@@ -43,7 +43,7 @@ impl Start {
             writeln!(w, "{}", io::header(&TIMING_COLUMNS))
         })?;
         if model.contacts.propeller.is_some() {
-            let header = loads_header(scene.propeller.blades, has_spindle(model));
+            let header = loads_header(scene.propeller.blades, fresh_layout(model));
             io::write_atomic(&paths.loads, |w| writeln!(w, "{header}"))?;
         }
         io::write_atomic(&paths.log, |_| Ok(()))?;
@@ -60,14 +60,17 @@ impl Start {
     }
 }
 
-/// Whether the model's propeller names its spindle axes (`loads.csv` then has the spindle
-/// point's columns).
-pub(super) fn has_spindle(model: &Model) -> bool {
-    model
-        .contacts
-        .propeller
-        .as_ref()
-        .is_some_and(|p| p.spindle.is_some())
+/// The optional groups of a fresh run's `loads.csv`: the spindle point's where the
+/// model's propeller names its spindle axes, and the sides' always.
+pub(super) fn fresh_layout(model: &Model) -> crate::post::columns::Layout {
+    crate::post::columns::Layout {
+        spindle: model
+            .contacts
+            .propeller
+            .as_ref()
+            .is_some_and(|p| p.spindle.is_some()),
+        sides: true,
+    }
 }
 
 /// Resume the run in `dir` from its checkpoint into `model`: refused, with nothing

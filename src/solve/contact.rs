@@ -70,6 +70,9 @@ pub struct Propeller {
     pub mesh: TriMesh,
     /// Blade id per triangle (hub = blades).
     pub part: Vec<u32>,
+    /// Which side of its blade each triangle is on ([`Side`]), by its outward normal in
+    /// the propeller frame.
+    pub side: Vec<u8>,
     pub blades: u32,
     /// Angular speed about +x (rad/s), signed.
     pub omega: Real,
@@ -156,6 +159,14 @@ impl Propeller {
         Ok(Propeller {
             mesh,
             part: surface.part.clone(),
+            side: surface
+                .triangles
+                .iter()
+                .map(|t| {
+                    let v = |i: usize| surface.vertices[t[i] as usize];
+                    Side::of_normal(cross(sub(v(1), v(0)), sub(v(2), v(0)))) as u8
+                })
+                .collect(),
             blades,
             omega: angular_velocity(hand, rotation_rps),
             advance: advance_mps,
@@ -206,6 +217,41 @@ pub fn angular_velocity(hand: Hand, rotation_rps: Real) -> Real {
     -hand.sense() * 2.0 * std::f64::consts::PI * rotation_rps
 }
 
+/// The side of a blade a propeller triangle is on, by its outward normal n in the
+/// propeller frame (x along the shaft, aft): the **back** (suction side, facing the ice
+/// ahead) where n_x < -|n|/2, the **face** (pressure side, facing aft) where n_x > |n|/2,
+/// else an **edge** (the leading and trailing edges, the tip, the hub's rim): a normal
+/// within 60 degrees of the shaft is a side's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Back = 0,
+    Face = 1,
+    Edge = 2,
+}
+
+impl Side {
+    pub const ALL: [Side; 3] = [Side::Back, Side::Face, Side::Edge];
+
+    pub fn of_normal(n: Vec3) -> Side {
+        let half = 0.5 * dot(n, n).sqrt();
+        if n[0] < -half {
+            Side::Back
+        } else if n[0] > half {
+            Side::Face
+        } else {
+            Side::Edge
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Back => "back",
+            Side::Face => "face",
+            Side::Edge => "edge",
+        }
+    }
+}
+
 /// Bound on the relative travel of an ice node against the blade surface in one step.
 pub fn max_travel_per_step(prop: &Propeller, dt: Real, ice_speed: Real) -> Real {
     (prop.omega.abs() * prop.radius + prop.advance + ice_speed) * dt
@@ -221,13 +267,19 @@ fn rot_x(theta: Real, v: Vec3) -> Vec3 {
 /// centre, then the friction part of the force, Fx, Fy, Fz (N) (the rest of the force is
 /// the normal penalty's, the ice's crushing pressure on the blade), then the number of ice
 /// nodes in contact with the part ([`CONTACT_NODES`]), then the moment about the part's
-/// own point, Mx, My, Mz (N m) ([`SPINDLE_M`]).
-pub const LOAD_FIELDS: usize = 13;
+/// own point, Mx, My, Mz (N m) ([`SPINDLE_M`]), then the nodes in contact on each
+/// [`Side`] ([`SIDE_NODES`]) and the force on each ([`SIDE_F`]).
+pub const LOAD_FIELDS: usize = 25;
 /// The field of a part's load that counts its ice nodes in contact.
 pub const CONTACT_NODES: usize = 9;
 /// The first of the three fields of a part's moment about its own point,
 /// [`Propeller::moment_point`]: a blade's spindle point.
 pub const SPINDLE_M: usize = 10;
+/// The first of the three fields that count the part's ice nodes in contact on each
+/// [`Side`] (back, face, edge), then [`SIDE_F`].
+pub const SIDE_NODES: usize = 13;
+/// The first of the nine fields of the force on each [`Side`] (x, y, z per side).
+pub const SIDE_F: usize = 16;
 
 /// One contact found this step, for the loads (all in the global frame).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -239,6 +291,8 @@ pub struct ContactHit {
     /// Where it acts (the projection on the propeller surface).
     pub point: Vec3,
     pub blade: u32,
+    /// The [`Side`] of the blade the node meets.
+    pub side: u8,
     pub active: bool,
     /// Penetration depth (m).
     pub depth: Real,
@@ -465,6 +519,7 @@ pub fn propeller_contact(
                 friction_force,
                 point,
                 blade: prop.part[tri],
+                side: prop.side[tri],
                 active: true,
                 depth,
                 stored: 0.5 * k * depth * depth + stick,
@@ -535,8 +590,10 @@ fn add_hit(l: &mut [Real; LOAD_FIELDS], h: &ContactHit, prop: &Propeller, t: Rea
         l[3 + k] += m[k] * w;
         l[6 + k] -= h.friction_force[k] * w;
         l[SPINDLE_M + k] += ms[k] * w;
+        l[SIDE_F + 3 * h.side as usize + k] += fb[k] * w;
     }
     l[CONTACT_NODES] += w;
+    l[SIDE_NODES + h.side as usize] += w;
 }
 
 /// 6-DOF loads on each blade (force on the blade = minus the force on the ice) about the

@@ -426,7 +426,13 @@ fn a_run_without_propeller_contact_reports_its_ledger() {
 fn hand_made_run(dir: &Path, spindle: bool) -> Vec<f64> {
     std::fs::create_dir_all(dir).unwrap();
     std::fs::copy("assets/scenes/quick.yaml", dir.join("scene.yaml")).unwrap();
-    let header = icemill::run::loads_header(4, spindle);
+    let header = icemill::run::loads_header(
+        4,
+        icemill::post::columns::Layout {
+            spindle,
+            sides: true,
+        },
+    );
     let names: Vec<&str> = header.split(',').collect();
     let bump = |t: f64, k: usize| -> f64 {
         let phase = (t - 0.03 - 0.05 * k as f64).rem_euclid(0.2);

@@ -669,3 +669,59 @@ fn a_resume_refuses_a_checkpoint_past_its_run_or_beyond_its_rows_and_changes_not
     );
     std::fs::write(long.join("loads.csv"), kept).unwrap();
 }
+
+/// Each blade's contact by side (`bladeK_back_contact_nodes`, `_face_`, `_edge_`, and the
+/// force on each): the sides' nodes add up to the blade's nodes in contact, the sides'
+/// forces to at least the blade's force (|a + b + c| <= |a| + |b| + |c|) and each to no
+/// more than their sum; and a blade in the ice meets it on more than one side.
+#[test]
+fn the_contact_by_side_adds_up_to_the_blades_contact() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let o = solve(&dir, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = std::fs::read_to_string(dir.join("loads.csv")).unwrap();
+    let mut lines = s.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+    };
+    let (mut rows, mut touched, mut sides_seen) = (0, 0, [false; 3]);
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        rows += 1;
+        for k in 0..4 {
+            let at = |s: &str| v[col(&format!("blade{k}_{s}"))];
+            let nodes = ["back", "face", "edge"].map(|s| at(&format!("{s}_contact_nodes")));
+            let forces = ["back", "face", "edge"].map(|s| at(&format!("{s}_F_N")));
+            let (n, f) = (at("contact_nodes"), at("F_N"));
+            let sum_n: f64 = nodes.iter().sum();
+            assert!(
+                (sum_n - n).abs() <= 1e-5 * n.max(1.0),
+                "blade {k}: {nodes:?} against {n}"
+            );
+            let sum_f: f64 = forces.iter().sum();
+            assert!(
+                sum_f >= f * (1.0 - 1e-5) - 1e-9,
+                "blade {k}: {forces:?} against {f}"
+            );
+            if n > 0.0 {
+                touched += 1;
+                for i in 0..3 {
+                    sides_seen[i] |= nodes[i] > 0.0;
+                }
+            }
+        }
+    }
+    assert!(
+        rows > 10 && touched > 3,
+        "{rows} rows, {touched} in contact"
+    );
+    assert!(
+        sides_seen.iter().filter(|&&s| s).count() >= 2,
+        "the sides that met the ice: {sides_seen:?}"
+    );
+}

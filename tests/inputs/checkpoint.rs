@@ -314,23 +314,20 @@ fn drop_field(text: &str, name: &str) -> String {
     text
 }
 
-/// A checkpoint that an earlier icemill wrote (format 14, by the build of commit
-/// `eea3665`: the quick scene at 20 mm to 6 ms, `tests/fixtures/checkpoint-format-14/`,
-/// without its frames) is read by this one, and the run goes on to 8 ms as this build's
-/// own run straight there does: every load column the older run wrote holds the same
-/// bits. Its loads.csv keeps the columns it had (no spindle point's), so the file stays
-/// one table.
-#[test]
-fn a_checkpoint_an_earlier_build_wrote_resumes_as_this_build_runs() {
+/// A checkpoint that an earlier icemill wrote is read by this one, and the run goes on
+/// to 8 ms as this build's own run straight there does: every load column the older run
+/// wrote holds the same bits. Its loads.csv keeps the columns it had (without the group
+/// that came later, `lacks`), so the file stays one table.
+fn resumes_as_this_build_runs(fixture: &str, magic: &[u8], lacks: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let old = tmp.path().join("old");
     std::fs::create_dir(&old).unwrap();
-    for e in std::fs::read_dir("tests/fixtures/checkpoint-format-14").unwrap() {
+    for e in std::fs::read_dir(fixture).unwrap() {
         let p = e.unwrap().path();
         std::fs::copy(&p, old.join(p.file_name().unwrap())).unwrap();
     }
     let head = std::fs::read(old.join("checkpoint.bin")).unwrap();
-    assert!(head.starts_with(b"ICEMILL-CKPT-14\n"));
+    assert!(head.starts_with(magic));
     let scene = old.join("scene.yaml");
     let o = icemill(&[
         "run",
@@ -365,8 +362,8 @@ fn a_checkpoint_an_earlier_build_wrote_resumes_as_this_build_runs() {
     };
     let (oh, or) = read(&old.join("loads.csv"));
     let (sh, sr) = read(&straight.join("loads.csv"));
-    assert!(!oh.iter().any(|c| c.contains("spindle")), "{oh:?}");
-    assert!(sh.iter().any(|c| c.contains("spindle")));
+    assert!(!oh.iter().any(|c| c.contains(lacks)), "{oh:?}");
+    assert!(sh.iter().any(|c| c.contains(lacks)));
     assert!(or.iter().all(|r| r.len() == oh.len()), "one table");
     assert_eq!(or.len(), sr.len());
     assert!(or.len() >= 79, "{} rows", or.len());
@@ -376,4 +373,28 @@ fn a_checkpoint_an_earlier_build_wrote_resumes_as_this_build_runs() {
             assert_eq!(a[k], b[j], "{name} at t = {}", a[0]);
         }
     }
+}
+
+/// Format 14, by the build of commit `eea3665`: the quick scene at 20 mm to 6 ms
+/// (`tests/fixtures/checkpoint-format-14/`, without its frames), before the spindle
+/// point's columns.
+#[test]
+fn a_checkpoint_an_earlier_build_wrote_resumes_as_this_build_runs() {
+    resumes_as_this_build_runs(
+        "tests/fixtures/checkpoint-format-14",
+        b"ICEMILL-CKPT-14\n",
+        "spindle",
+    );
+}
+
+/// Format 17, by the build of commit `6ba62cd`: the same scene and times
+/// (`tests/fixtures/checkpoint-format-17/`), before the contact by side: the part loads'
+/// impulse since the last row is widened, and the resumed rows are the straight run's.
+#[test]
+fn a_format_17_checkpoint_resumes_as_this_build_runs() {
+    resumes_as_this_build_runs(
+        "tests/fixtures/checkpoint-format-17",
+        b"ICEMILL-CKPT-17\n",
+        "back_contact_nodes",
+    );
 }

@@ -300,7 +300,8 @@ fn a_node_left_out_of_the_contact_candidates_is_beyond_the_search_margin() {
 /// A rigid flat indenter, wider than the block, pushed slowly into an ice column whose far
 /// end is fixed (frictionless, so the loaded face expands freely: uniaxial stress): the
 /// contact force peaks at sigma_Y times the contact area (within 10%) when the ice starts
-/// to crush, and the load on the indenter equals the force the ice receives.
+/// to crush, and the load on the indenter equals the force the ice receives, all of it on
+/// the side that faces the ice ahead (a blade's back, `contact::Side`).
 #[test]
 fn flat_indenter_crushes_the_ice_at_sigma_y_times_area() {
     flat_indenter(icemill::solve::model::Element::Reduced);
@@ -355,6 +356,18 @@ fn flat_indenter(element: icemill::solve::model::Element) {
             icemill::solve::contact::blade_loads(m.propeller().unwrap(), &state.hits, m.time());
         // Newton's third law through the loads.
         assert!((loads[0][0] + on_ice).abs() <= 1e-9 * on_ice.abs().max(1.0));
+        // The indenter's face toward the ice (its normal -x) is a blade's back: every node
+        // in contact, and the whole force, is on that side.
+        use icemill::solve::contact::{CONTACT_NODES, SIDE_F, SIDE_NODES, Side};
+        let l = &loads[0];
+        assert_eq!(l[SIDE_NODES + Side::Back as usize], l[CONTACT_NODES]);
+        for d in 0..3 {
+            assert_eq!(
+                l[SIDE_F + 3 * Side::Back as usize + d],
+                l[d],
+                "the back's force"
+            );
+        }
         let f = -on_ice; // the ice pushes the indenter along +x
         if f > peak {
             peak = f;

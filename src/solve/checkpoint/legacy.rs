@@ -1,6 +1,7 @@
-//! Formats 14 to 16, read only: positional arrays of f64, each a u64 length and its
-//! numbers, in a fixed order, mapped here onto format 17's named fields so that one
-//! reader ([`super::fields`]) takes both.
+//! Formats 14 to 17, read only. 17: named fields as 18's, the part loads' impulse
+//! without the loads by side ([`widen_loads`]). 14 to 16: positional arrays of f64, each
+//! a u64 length and its numbers, in a fixed order, mapped here onto the named fields so
+//! that one reader ([`super::fields`]) takes all.
 //!
 //! - 16: as 17's fields, packed per element (a hex's 29 numbers together) and the run's
 //!   scalars in one array of 31 by position;
@@ -14,13 +15,16 @@ use crate::solve::contact::{LOAD_FIELDS, SPINDLE_M};
 use crate::solve::model::Model;
 
 /// The formats read here, by their magic.
-const FORMATS: [(&[u8], u32); 3] = [
+const FORMATS: [(&[u8], u32); 4] = [
+    (b"ICEMILL-CKPT-17\n", 17),
     (b"ICEMILL-CKPT-16\n", 16),
     (b"ICEMILL-CKPT-15\n", 15),
     (b"ICEMILL-CKPT-14\n", 14),
 ];
-/// The fields of a part's load impulse in formats 14 and 15.
+/// The fields of a part's load impulse in formats 14 and 15, and in 16 and 17 (which
+/// added the moment about the part's point; 18 the loads by side).
 const OLD_LOAD_FIELDS: usize = 10;
+pub(super) const V17_LOAD_FIELDS: usize = 13;
 /// A hex's numbers, in order: stress 6, eps_p, volume, plastic, hourglass, viscous,
 /// omega2, hg_force 12, hg_power, bv_qv, bv_ev, alive, flag.
 const HEX: [(&str, usize); 13] = [
@@ -88,6 +92,23 @@ const SCALARS: [&str; 31] = [
     "sleep.next",
     "sleep.slept",
 ];
+
+/// Format 17's part loads' impulse (`contact.load_sum`, [`V17_LOAD_FIELDS`] a part)
+/// widened to this build's [`LOAD_FIELDS`], the loads by side zero: the impulse since the
+/// last row of a run that counted none (its loads.csv has no columns by side, and the
+/// resumed run writes none).
+pub(super) fn widen_loads(e: &mut Entries) {
+    if let Some(entry) = e.get_mut("contact.load_sum")
+        && entry.width == V17_LOAD_FIELDS
+    {
+        let mut data = Vec::with_capacity(entry.count * LOAD_FIELDS);
+        for part in entry.data.chunks_exact(V17_LOAD_FIELDS) {
+            data.extend_from_slice(part);
+            data.extend_from_slice(&[0.0; LOAD_FIELDS - V17_LOAD_FIELDS]);
+        }
+        *entry = Entry::new(entry.count, LOAD_FIELDS, data);
+    }
+}
 
 /// The legacy format of these bytes, if one.
 pub(super) fn format(bytes: &[u8]) -> Option<u32> {
@@ -206,7 +227,11 @@ pub(super) fn entries(body: &[u8], version: u32, model: &Model) -> Result<Entrie
         put(&mut e, "contact.nodes", 1, nodes)?;
         put(&mut e, "contact.tangential", 3, tangential)?;
         let old = version < 16;
-        let fields = if old { OLD_LOAD_FIELDS } else { LOAD_FIELDS };
+        let fields = if old {
+            OLD_LOAD_FIELDS
+        } else {
+            V17_LOAD_FIELDS
+        };
         let (&time, sums) = loads.split_last().ok_or("contact loads")?;
         let mut out = Vec::new();
         for (part, l) in sums.chunks_exact(fields).enumerate() {

@@ -1,8 +1,8 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! # Format 17 (little endian)
-//! The magic `ICEMILL-CKPT-17\n`, a fingerprint of the resolved scene and mesh (so a
+//! # Format 18 (little endian)
+//! The magic `ICEMILL-CKPT-18\n`, a fingerprint of the resolved scene and mesh (so a
 //! checkpoint is never applied to another model), then named fields, and last a checksum
 //! (FNV-1a, 64 bits) of everything before it, so that a checkpoint changed or damaged
 //! after it was written is refused by name instead of resumed. A field is
@@ -21,8 +21,9 @@
 //! lacks a field it expects, holds one it does not know, or whose field has another size
 //! than the model's, naming the field.
 //!
-//! Formats 14 to 16 (positional, `legacy.rs`) are read too: their arrays are mapped onto
-//! the same named fields.
+//! Formats 14 to 17 are read too (`legacy.rs`): 17's named fields as 18's with the part
+//! loads' impulse widened by the loads by side (zero: a run of 17 wrote none), 14 to 16's
+//! positional arrays mapped onto the same named fields.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -35,7 +36,7 @@ mod legacy;
 
 /// The format's name and version: `PREFIX`, the version, a newline.
 const PREFIX: &[u8] = b"ICEMILL-CKPT-";
-const MAGIC: &[u8] = b"ICEMILL-CKPT-17\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-18\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -358,6 +359,11 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
     }
     let body = &bytes[MAGIC.len() + 8..];
     let entries = match old {
+        Some(17) => {
+            let mut e = parse(body).ok_or_else(|| corrupt("fields (format 17)"))?;
+            legacy::widen_loads(&mut e);
+            e
+        }
         Some(version) => legacy::entries(body, version, model).map_err(|what| corrupt(&what))?,
         None => parse(body).ok_or_else(|| corrupt("fields"))?,
     };
@@ -389,7 +395,7 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
     Ok(schedule)
 }
 
-/// Format 17's fields, or None if they are cut short or malformed.
+/// Format 18's (and 17's) fields, or None if they are cut short or malformed.
 fn parse(mut b: &[u8]) -> Option<Entries> {
     fn u64_of(b: &mut &[u8]) -> Option<u64> {
         let (head, rest) = b.split_at_checked(8)?;
