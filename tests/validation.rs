@@ -1187,3 +1187,69 @@ fn committed_rotation_at_s3_is_its_loads() {
         );
     }
 }
+
+/// Where the blade meets the ice (`validation/contact-sides/`, written by
+/// `validation/contact_sides.py`): each case's committed side means are its committed
+/// loads' over its window on its key blade, the sides' nodes add up to the blade's nodes
+/// in contact, and their forces' sum is at least the blade's force.
+#[test]
+fn committed_contact_by_side_is_its_loads() {
+    let t = table(Path::new("validation/contact-sides/sides.csv"));
+    let col = |name: &str| t.0.iter().position(|n| n == name).unwrap();
+    assert_eq!(t.1.len(), 2, "0.5 and 0.8 m/s");
+    for row in &t.1 {
+        let case = Path::new("validation/contact-sides").join(&row[0]);
+        let post = json(&case.join("post/post.json"));
+        let key = post["key_blade"].as_u64().unwrap();
+        assert_eq!(row[col("key_blade")], key.to_string());
+        let w = &post["window_s"];
+        let (a, b) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
+        let loads = table(&case.join("loads.csv"));
+        let times = column(&loads, "time_s");
+        let mean = |name: &str| {
+            let v = column(&loads, &format!("blade{key}_{name}"));
+            let inside: Vec<f64> = (0..times.len())
+                .filter(|&i| times[i] >= a && times[i] <= b)
+                .map(|i| v[i])
+                .collect();
+            inside.iter().sum::<f64>() / inside.len() as f64
+        };
+        let cell = |name: &str| -> f64 { row[col(name)].parse().unwrap() };
+        let mut nodes = 0.0;
+        let mut forces = 0.0;
+        for side in ["back", "face", "edge"] {
+            let (n, f) = (
+                mean(&format!("{side}_contact_nodes")),
+                mean(&format!("{side}_F_N")),
+            );
+            let c = cell(&format!("{side}_contact_nodes_mean"));
+            assert!(
+                close(c, n, 1e-5) || (c == 0.0 && n == 0.0),
+                "{} {side}: {c} against {n}",
+                row[0]
+            );
+            let c = cell(&format!("{side}_F_N_mean"));
+            assert!(
+                close(c, f, 1e-5) || (c == 0.0 && f == 0.0),
+                "{} {side} F: {c} against {f}",
+                row[0]
+            );
+            nodes += n;
+            forces += f;
+        }
+        let all = mean("contact_nodes");
+        assert!(
+            close(nodes, all, 1e-4),
+            "{}: the sides' {nodes} against {all}",
+            row[0]
+        );
+        assert!(close(cell("contact_nodes_mean"), all, 1e-5));
+        let force = mean("F_N");
+        assert!(close(cell("F_N_mean"), force, 1e-5));
+        assert!(
+            forces >= force * (1.0 - 1e-6),
+            "{}: {forces} < {force}",
+            row[0]
+        );
+    }
+}
