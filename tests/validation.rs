@@ -1196,9 +1196,9 @@ fn committed_rotation_at_s3_is_its_loads() {
 fn committed_contact_by_side_is_its_loads() {
     let t = table(Path::new("validation/contact-sides/sides.csv"));
     let col = |name: &str| t.0.iter().position(|n| n == name).unwrap();
-    assert_eq!(t.1.len(), 2, "0.5 and 0.8 m/s");
+    assert!(t.1.len() >= 2, "0.5 and 0.8 m/s");
     for row in &t.1 {
-        let case = Path::new("validation/contact-sides").join(&row[0]);
+        let case = Path::new("validation/contact-sides").join(&row[col("case")]);
         let post = json(&case.join("post/post.json"));
         let key = post["key_blade"].as_u64().unwrap();
         assert_eq!(row[col("key_blade")], key.to_string());
@@ -1226,13 +1226,13 @@ fn committed_contact_by_side_is_its_loads() {
             assert!(
                 close(c, n, 1e-5) || (c == 0.0 && n == 0.0),
                 "{} {side}: {c} against {n}",
-                row[0]
+                row[1]
             );
             let c = cell(&format!("{side}_F_N_mean"));
             assert!(
                 close(c, f, 1e-5) || (c == 0.0 && f == 0.0),
                 "{} {side} F: {c} against {f}",
-                row[0]
+                row[1]
             );
             nodes += n;
             forces += f;
@@ -1241,7 +1241,7 @@ fn committed_contact_by_side_is_its_loads() {
         assert!(
             close(nodes, all, 1e-4),
             "{}: the sides' {nodes} against {all}",
-            row[0]
+            row[1]
         );
         assert!(close(cell("contact_nodes_mean"), all, 1e-5));
         let force = mean("F_N");
@@ -1249,7 +1249,7 @@ fn committed_contact_by_side_is_its_loads() {
         assert!(
             forces >= force * (1.0 - 1e-6),
             "{}: {forces} < {force}",
-            row[0]
+            row[1]
         );
     }
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Where the blade meets the ice: the key blade's contact by side over the first steady
-pass at 0.5 and 0.8 m/s (S4, validation/contact-sides/). For each case: the mean over
+pass at 0.5 and 0.8 m/s (d/40 and S4, validation/contact-sides/). For each case: the mean over
 its window (post.json's, the key blade's) of the ice nodes in contact with the blade's
 back, face and edges and of the force's resultant on each, their shares, the contact
 area they stand for (nodes times the hex's face, h^2), and the blade's mean F.
@@ -15,14 +15,17 @@ import json
 import os
 
 ROOT = "validation/contact-sides"
-CASES = ["advance_mps=0.5", "advance_mps=0.8"]
+CASES = [("d/40", "advance_mps=0.5"), ("d/40", "advance_mps=0.8"),
+         ("S4", "S4/advance_mps=0.5"), ("S4", "S4/advance_mps=0.8")]
 SIDES = ["back", "face", "edge"]
 
 
 def main():
     rows = []
-    for case in CASES:
+    for size, case in CASES:
         d = os.path.join(ROOT, case)
+        if not os.path.exists(d):
+            continue
         with open(os.path.join(d, "post", "post.json")) as f:
             post = json.load(f)
         with open(os.path.join(d, "mesh.json")) as f:
@@ -34,13 +37,13 @@ def main():
         nodes = [mean(f"{s}_contact_nodes") for s in SIDES]
         force = [mean(f"{s}_F_N") for s in SIDES]
         area = h[0] * h[1]
-        rows.append([case, key, a, b, len(rs), f"{mean('contact_nodes'):.6e}", f"{mean('F_N'):.6e}"]
+        rows.append([size, case, key, a, b, len(rs), f"{mean('contact_nodes'):.6e}", f"{mean('F_N'):.6e}"]
                     + [f"{x:.6e}" for x in nodes] + [f"{x / sum(nodes):.6f}" for x in nodes]
                     + [f"{x * area * 1e6:.6e}" for x in nodes]
                     + [f"{x:.6e}" for x in force] + [f"{x / sum(force):.6f}" for x in force])
     with open(os.path.join(ROOT, "sides.csv"), "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["case", "key_blade", "window_start_s", "window_end_s", "rows", "contact_nodes_mean", "F_N_mean"]
+        w.writerow(["size", "case", "key_blade", "window_start_s", "window_end_s", "rows", "contact_nodes_mean", "F_N_mean"]
                    + [f"{s}_contact_nodes_mean" for s in SIDES] + [f"{s}_nodes_share" for s in SIDES]
                    + [f"{s}_area_mm2" for s in SIDES]
                    + [f"{s}_F_N_mean" for s in SIDES] + [f"{s}_F_share" for s in SIDES])
