@@ -38,10 +38,10 @@ pub struct PartLoads {
     pub side_force: [[f64; 3]; 3],
 }
 
-/// Blade k's loads at time `mid` from its six DOF about the propeller centre (global
-/// frame) and, where the propeller names spindle axes, its moment about its spindle
-/// point: the turning frame's components and the spindle torque follow from them.
 impl PartLoads {
+    /// Blade k's loads at time `mid` from its six DOF about the propeller centre (global
+    /// frame) and, where the propeller names spindle axes, its moment about its spindle
+    /// point: the turning frame's components and the spindle torque follow from them.
     pub fn of_blade(
         prop: &Propeller,
         k: u32,
@@ -173,6 +173,14 @@ impl Layout {
         Layout {
             spindle: has(&SPINDLE[0]),
             sides: has(&SIDES[0]),
+        }
+    }
+
+    /// The groups of both: a run's that `file` also has.
+    pub fn within(self, file: Layout) -> Layout {
+        Layout {
+            spindle: self.spindle && file.spindle,
+            sides: self.sides && file.sides,
         }
     }
 }

@@ -47,9 +47,7 @@ pub fn add_water(
     let time = loads
         .col_index("time_s")
         .ok_or_else(|| table_err("no `time_s` column".into()))?;
-    let spindle = loads
-        .col_index(&columns::name(Some(0), &columns::SPINDLE[0]))
-        .is_some();
+    let spindle = columns::Layout::of_header(&loads.names.join(",")).spindle;
     let index = |loads: &Table, part, cols: &[columns::Column]| {
         cols.iter()
             .map(|c| col(loads, part, c))

@@ -75,11 +75,7 @@ impl Outputs {
         // A resumed run keeps its file's groups (an earlier icemill's may lack some).
         let fresh = fresh_layout(model);
         let groups = if resume {
-            let file = file_layout(&paths.loads);
-            Layout {
-                spindle: fresh.spindle && file.spindle,
-                sides: fresh.sides && file.sides,
-            }
+            fresh.within(file_layout(&paths.loads))
         } else {
             fresh
         };
