@@ -6,7 +6,8 @@ use std::path::Path;
 use super::*;
 
 /// What the ledger holds or has dissipated: the terms its plot draws, summed against
-/// what was supplied (`external_work_J`, `initial_J`, `mass_scaling_J`), as named in
+/// what was supplied (`external_work_J`, `initial_J`, `mass_scaling_J`,
+/// `contact_stiffening_J`), as named in
 /// `energy.csv` (`solve::energy::LEDGER_COLUMNS`).
 fn ledger_terms() -> impl Iterator<Item = &'static str> {
     crate::solve::energy::LEDGER_COLUMNS[crate::solve::energy::TERMS]
@@ -40,10 +41,13 @@ pub(super) fn energy_chart(dir: &Path, plots_dir: &Path) -> Result<Vec<String>, 
             (Some(w), None) => Some(w.to_vec()),
             _ => None,
         };
-    // Mass scaling's kinetic energy (`energy.csv` of runs since its column was added).
-    if let (Some(s), Some(ms)) = (supplied.as_mut(), energy.col("mass_scaling_J")) {
-        for (a, b) in s.iter_mut().zip(ms) {
-            *a += b;
+    // Mass scaling's kinetic energy and the contact penalty's stiffening (`energy.csv` of
+    // runs since their columns were added).
+    for name in ["mass_scaling_J", "contact_stiffening_J"] {
+        if let (Some(s), Some(ms)) = (supplied.as_mut(), energy.col(name)) {
+            for (a, b) in s.iter_mut().zip(ms) {
+                *a += b;
+            }
         }
     }
     let mut curves: Vec<Curve> = terms

@@ -59,6 +59,25 @@
 //! penalty gives up as the damage grows under compression (a pair sheared while closed),
 //! $\tfrac12 A(K_n - E/h)\delta_c^2\,\Delta d$, is dissipated with the opening's.
 //!
+//! # The dissipation: the work the forces do as the damage grows
+//! Central differences move a pair from its gap $\mathbf g_0$ to $\mathbf g_1$ under the
+//! forces of the two ends of the step, at the damage of each: the work the kinetic energy
+//! takes is the trapezoid's, $\tfrac12(\mathbf f_0 + \mathbf f_1)\cdot(\mathbf g_1 - \mathbf g_0)$.
+//! With $\Psi_p = \tfrac12 A_p\,a(d)\,\mathbf g^T\mathbf M\mathbf g$ linear in $d$, that
+//! work less the change of $\Psi_p$ is $\tfrac12 A_p\,\Delta d\,\mathbf g_0^T\mathbf M\mathbf g_1$:
+//! the bilinear form of the release $R(\mathbf g) = \mathbf g^T\mathbf M\mathbf g$
+//! ($= -2\,\partial\Psi_p/\partial d/A_p$) at the two gaps, not $R(\mathbf g_1)$. Booked
+//! as $\tfrac12 A_p R(\mathbf g_1)\Delta d$, a face torn open by $\Delta g$ a step books
+//! $\tfrac12 A_p\,\Delta d\,\mathbf g_1^T\mathbf M\Delta\mathbf g$ too much, about
+//! $(\Delta g/\delta_F)\ln(\delta_F/\delta_0)$ of $G_c$ over the softening: 11% for an
+//! extrinsic 3 mm face torn at 1 m/s at its own stable step, more than $G_c$ again at
+//! 5 m/s, where the forces did $G_c$'s work
+//! (`a_face_torn_at_speed_books_the_work_its_forces_did`). The
+//! kernel keeps each pair's $R$ of the step before and books
+//! $\tfrac12 A_p\sqrt{R_0R_1}\,\Delta d$: the bilinear form where the gap keeps its
+//! direction through the step (Cauchy-Schwarz bounds it otherwise), the trapezoid's work
+//! as the crush law's midpoint rule is the stress power's (`solve::crushing`).
+//!
 //! # Deletion
 //! The element is deleted once `failed_points_to_delete` of its four pairs are fully
 //! damaged (LS-DYNA's INTFAIL of `*MAT_COHESIVE_MIXED_MODE`), and its faces become free
@@ -231,6 +250,8 @@ pub struct CohesiveOut<const N: usize> {
 /// reference face area (a quarter per pair). Each lane takes the IEEE operations of an
 /// element alone; the damage law runs only for the pairs past the lowest onset, and so
 /// does the dissipation (below every onset the damage cannot grow: none is dissipated).
+/// `release` holds each pair's $R = -2\,\partial\Psi_p/\partial d / A_p$ of the step before
+/// and is given this step's (see "The dissipation" in the module's text).
 /// The stored energy is only computed with `energy` (it is zero otherwise): the ledger's
 /// steps need it, the others do not.
 #[inline(always)]
@@ -240,6 +261,7 @@ pub fn update<const N: usize>(
     area: &Lanes<N>,
     law: &CohesiveLaw,
     damage: &mut [Lanes<N>; 4],
+    release: &mut [Lanes<N>; 4],
     energy: bool,
 ) -> CohesiveOut<N> {
     // Twice the mid-plane points' diagonals: the factor 2 is exact and drops out of the
@@ -333,23 +355,25 @@ pub fn update<const N: usize>(
                 m[k][l] += dpsi * gap[k][l];
             }
         }
-        if past_onset || energy {
-            for l in 0..N {
-                let open2 = law.k_n * d_i[l] * d_i[l] + law.k_t * d_ii2[l];
-                let closed = (-dn[l]).max(0.0);
-                let closed2 = closed * closed;
-                if energy {
-                    let keep = 1.0 - d[l];
-                    out.stored_energy[l] +=
-                        0.5 * ap[l] * (keep * open2 + (keep * law.k_n + d[l] * law.k_c) * closed2);
-                }
-                if past_onset {
-                    // -dPsi/dd at the pair's gap: the opening's energy and the part of the
-                    // closing penalty that falls from K_n to K_c.
-                    let release = open2 + (law.k_n - law.k_c) * closed2;
-                    out.dissipated[l] += 0.5 * ap[l] * release * (d[l] - d_old[l]);
-                }
+        for l in 0..N {
+            let open2 = law.k_n * d_i[l] * d_i[l] + law.k_t * d_ii2[l];
+            let closed = (-dn[l]).max(0.0);
+            let closed2 = closed * closed;
+            if energy {
+                let keep = 1.0 - d[l];
+                out.stored_energy[l] +=
+                    0.5 * ap[l] * (keep * open2 + (keep * law.k_n + d[l] * law.k_c) * closed2);
             }
+            // -2 dPsi/dd / A_p at the pair's gap: the opening's energy and the part of the
+            // closing penalty that falls from K_n to K_c.
+            let r = open2 + (law.k_n - law.k_c) * closed2;
+            if past_onset {
+                // The work that central differences let the forces do as the damage
+                // grows: R's bilinear form at the step before's gap and this one's,
+                // taken as their geometric mean (see "The dissipation").
+                out.dissipated[l] += 0.5 * ap[l] * (release[p][l] * r).sqrt() * (d[l] - d_old[l]);
+            }
+            release[p][l] = r;
         }
     }
     // The normal's turn: n = c / |c| with c = d1 x d2, so dPsi/dc = (I - n n^T) m / |c|
@@ -476,10 +500,10 @@ mod tests {
         let (xa, xb) = element(h, slip);
         let energy = |xa: &[[Lanes<1>; 4]; 3], xb: &[[Lanes<1>; 4]; 3]| {
             let mut d = damage0;
-            update(xa, xb, &[h * h], &l, &mut d, true).stored_energy[0]
+            update(xa, xb, &[h * h], &l, &mut d, &mut [[0.0]; 4], true).stored_energy[0]
         };
         let mut d = damage0;
-        let out = update(&xa, &xb, &[h * h], &l, &mut d, true);
+        let out = update(&xa, &xb, &[h * h], &l, &mut d, &mut [[0.0]; 4], true);
         assert_eq!(d, damage0, "the damage stays");
         let scale = out
             .force
@@ -537,6 +561,7 @@ mod tests {
         let (mut xa, mut xb) = element(h, [0, 1, 2, 3].map(|p| [slip[p][0], slip[p][1], open[p]]));
         let (mut va, mut vb) = ([[[0.0; 1]; 4]; 3], [[[0.0; 1]; 4]; 3]);
         let mut damage = [[d0]; 4];
+        let mut release = [[0.0]; 4];
         let mut dissipated = 0.0;
         let dot = |u: &[[Lanes<1>; 4]; 3], w: &[[Lanes<1>; 4]; 3]| {
             (0..3)
@@ -547,7 +572,7 @@ mod tests {
         let (mut lo, mut hi, mut e0) = (Real::INFINITY, 0.0 as Real, 0.0);
         for n in 0..steps {
             let (oa, ob) = (va, vb);
-            let out = update(&xa, &xb, &[area], l, &mut damage, true);
+            let out = update(&xa, &xb, &[area], l, &mut damage, &mut release, true);
             dissipated += out.dissipated[0];
             for k in 0..3 {
                 for p in 0..4 {
@@ -573,6 +598,111 @@ mod tests {
         }
         let grown = damage.iter().map(|d| d[0] - d0).fold(0.0, Real::max);
         (hi, lo, grown)
+    }
+
+    /// One element torn open from its onset by two heavy sides moving apart at `speed` (m/s)
+    /// in `direction` (of the face's frame, z its normal), by central differences at the
+    /// step that the extrinsic face's corner mass would allow: the leapfrog energy
+    /// $\tfrac12 m\mathbf v_{n-1/2}\cdot\mathbf v_{n+1/2} + \Psi + D_f$ at separation less the
+    /// start's, and $D_f$, both over $A\,G_c$ of the direction's mode (mode I for a normal
+    /// part); and the opening a step over $\delta_F$.
+    fn tear(l: &CohesiveLaw, speed: Real, direction: [Real; 3]) -> (Real, Real, Real) {
+        let h = 0.003;
+        let corner = 910.0 * h * h * h / 8.0;
+        // Sides a million corners heavy: their kinetic energy is a hundred times A G_c at
+        // 0.1 m/s, and the opening's speed stays about the one given.
+        let m = 1e6 * corner;
+        let area = h * h;
+        let ext = CohesiveLaw::extrinsic(&crate::scene::Materials::spec_defaults().cohesive, h);
+        let dt = 0.9 * 2.0 / (2.0 * ext.k_n * 0.25 * area / corner).sqrt();
+        let norm = direction.iter().map(|v| v * v).sum::<Real>().sqrt();
+        let u = direction.map(|v| v / norm);
+        // Start at the onset of the direction's mode mix.
+        let (n, t) = (
+            u[2] / l.delta_n1,
+            (u[0] * u[0] + u[1] * u[1]).sqrt() / l.delta_t1,
+        );
+        let start = 1.0 / (n * n + t * t).sqrt();
+        let (mut xa, mut xb) = element(h, [u.map(|v| v * start); 4]);
+        let (mut va, mut vb) = ([[[0.0; 1]; 4]; 3], [[[0.0; 1]; 4]; 3]);
+        for p in 0..4 {
+            for k in 0..3 {
+                va[k][p][0] = -0.5 * speed * u[k];
+                vb[k][p][0] = 0.5 * speed * u[k];
+            }
+        }
+        let (mut damage, mut release) = ([[0.0]; 4], [[0.0]; 4]);
+        let (mut dissipated, mut e0, mut e) = (0.0, 0.0, 0.0);
+        for n in 0..10_000_000 {
+            let (oa, ob) = (va, vb);
+            let out = update(&xa, &xb, &[area], l, &mut damage, &mut release, true);
+            dissipated += out.dissipated[0];
+            let mut kinetic = 0.0;
+            for k in 0..3 {
+                for p in 0..4 {
+                    va[k][p][0] += dt * out.force[k][p][0] / m;
+                    vb[k][p][0] -= dt * out.force_b[k][p][0] / m;
+                    kinetic += 0.5 * m * (oa[k][p][0] * va[k][p][0] + ob[k][p][0] * vb[k][p][0]);
+                    xa[k][p][0] += dt * va[k][p][0];
+                    xb[k][p][0] += dt * vb[k][p][0];
+                }
+            }
+            e = kinetic + out.stored_energy[0] + dissipated;
+            if n == 0 {
+                e0 = e;
+            }
+            if out.separated[0] {
+                break;
+            }
+        }
+        assert!(
+            damage.iter().all(|d| d[0] >= 1.0),
+            "{speed} m/s {direction:?}: torn through"
+        );
+        let g = if u[2] > 0.0 { l.g1 } else { l.g2 } * area;
+        let delta_f = if u[2] > 0.0 {
+            2.0 * l.g1 / (l.k_n * l.delta_n1)
+        } else {
+            l.delta_t_f
+        };
+        ((e - e0) / g, dissipated / g, speed * dt / delta_f)
+    }
+
+    /// Torn open in a few hundred steps or in a dozen, a face dissipates the work its
+    /// forces did: the leapfrog energy stays the start's through the tear, and in a pure
+    /// mode the dissipation is $A\,G_c$ (the forces' samples lie on the softening line,
+    /// which the trapezoid integrates exactly). Booked at this step's release alone, the
+    /// same tears booked 11% (1 m/s) and 119% (5 m/s) of $A\,G_c$ more than the forces did
+    /// in mode I of an extrinsic face.
+    #[test]
+    fn a_face_torn_at_speed_books_the_work_its_forces_did() {
+        let m = crate::scene::Materials::spec_defaults().cohesive;
+        let h = 0.003;
+        for (form, l) in [
+            ("intrinsic", CohesiveLaw::new(&m, h)),
+            ("extrinsic", CohesiveLaw::extrinsic(&m, h)),
+        ] {
+            for speed in [0.1, 1.0, 5.0] {
+                for (mode, dir) in [
+                    ("I", [0.0, 0.0, 1.0]),
+                    ("II", [1.0, 0.5, 0.0]),
+                    ("mixed", [1.0, 0.0, 1.0]),
+                ] {
+                    let (excess, dissipated, step) = tear(&l, speed, dir);
+                    let what =
+                        format!("{form}, mode {mode}, {speed} m/s ({step:.4} of delta_F a step)");
+                    assert!(
+                        excess.abs() < 1e-6,
+                        "{what}: the energy moved by {excess} A G_c"
+                    );
+                    // G_IC = G_IIC and the power law's a = 1: G_c in any mix.
+                    assert!(
+                        (dissipated - 1.0).abs() < 5e-3,
+                        "{what}: dissipated {dissipated} A G_c"
+                    );
+                }
+            }
+        }
     }
 
     /// A damaged pair is soft in opening, (1-d) K_n, and its compression penalty falls from

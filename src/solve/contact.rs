@@ -29,6 +29,18 @@
 //! soft-constraint stiffness $k = s\,m/\Delta t^2$ (nodal mass m, s = `PENALTY_SCALE` = 0.1),
 //! stable whatever the steel/ice stiffness ratio ($\omega\Delta t = \sqrt s$).
 //!
+//! # The stiffness follows the step
+//! $k$ is the current step's (and the node's mass's, under mass scaling), so it changes
+//! under a penetration: when a collapsing hex cuts the step from 2.34 to 1.76 us, by
+//! 1.76 at once. Central differences then let the forces do
+//! $\tfrac12(k_1 - k_0)\,g_0 g_1$ less work than the spring's energy $\tfrac12 k g^2$
+//! gains from $g_0$ to $g_1$ (the trapezoid's work $\tfrac12(k_0g_0 + k_1g_1)(g_1 - g_0)$
+//! against it), and the stick spring's $\tfrac12|\mathbf f_t|^2/k$ changes by
+//! $\tfrac12|\mathbf f_t|^2(1/k_1 - 1/k_0)$ at the force it holds: energy the numerics supply, as
+//! mass scaling's added mass does. Each hit books the two ([`ContactHit::stiffening`]),
+//! and the ledger takes their sum as supplied (`contact_stiffening_J`), as it takes mass
+//! scaling's. Each candidate keeps its $k$ and $g$ of the step before for it.
+//!
 //! # Friction
 //! Coulomb with an elastic-slip (stick) spring: the tangential force is updated from the
 //! relative tangential velocity, $\mathbf f_t \leftarrow P_t(\mathbf f_t) - k\,\mathbf v_t\Delta t$,
@@ -300,6 +312,10 @@ pub struct ContactHit {
     pub stored: Real,
     pub friction: Real,
     pub work: Real,
+    /// The energy the penalty's stiffening since the step before supplied (see "The
+    /// stiffness follows the step" in the module's text): 0 where the node was not in
+    /// contact then.
+    pub stiffening: Real,
 }
 
 /// Contact candidates and their state, kept between steps.
@@ -309,6 +325,9 @@ pub struct ContactState {
     pub nodes: Vec<u32>,
     /// Tangential (stick) force per entry of `nodes`.
     pub tangential: Vec<Vec3>,
+    /// The penalty stiffness and depth of each entry's hit at the step before, `[k, g]`
+    /// (zero where it was not in contact): for the energy its stiffening supplies.
+    pub penalty: Vec<[Real; 2]>,
     /// This step's result per entry of `nodes`.
     pub hits: Vec<ContactHit>,
     /// Step at which the candidate list is rebuilt next.
@@ -323,6 +342,7 @@ pub struct ContactState {
     near: Vec<bool>,
     spare_nodes: Vec<u32>,
     spare_tangential: Vec<Vec3>,
+    spare_penalty: Vec<[Real; 2]>,
 }
 
 /// Steps between rebuilds of the candidate list.
@@ -380,10 +400,15 @@ pub fn rebuild_candidates(
         near,
         spare_nodes,
         spare_tangential,
+        penalty,
+        spare_penalty,
         ..
     } = state;
     spare_nodes.clear();
     spare_tangential.clear();
+    spare_penalty.clear();
+    // A list without the penalties (face points' own, built elsewhere) carries none.
+    penalty.resize(nodes.len(), [0.0; 2]);
     let mut j = 0;
     for (n, _) in near.iter().enumerate().filter(|(_, near)| **near) {
         let n = n as u32;
@@ -391,16 +416,18 @@ pub fn rebuild_candidates(
         while j < nodes.len() && nodes[j] < n {
             j += 1;
         }
-        let ft = if j < nodes.len() && nodes[j] == n {
-            tangential[j]
+        let (ft, pen) = if j < nodes.len() && nodes[j] == n {
+            (tangential[j], penalty[j])
         } else {
-            [0.0; 3]
+            ([0.0; 3], [0.0; 2])
         };
         spare_nodes.push(n);
         spare_tangential.push(ft);
+        spare_penalty.push(pen);
     }
     std::mem::swap(nodes, spare_nodes);
     std::mem::swap(tangential, spare_tangential);
+    std::mem::swap(penalty, spare_penalty);
     hits.clear();
     hits.resize(nodes.len(), ContactHit::default());
     *next_rebuild = step + REBUILD_STEPS;
@@ -430,13 +457,21 @@ pub fn propeller_contact(
         nodes,
         tangential,
         hits,
+        penalty,
         ..
     } = state;
+    // A list built without the penalties (face points' own) starts with none.
+    if penalty.len() != nodes.len() {
+        penalty.clear();
+        penalty.resize(nodes.len(), [0.0; 2]);
+    }
     hits.par_iter_mut()
         .zip(tangential.par_iter_mut())
+        .zip(penalty.par_iter_mut())
         .zip(nodes.par_iter())
-        .for_each(|((hit, ft), &n)| {
+        .for_each(|(((hit, ft), pen), &n)| {
             *hit = ContactHit::default();
+            let [k0, g0] = std::mem::take(pen);
             let n = n as usize;
             let m = mass[n];
             if m <= 0.0 {
@@ -478,6 +513,14 @@ pub fn propeller_contact(
             let surf = rot_x(theta, [proj.point.x, proj.point.y, proj.point.z]);
             let point = [surf[0] + c[0], surf[1] + c[1], surf[2] + c[2]];
             let k = PENALTY_SCALE * m / (dt * dt);
+            *pen = [k, depth];
+            // The normal spring's stiffening under the two steps' depths (the module's
+            // text); the stick spring's is added below, at its force of the step before.
+            let mut stiffening = if k0 > 0.0 {
+                0.5 * (k - k0) * g0 * depth
+            } else {
+                0.0
+            };
             let fn_mag = k * depth;
             let mut force = [fn_mag * normal[0], fn_mag * normal[1], fn_mag * normal[2]];
             let vp = prop.velocity_at(point, t);
@@ -492,6 +535,10 @@ pub fn propeller_contact(
                 ];
                 // Keep the stick force in the tangent plane, then add the elastic increment.
                 let ftn = dot(*ft, normal);
+                if k0 > 0.0 {
+                    let held = dot(*ft, *ft) - ftn * ftn;
+                    stiffening += 0.5 * held * (1.0 / k - 1.0 / k0);
+                }
                 let mut trial = [
                     ft[0] - ftn * normal[0] - k * vt[0] * dt,
                     ft[1] - ftn * normal[1] - k * vt[1] * dt,
@@ -526,6 +573,7 @@ pub fn propeller_contact(
                 friction: fric_diss,
                 // Work done by the propeller on the ice: force on the ice along the surface's motion.
                 work: dot(force, vp) * dt,
+                stiffening,
             };
         });
     let mut count = 0;

@@ -8,8 +8,10 @@
 //! energy that left with eroded elements, $E_{sl}$ the kinetic energy that nodes gave up
 //! as they fell asleep (`numerics.sleep`, see `solve::model::sleep`; 0 without). With mass
 //! scaling, the kinetic energy its added mass was given, $E_{ms}$, is supplied too (see
-//! `solve::model::mass_scaling`). The balance error is the difference of the two sides over
-//! the larger of their magnitudes.
+//! `solve::model::mass_scaling`), and so is the energy the propeller contact's penalty
+//! supplies as its stiffness follows the step, $E_{ks}$ (`contact_stiffening_J`; see
+//! `solve::contact`). The balance error is the difference of the two sides over the
+//! larger of their magnitudes.
 
 use serde::Serialize;
 
@@ -37,6 +39,9 @@ pub struct Ledger {
     pub added_mass: Real,
     /// The kinetic energy the added mass was given when it was added (supplied).
     pub mass_scaling: Real,
+    /// The energy the propeller contact's penalty supplied as its stiffness followed the
+    /// step (`solve::contact`, "The stiffness follows the step"; supplied).
+    pub contact_stiffening: Real,
     /// The added mass as a share of the ice's mass at the start, and the live hexes that
     /// carry some.
     pub added_mass_share: Real,
@@ -65,7 +70,7 @@ impl Ledger {
     }
 
     pub fn supplied(&self) -> Real {
-        self.initial + self.external_work + self.mass_scaling
+        self.initial + self.external_work + self.mass_scaling + self.contact_stiffening
     }
 
     /// Signed relative balance error.
@@ -133,7 +138,7 @@ const fn col(
 /// `energy.csv`'s ledger columns, in order (the run's health follows them,
 /// `model::Health`): the terms, what was supplied, the balance error and mass scaling's
 /// books.
-pub const LEDGER_COLUMNS: [Column<Ledger>; 19] = [
+pub const LEDGER_COLUMNS: [Column<Ledger>; 20] = [
     col("time_s", "s", Num::Sci(9), |l| l.time),
     col("kinetic_J", "J", Num::Sci(9), |l| l.kinetic),
     col("elastic_bulk_J", "J", Num::Sci(9), |l| l.elastic_bulk),
@@ -155,6 +160,9 @@ pub const LEDGER_COLUMNS: [Column<Ledger>; 19] = [
     col("mass_scaling_J", "J", Num::Sci(9), |l| l.mass_scaling),
     col("added_mass_share", "1", Num::Sci(6), |l| l.added_mass_share),
     col("scaled_hexes", "1", Num::Count, |l| l.scaled_hexes as f64),
+    col("contact_stiffening_J", "J", Num::Sci(9), |l| {
+        l.contact_stiffening
+    }),
 ];
 
 /// The ledger's terms: what the system holds or has dissipated (columns 1 to 11 of

@@ -237,7 +237,7 @@ fn every_field_survives(scaled: bool, sleep_and_points: bool) {
 /// their last evaluation and the scratch of their list rebuilds (with sleeping ice, what held
 /// ice can reach). They are not state (and if
 /// one were read before it is written, the two runs of the test above would part).
-const WORK_ARRAYS: [&str; 18] = [
+const WORK_ARRAYS: [&str; 19] = [
     "f",
     "corner_f",
     "scratch",
@@ -246,6 +246,7 @@ const WORK_ARRAYS: [&str; 18] = [
     "near",
     "spare_nodes",
     "spare_tangential",
+    "spare_penalty",
     "free_mask",
     "node_free",
     "cells",
@@ -262,8 +263,11 @@ const WORK_ARRAYS: [&str; 18] = [
 /// cylinders of a rebuild; the points' positions, velocities and held flags, filled for
 /// the candidates each step (for every free face at a rebuild) before they are read, and
 /// named as the nodes' are (their forces `f` go with [`WORK_ARRAYS`]).
-const SLEEP_AND_POINTS_WORK: [(&str, &str); 4] = [
+const SLEEP_AND_POINTS_WORK: [(&str, &str); 5] = [
     ("Sleep {", "cylinders"),
+    // The face points' penalty of the step before: their hits' stiffening is not booked
+    // (only the propeller contact's nodes' is), so nothing reads it.
+    ("FacePoints {", "penalty"),
     ("FacePoints {", "x"),
     ("FacePoints {", "v"),
     ("FacePoints {", "held"),

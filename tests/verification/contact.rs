@@ -669,3 +669,101 @@ fn a_point_force_gives_its_moments_about_the_centre_and_the_spindle_point_by_han
         }
     }
 }
+
+/// A node caught 0.2 mm inside a standing blade, pushed out by the soft-constraint penalty
+/// k = 0.1 m / dt^2 while the step changes under it (1 us, then 0.6 us, by turns every three
+/// steps, the model's central differences): the penalty's stored energy gains as its
+/// stiffness follows the step. The energy that stiffening supplies
+/// (`ContactHit::stiffening`, the ledger's `contact_stiffening_J`) is the stored energy's
+/// change less the work its forces did on the node (the trapezoid's, the work central
+/// differences let a force do), to 1e-9 of the stored energy at the start, at every step
+/// in contact;
+/// and it is a third of what the node flies off with: without it, a ledger would miss it.
+#[test]
+fn the_penalty_stiffening_as_the_step_changes_is_the_energy_it_supplies() {
+    let (_, p, _) = propeller_of_hand("right");
+    // Standing still: the propeller does no work, so the energy moves only by the penalty.
+    let prop = Propeller::new(&p.surface, p.phase, 4, Hand::Right, 0.0, 0.0).unwrap();
+    let s = &p.surface;
+    use icemill::math::{cross, dot, sub};
+    // Blade 0's largest triangle, and a point 0.2 mm to one side of it that is inside.
+    let normal = |i: usize| {
+        let [a, b, c] = s.triangles[i].map(|v| s.vertices[v as usize]);
+        cross(sub(b, a), sub(c, a))
+    };
+    let tri = (0..s.triangles.len())
+        .filter(|&i| s.part[i] == 0)
+        .max_by(|&a, &b| dot(normal(a), normal(a)).total_cmp(&dot(normal(b), normal(b))))
+        .unwrap();
+    let [a, b, c] = s.triangles[tri].map(|v| s.vertices[v as usize]);
+    let n = normal(tri);
+    let len = dot(n, n).sqrt();
+    let mass = vec![1e-5];
+    // (the largest |stored change - stiffening + work| over the run, the stored energy at
+    // the start, the stiffening booked, the kinetic energy at the end), or None if the
+    // point is outside.
+    let run = |side: f64| -> Option<(f64, f64, f64, f64)> {
+        let x0: [f64; 3] =
+            std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0 + side * 2e-4 * n[k] / len);
+        let mut state = icemill::solve::contact::ContactState::default();
+        icemill::solve::contact::rebuild_candidates(
+            &prop,
+            &mut state,
+            &[x0],
+            &mass,
+            &[],
+            0.0,
+            1e-6,
+            0,
+        );
+        let (mut x, mut v) = ([x0], [[0.0; 3]]);
+        let (mut dt_prev, mut t) = (1e-6, 0.0);
+        let (mut supplied, mut work, mut miss) = (0.0, 0.0, 0.0f64);
+        let (mut before, mut stored0) = (None::<([f64; 3], [f64; 3])>, 0.0);
+        for step in 0..400 {
+            let dt = if (step / 3) % 2 == 0 { 1e-6 } else { 0.6e-6 };
+            let mut f = [[0.0; 3]];
+            let active = icemill::solve::contact::propeller_contact(
+                &prop, &mut state, &x, &v, &mass, &mut f, t, dt_prev, None,
+            );
+            if step == 0 {
+                if active == 0 {
+                    return None;
+                }
+                stored0 = state.hits[0].stored;
+            }
+            let h = state.hits[0];
+            if h.active {
+                supplied += h.stiffening;
+            }
+            if let Some((x_prev, f_prev)) = before {
+                let dx = sub(x[0], x_prev);
+                work += 0.5 * (dot(f_prev, dx) + dot(f[0], dx));
+            }
+            // While in contact: the step that leaves it releases the spring across the
+            // surface, past what the trapezoid samples (the penalty's own, as without a
+            // change of step).
+            if h.active {
+                miss = miss.max((h.stored - stored0 - supplied + work).abs());
+            }
+            before = Some((x[0], f[0]));
+            // The model's central differences: the velocity over the mean of the two
+            // steps, the position over the next.
+            for k in 0..3 {
+                v[0][k] += 0.5 * (dt_prev + dt) * f[0][k] / mass[0];
+                x[0][k] += dt * v[0][k];
+            }
+            (dt_prev, t) = (dt, t + dt);
+        }
+        assert!(!state.hits[0].active, "pushed out in 400 steps");
+        Some((miss, stored0, supplied, 0.5 * mass[0] * dot(v[0], v[0])))
+    };
+    let (miss, stored0, supplied, kinetic) = run(-1.0)
+        .or_else(|| run(1.0))
+        .expect("a point inside the blade");
+    assert!(miss < 1e-9 * stored0, "missed {miss} of {stored0}");
+    assert!(
+        supplied > 0.1 * kinetic && supplied < kinetic,
+        "the stiffening supplied {supplied} of the {kinetic} the node flew off with"
+    );
+}

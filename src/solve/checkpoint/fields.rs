@@ -117,6 +117,7 @@ fn books<W: Walk>(w: &mut W, b: &mut Books) {
         friction_energy,
         propeller_work,
         contact_energy,
+        contact_stiffening,
     } = b;
     w.value("initial_energy", initial_energy);
     w.value("external_work", external_work);
@@ -125,6 +126,7 @@ fn books<W: Walk>(w: &mut W, b: &mut Books) {
     w.value("friction_energy", friction_energy);
     w.value("propeller_work", propeller_work);
     w.value("contact_energy", contact_energy);
+    w.value("contact_stiffening", contact_stiffening);
 }
 
 /// The counters that are state (what erosion and deletion did); the stage timers and
@@ -268,6 +270,7 @@ fn cohesive<W: Walk>(w: &mut W, model: &mut Model) {
     let _all = |s: CohState| {
         let CohState {
             damage: _,
+            release: _,
             dissipated: _,
             stored: _,
             alive: _,
@@ -277,6 +280,7 @@ fn cohesive<W: Walk>(w: &mut W, model: &mut Model) {
     };
     let s = &mut c.state;
     w.column("damage", s, |c| &mut c.damage);
+    w.column("release", s, |c| &mut c.release);
     w.column("dissipated", s, |c| &mut c.dissipated);
     w.column("stored", s, |c| &mut c.stored);
     w.column("alive", s, |c| &mut c.alive);
@@ -294,9 +298,11 @@ fn cohesive<W: Walk>(w: &mut W, model: &mut Model) {
 fn contact_state<W: Walk>(w: &mut W, c: &mut ContactState) {
     w.list("nodes", &mut c.nodes);
     w.list("tangential", &mut c.tangential);
+    w.list("penalty", &mut c.penalty);
     w.value("next_rebuild", &mut c.next_rebuild);
     if w.reading() {
         c.tangential.resize(c.nodes.len(), [0.0; 3]);
+        c.penalty.resize(c.nodes.len(), [0.0; 2]);
         c.hits = vec![Default::default(); c.nodes.len()];
     }
 }

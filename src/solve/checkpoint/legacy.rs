@@ -1,5 +1,8 @@
-//! Formats 14 to 17, read only. 17: named fields as 18's, the part loads' impulse
-//! without the loads by side ([`widen_loads`]). 14 to 16: positional arrays of f64, each
+//! Formats 14 to 19, read only. 19: named fields as 20's, without the propeller
+//! contact's penalty of the last step and the energy its stiffening supplied
+//! ([`add_penalty`]). 18: as 19's, without the cohesive pairs' release ([`add_release`]).
+//! 17: as 18's, the part loads' impulse without the loads by
+//! side ([`widen_loads`]). 14 to 16: positional arrays of f64, each
 //! a u64 length and its numbers, in a fixed order, mapped here onto the named fields so
 //! that one reader ([`super::fields`]) takes all.
 //!
@@ -15,7 +18,9 @@ use crate::solve::contact::{LOAD_FIELDS, SPINDLE_M};
 use crate::solve::model::Model;
 
 /// The formats read here, by their magic.
-const FORMATS: [(&[u8], u32); 4] = [
+const FORMATS: [(&[u8], u32); 6] = [
+    (b"ICEMILL-CKPT-19\n", 19),
+    (b"ICEMILL-CKPT-18\n", 18),
     (b"ICEMILL-CKPT-17\n", 17),
     (b"ICEMILL-CKPT-16\n", 16),
     (b"ICEMILL-CKPT-15\n", 15),
@@ -107,6 +112,41 @@ pub(super) fn widen_loads(e: &mut Entries) {
             data.extend_from_slice(&[0.0; LOAD_FIELDS - V17_LOAD_FIELDS]);
         }
         *entry = Entry::new(entry.count, LOAD_FIELDS, data);
+    }
+}
+
+/// The propeller contact's penalty of the last step (`contact.penalty`, format 20) and the
+/// energy its stiffening supplied (`books.contact_stiffening`) for a format that kept
+/// neither: zero, so that the ledger books the stiffening from the resume on (the forces
+/// do not read it).
+pub(super) fn add_penalty(e: &mut Entries) {
+    add_zeros(e, "contact.penalty", "contact.nodes", 2);
+    if !e.contains_key("books.contact_stiffening") {
+        e.insert(
+            "books.contact_stiffening".into(),
+            Entry::new(1, 1, vec![0.0]),
+        );
+    }
+}
+
+/// The cohesive pairs' release of the last step (`cohesive.release`, format 19) for a
+/// format that kept none: zero, so that the first growth of damage after the resume is
+/// booked as none (a step's share of the dissipation, on the ledger only: the forces do
+/// not read it).
+pub(super) fn add_release(e: &mut Entries) {
+    add_zeros(e, "cohesive.release", "cohesive.damage", 4);
+}
+
+/// A field `name` of zeros, `width` a entry and as many entries as the field `like`,
+/// where `like` is present and `name` is not.
+fn add_zeros(e: &mut Entries, name: &str, like: &str, width: usize) {
+    if let Some(count) = e.get(like).map(|l| l.count)
+        && !e.contains_key(name)
+    {
+        e.insert(
+            name.into(),
+            Entry::new(count, width, vec![0.0; count * width]),
+        );
     }
 }
 

@@ -8,6 +8,9 @@ use super::*;
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct CohState {
     pub damage: [Real; 4],
+    /// Each pair's release $R$ at the kernel's last step (`cohesive::update`): the
+    /// dissipation's booking takes it with this step's.
+    pub release: [Real; 4],
     pub dissipated: Real,
     pub stored: Real,
     pub alive: bool,
@@ -196,8 +199,18 @@ impl CohesiveModel {
             }
         }
         let mut damage = s.damage.map(|d| [d]);
+        let mut release = s.release.map(|r| [r]);
         let law = &self.laws[self.axis[q] as usize];
-        cohesive::update(&xa, &xb, &[self.area[q]], law, &mut damage, true).stored_energy[0]
+        cohesive::update(
+            &xa,
+            &xb,
+            &[self.area[q]],
+            law,
+            &mut damage,
+            &mut release,
+            true,
+        )
+        .stored_energy[0]
     }
 }
 
@@ -377,6 +390,7 @@ impl simd::Kernel for CohesiveBatch<'_> {
         let mut xb = [[[0.0; N]; 4]; 3];
         let mut area = [0.0; N];
         let mut damage = [[0.0; N]; 4];
+        let mut release = [[0.0; N]; 4];
         // A full batch's node quadruples, pair by pair, for the AVX2 gather and scatter.
         let vector = cfg!(target_arch = "x86_64") && self.avx2 && n == N;
         let quad = |side: &[[u32; 4]], p: usize| -> [u32; 4] {
@@ -419,6 +433,7 @@ impl simd::Kernel for CohesiveBatch<'_> {
             let q = q0 + lane(l);
             for p in 0..4 {
                 damage[p][l] = s[lane(l)].damage[p];
+                release[p][l] = s[lane(l)].release[p];
                 if vector {
                     continue;
                 }
@@ -443,7 +458,15 @@ impl simd::Kernel for CohesiveBatch<'_> {
             // SAFETY: as for the gather.
             area[l] = unsafe { *self.area.get_unchecked(q) };
         }
-        let out = cohesive::update(&xa, &xb, &area, self.law, &mut damage, self.energy);
+        let out = cohesive::update(
+            &xa,
+            &xb,
+            &area,
+            self.law,
+            &mut damage,
+            &mut release,
+            self.energy,
+        );
         #[cfg(target_arch = "x86_64")]
         if vector {
             let live = [s[0].alive, s[1].alive, s[2].alive, s[3].alive];
@@ -457,11 +480,6 @@ impl simd::Kernel for CohesiveBatch<'_> {
                     simd::avx2::scatter_add(self.f.0, qa[p], &fa, live, false);
                     simd::avx2::scatter_add(self.f.0, qb[p], &fb, live, true);
                 }
-            }
-            // Below every onset, off the ledger's steps and with none separated, the
-            // states are as they were: nothing to write back.
-            if !out.damaging && !self.energy && !out.separated.iter().any(|&d| d) {
-                return 0;
             }
         }
         let mut separated = 0;
@@ -485,6 +503,9 @@ impl simd::Kernel for CohesiveBatch<'_> {
                         self.f.add(self.side_b.get_unchecked(q)[p], fb.map(|v| -v));
                     }
                 }
+            }
+            for p in 0..4 {
+                s.release[p] = release[p][l];
             }
             // Below every onset the damage is as it was and nothing was dissipated
             // (adding the zero would change no bit either).
@@ -537,5 +558,7 @@ pub(super) fn lane_stored_energy<const N: usize>(
         [damage[2][l]],
         [damage[3][l]],
     ];
-    cohesive::update(&a, &b, &[area], law, &mut d, true).stored_energy[0]
+    // The stored energy does not depend on the release of the step before.
+    let mut r = [[0.0]; 4];
+    cohesive::update(&a, &b, &[area], law, &mut d, &mut r, true).stored_energy[0]
 }

@@ -49,16 +49,18 @@ impl Model {
             dt,
             self.contacts.friction_mu,
         );
-        let (mut stored, mut fric, mut work) = (0.0, 0.0, 0.0);
+        let (mut stored, mut fric, mut work, mut stiffening) = (0.0, 0.0, 0.0, 0.0);
         for h in state.hits.iter().filter(|h| h.active) {
             stored += h.stored;
             fric += h.friction;
             work += h.work;
+            stiffening += h.stiffening;
         }
         self.counters.contact_active = active as u64;
         self.books.contact_energy = stored;
         self.books.friction_energy += fric;
         self.books.propeller_work += work;
+        self.books.contact_stiffening += stiffening;
         // Held for the step that the work is booked with.
         state.add_loads(prop, self.clock.time, dt);
         self.counters.contact_calls += 1;

@@ -197,6 +197,26 @@ pub(crate) fn stored_energy(coh: &CohesiveModel, ties: &Ties, x: &[Vec3], q: usi
         return 0.0;
     }
     let law = &coh.laws[coh.axis[q] as usize];
+    let ap = 0.25 * coh.area[q];
+    let mut e = 0.0;
+    for (p, (open2, closed2)) in pair_terms(coh, ties, x, q).into_iter().enumerate() {
+        let keep = 1.0 - st.damage[p];
+        e += 0.5 * ap * (keep * open2 + (keep * law.k_n + st.damage[p] * law.k_c) * closed2);
+    }
+    e
+}
+
+/// Each pair's release $R$ of activated face `q` at positions `x`, as the kernel takes it
+/// (`cohesive::update`): what a cut leaves the face at, for the booking of its next step.
+fn releases(coh: &CohesiveModel, ties: &Ties, x: &[Vec3], q: usize) -> [Real; 4] {
+    let law = &coh.laws[coh.axis[q] as usize];
+    pair_terms(coh, ties, x, q).map(|(open2, closed2)| open2 + (law.k_n - law.k_c) * closed2)
+}
+
+/// The kernel's terms of face `q`'s pairs at positions `x`: $K_n\delta_I^2 +
+/// K_t\delta_{II}^2$ and the closure squared, in the face's current mid-plane frame.
+fn pair_terms(coh: &CohesiveModel, ties: &Ties, x: &[Vec3], q: usize) -> [(Real, Real); 4] {
+    let law = &coh.laws[coh.axis[q] as usize];
     let (xa, xb) = sides(coh, ties, x, q);
     let mid = |p: usize, k: usize| xa[p][k] + xb[p][k];
     let d1 = [0, 1, 2].map(|k| mid(2, k) - mid(0, k));
@@ -204,20 +224,14 @@ pub(crate) fn stored_energy(coh: &CohesiveModel, ties: &Ties, x: &[Vec3], q: usi
     let c = crate::math::cross(d1, d2);
     let inv = 1.0 / crate::math::dot(c, c).sqrt();
     let n = c.map(|v| v * inv);
-    let ap = 0.25 * coh.area[q];
-    let mut e = 0.0;
-    for p in 0..4 {
+    [0, 1, 2, 3].map(|p| {
         let gap = crate::math::sub(xb[p], xa[p]);
         let dn = crate::math::dot(gap, n);
         let dt = [0, 1, 2].map(|k| gap[k] - dn * n[k]);
         let (d_i, d_ii2) = (dn.max(0.0), crate::math::dot(dt, dt));
-        let open2 = law.k_n * d_i * d_i + law.k_t * d_ii2;
         let closed = (-dn).max(0.0);
-        let keep = 1.0 - st.damage[p];
-        e +=
-            0.5 * ap * (keep * open2 + (keep * law.k_n + st.damage[p] * law.k_c) * closed * closed);
-    }
-    e
+        (law.k_n * d_i * d_i + law.k_t * d_ii2, closed * closed)
+    })
 }
 
 /// The faces between the hexes around grid point `p` whose cohesive element is activated
@@ -253,6 +267,16 @@ fn cut_energy(coh: &CohesiveModel, x: &[Vec3], points: &[u32], affected: &mut Ve
         .iter()
         .map(|&q| stored_energy(coh, ties, x, q as usize))
         .sum()
+}
+
+/// After a cut, the release of each pair of the `affected` faces where the cut leaves it:
+/// the booking of the face's next step starts from there, as its stored energy does from
+/// the cut's (booked as supplied).
+fn cut_releases(coh: &mut CohesiveModel, x: &[Vec3], affected: &[u32]) {
+    for &q in affected {
+        let r = releases(coh, coh.ties.as_ref().expect("tied copies"), x, q as usize);
+        coh.state[q as usize].release = r;
+    }
 }
 
 /// Cut the copies at `points` again from the live hexes and intact faces.
@@ -398,6 +422,7 @@ fn activate(ext: &mut Extrinsic, coh: &mut CohesiveModel, m: Parts, pass: &mut P
     regroup(coh, hex, m.mass, m.bc, &ext.points);
     let after = cut_energy(coh, x, &ext.points, &mut ext.affected);
     ext.activation_energy += after - before;
+    cut_releases(coh, x, &ext.affected);
     // The faces' springs and the loose corners, on this step's stable frequency too.
     refresh_hexes(
         coh,
@@ -556,6 +581,7 @@ impl Model {
         );
         let after = cut_energy(coh, &self.nodes.x, &points, &mut ext.affected);
         ext.activation_energy += after - before;
+        cut_releases(coh, &self.nodes.x, &ext.affected);
         refresh_hexes(
             coh,
             &self.hexes.state,
@@ -640,6 +666,7 @@ impl Model {
             let mut xb = [[[0.0; N]; 4]; 3];
             let mut area = [0.0; N];
             let mut damage = [[0.0; N]; 4];
+            let mut release = [[0.0; N]; 4];
             for l in 0..N {
                 let q = ids[l] as usize;
                 let (a, b) = sides(coh, ties, &self.nodes.x, q);
@@ -649,10 +676,11 @@ impl Model {
                         xb[k][p][l] = b[p][k];
                     }
                     damage[p][l] = coh.state[q].damage[p];
+                    release[p][l] = coh.state[q].release[p];
                 }
                 area[l] = coh.area[q];
             }
-            let out = cohesive::update(&xa, &xb, &area, &law, &mut damage, energy);
+            let out = cohesive::update(&xa, &xb, &area, &law, &mut damage, &mut release, energy);
             for l in 0..n {
                 let q = ids[l] as usize;
                 if !coh.state[q].alive {
@@ -666,6 +694,9 @@ impl Model {
                     }
                 }
                 let s = &mut coh.state[q];
+                for p in 0..4 {
+                    s.release[p] = release[p][l];
+                }
                 if out.damaging {
                     for p in 0..4 {
                         s.damage[p] = damage[p][l];

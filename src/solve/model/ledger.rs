@@ -142,6 +142,7 @@ impl Model {
             initial: self.books.initial_energy,
             added_mass: self.scaling.added_mass,
             mass_scaling: self.scaling.energy,
+            contact_stiffening: self.books.contact_stiffening,
             added_mass_share: self.scaling.added_mass
                 / self.scaling.ice_mass.max(Real::MIN_POSITIVE),
             scaled_hexes: self.scaling.scaled_hexes,

@@ -196,6 +196,9 @@ pub struct Books {
     pub(crate) friction_energy: Real,
     pub(crate) propeller_work: Real,
     pub(crate) contact_energy: Real,
+    /// Cumulative energy the propeller contact's penalty supplied as its stiffness
+    /// followed the step (`solve::contact`, "The stiffness follows the step").
+    pub(crate) contact_stiffening: Real,
 }
 
 /// Mass scaling (`model::mass_scaling`): its target step, the ice's mass at the build,
