@@ -727,6 +727,11 @@ fn committed_sweeps_split_their_work_over_each_pass() {
 /// Every committed pair's peaks and ratios, and the mean row's ratios, are recomputed; at
 /// least `least` pairs. Returns the means over the pairs of [`PASS_LOADS`], `a`'s and `b`'s.
 fn paired_passes(a: &Path, b: &Path, least: usize) -> Vec<(f64, f64)> {
+    paired_passes_after(a, b, least, f64::NEG_INFINITY)
+}
+
+/// [`paired_passes`] of `a`'s passes whose force peaks after `after` s alone (`--after`).
+fn paired_passes_after(a: &Path, b: &Path, least: usize, after: f64) -> Vec<(f64, f64)> {
     let uncut = |run: &Path| {
         let t = table(&run.join("post/pass_peaks.csv"));
         let cut = t.0.iter().position(|n| n == "cut").unwrap();
@@ -747,7 +752,7 @@ fn paired_passes(a: &Path, b: &Path, least: usize) -> Vec<(f64, f64)> {
     let quarter =
         0.25 / icemill::post::blade_pass_rate(scene.propeller.blades, scene.motion.rotation_rps);
     let mut pairs = Vec::new();
-    for x in &fine.1 {
+    for x in fine.1.iter().filter(|x| at(&fine, x, "F_N_time_s") > after) {
         for y in &coarse.1 {
             if x[0] == y[0]
                 && (at(&fine, x, "F_N_time_s") - at(&coarse, y, "F_N_time_s")).abs() < quarter
@@ -1430,5 +1435,82 @@ fn committed_confinement_is_its_loads() {
                 "{l}: the mean paired peak {x} confined against {y}"
             );
         }
+    }
+}
+
+/// The ice the passes before leave damaged (`validation/damaged-ice/`): each healed case is
+/// its control resumed from the control's checkpoint at the heal time with every hex's
+/// plastic strain set to zero (`validation/heal_checkpoint.py`). It is the control's scene
+/// (the physics alike), resumed at the heal time, and its loads before it are the
+/// control's to the bit. Its pass peaks are its loads', and its passes that peak after
+/// the heal are paired with the control's (`against_CONTROL.csv`, recomputed). What the
+/// study found, as bounds: healed, the mean paired force peak rises (intact ice is
+/// crushed harder than the softened ice the passes before left), by under 15%: the
+/// damage left behind is not the third of the peak the model misses.
+#[test]
+fn committed_healed_ice_is_its_loads() {
+    let s4 = Path::new("validation/model-test-s4");
+    let d40 = Path::new("validation/damaged-ice/d40");
+    let _dir = peaks_again(d40);
+    // The physics, with the frames' interval alike (the healed runs wrote a frame every
+    // 10 ms, the S4 control every 50: an output's schedule, not the physics).
+    let physics = |case: &Path| {
+        let frames = ["time.field_interval_s=0.01".to_string()];
+        icemill::scene::Scene::load(&case.join("scene.yaml"), &frames)
+            .unwrap()
+            .physics_yaml()
+    };
+    let rows = |case: &Path| {
+        let mut r = csv::Reader::from_path(case.join("loads.csv")).unwrap();
+        let head: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+        let body: Vec<Vec<String>> = r
+            .records()
+            .map(|x| x.unwrap().iter().map(String::from).collect())
+            .collect();
+        (head, body)
+    };
+    for (case, control, heal) in [
+        ("validation/damaged-ice/S4-healed-0.10", s4, 0.10),
+        ("validation/damaged-ice/S4-healed-0.15", s4, 0.15),
+        ("validation/damaged-ice/d40-healed-0.10", d40, 0.10),
+        ("validation/damaged-ice/d40-healed-0.15", d40, 0.15),
+    ] {
+        let case = Path::new(case);
+        assert_eq!(physics(case), physics(control), "{}", case.display());
+        let run = json(&case.join("run.json"));
+        let from = run["resumed_from_time_s"].as_f64().unwrap();
+        assert!(
+            (from - heal).abs() < 1e-4,
+            "{}: resumed at {from}",
+            case.display()
+        );
+        // Before the heal, the control's loads to the bit (in the columns both wrote: the
+        // S4 control was written before the loads by side).
+        let (a, b) = (rows(case), rows(control));
+        let mut checked = 0;
+        for (x, y) in a.1.iter().zip(&b.1) {
+            if x[0].parse::<f64>().unwrap() >= from {
+                break;
+            }
+            for (k, name) in a.0.iter().enumerate() {
+                if let Some(j) = b.0.iter().position(|n| n == name) {
+                    assert_eq!(x[k], y[j], "{}: {name} at {}", case.display(), x[0]);
+                }
+            }
+            checked += 1;
+        }
+        assert!(
+            checked > 900,
+            "{}: {checked} rows before the heal",
+            case.display()
+        );
+        let _dir = peaks_again(case);
+        let means = paired_passes_after(case, control, 1, heal);
+        let (x, y) = means[0];
+        assert!(
+            x > y && x < 1.15 * y,
+            "{}: the mean paired F peak {x} healed against {y}",
+            case.display()
+        );
     }
 }

@@ -6,10 +6,12 @@ window, from each run's
 start, and for each load both runs' peaks and their ratio fine / coarse; then a row
 `mean` of the peaks' means over the pairs and their ratio. Two more arguments name the
 runs in the columns instead of `fine` and `coarse` (runs of one mesh that differ by an
-effect).
+effect). `--after T` pairs only FINE's passes whose force peaks after T s (a run resumed
+from a changed checkpoint at T, whose passes before it are the other run's to the bit).
 
     python3 validation/pass_pairs.py validation/model-test-s3 validation/model-test-s4
     python3 validation/pass_pairs.py validation/confinement/model-test-s4 validation/model-test-s4 confined spec
+    python3 validation/pass_pairs.py --after 0.1 validation/damaged-ice/S4-healed-0.10 validation/model-test-s4 healed damaged
 
 tests/validation.rs recomputes the table from the two pass_peaks.csv files.
 """
@@ -49,9 +51,14 @@ def quarter_pass(run):
 
 
 def main():
-    fine, coarse = sys.argv[1], sys.argv[2]
-    names = sys.argv[3:5] if len(sys.argv) > 4 else ["fine", "coarse"]
-    found = pairs(passes(fine), passes(coarse), quarter_pass(coarse))
+    args = sys.argv[1:]
+    after = float("-inf")
+    if args[:1] == ["--after"]:
+        after, args = float(args[1]), args[2:]
+    fine, coarse = args[0], args[1]
+    names = args[2:4] if len(args) > 3 else ["fine", "coarse"]
+    mine = [p for p in passes(fine) if float(p["F_N_time_s"]) > after]
+    found = pairs(mine, passes(coarse), quarter_pass(coarse))
     if not found:
         sys.exit("no pass of the same blade peaks at the same time in both runs")
     name = os.path.join(fine, "against_" + os.path.basename(coarse.rstrip("/")) + ".csv")
