@@ -1514,3 +1514,71 @@ fn committed_healed_ice_is_its_loads() {
         );
     }
 }
+
+/// What the ribs between the blades' bands could add (`validation/ribs/`): `ribs.csv` is
+/// `advance-s3/advance.csv`'s cases (each recomputed from its run by
+/// [`committed_advance_at_s3_is_its_loads`]) with the ice a pass leaves crushed at the
+/// plastic work per eroded volume the case measured: `c W (1 - e) / e` added to the work
+/// `W`. What it is committed for: at one rotation speed the key blade's mean force follows
+/// the work per pass (0.5 to 0.8 m/s, to 2% at both sizes), so the work's factor bounds the
+/// force's; and at the model test's 0.5 m/s the bound is no artefact of one mesh (S3 and S4
+/// within 5%, between 1.2 and 1.6).
+#[test]
+fn committed_rib_bound_is_its_work_split() {
+    let source = table(Path::new("validation/advance-s3/advance.csv"));
+    let ribs = table(Path::new("validation/ribs/ribs.csv"));
+    let cell = |t: &(Vec<String>, Vec<Vec<String>>), row: &[String], name: &str| -> f64 {
+        let k = t.0.iter().position(|n| n == name).unwrap();
+        row[k].parse().unwrap()
+    };
+    let cases: Vec<&Vec<String>> = source.1.iter().filter(|r| !r[1].contains('/')).collect();
+    assert_eq!(cases.len(), 4);
+    assert_eq!(ribs.1.len(), cases.len());
+    let mut factor_at_05 = Vec::new();
+    for (c, r) in cases.iter().zip(&ribs.1) {
+        assert_eq!((&c[0], &c[1]), (&r[0], &r[1]));
+        let e = cell(&source, c, "eroded_share");
+        let share = cell(&source, c, "crushing_share");
+        let w = cell(&source, c, "work_J");
+        let f = cell(&source, c, "F_N_mean");
+        let added = share * w * (1.0 - e) / e;
+        let factor = (w + added) / w;
+        let base = cases
+            .iter()
+            .find(|b| b[0] == c[0] && b[1] == "0.5")
+            .unwrap();
+        let follows = (f / cell(&source, base, "F_N_mean")) / (w / cell(&source, base, "work_J"));
+        for (name, value) in [
+            ("eroded_share", e),
+            ("left_share", 1.0 - e),
+            ("crushing_share", share),
+            ("work_J", w),
+            ("ribs_crushing_J", added),
+            ("work_factor", factor),
+            ("F_N_mean", f),
+            ("F_N_mean_ribs_crushed", f * factor),
+            ("F_over_work_against_0.5", follows),
+        ] {
+            assert!(
+                close(cell(&ribs, r, name), value, 1e-5),
+                "{} {}: {name} {} against {value}",
+                r[0],
+                r[1],
+                cell(&ribs, r, name)
+            );
+        }
+        assert!((follows - 1.0).abs() < 0.02, "{} {}: {follows}", r[0], r[1]);
+        if c[1] == "0.5" {
+            factor_at_05.push(factor);
+        }
+    }
+    assert_eq!(factor_at_05.len(), 2);
+    assert!(
+        factor_at_05.iter().all(|f| (1.2..1.6).contains(f)),
+        "{factor_at_05:?}"
+    );
+    assert!(
+        close(factor_at_05[0], factor_at_05[1], 0.05),
+        "{factor_at_05:?}"
+    );
+}
