@@ -8,9 +8,9 @@
 //! energy that left with eroded elements, $E_{sl}$ the kinetic energy that nodes gave up
 //! as they fell asleep (`numerics.sleep`, see `solve::model::sleep`; 0 without). With mass
 //! scaling, the kinetic energy its added mass was given, $E_{ms}$, is supplied too (see
-//! `solve::model::mass_scaling`), and so is the energy the propeller contact's penalty
-//! supplies as its stiffness follows the step, $E_{ks}$ (`contact_stiffening_J`; see
-//! `solve::contact`). The balance error is the difference of the two sides over the
+//! `solve::model::mass_scaling`), and so is the energy the contacts' penalties (the
+//! propeller's and the ice-ice pairs') supply as their stiffness follows the step, $E_{ks}$
+//! (`contact_stiffening_J`; see `solve::contact` and `solve::ice_contact`). The balance error is the difference of the two sides over the
 //! larger of their magnitudes.
 
 use serde::Serialize;
@@ -39,8 +39,9 @@ pub struct Ledger {
     pub added_mass: Real,
     /// The kinetic energy the added mass was given when it was added (supplied).
     pub mass_scaling: Real,
-    /// The energy the propeller contact's penalty supplied as its stiffness followed the
-    /// step (`solve::contact`, "The stiffness follows the step"; supplied).
+    /// The energy the contacts' penalties supplied as their stiffness followed the step
+    /// (`solve::contact`, "The stiffness follows the step", and `solve::ice_contact`;
+    /// supplied).
     pub contact_stiffening: Real,
     /// The added mass as a share of the ice's mass at the start, and the live hexes that
     /// carry some.

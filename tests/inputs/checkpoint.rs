@@ -321,8 +321,8 @@ fn drop_field(text: &str, name: &str) -> String {
 /// A checkpoint that an earlier icemill wrote is read by this one, and the run goes on
 /// to 8 ms as this build's own run straight there does: every load column the older run
 /// wrote holds the same bits. Its loads.csv keeps the columns it had (without the group
-/// that came later, `lacks`), so the file stays one table.
-fn resumes_as_this_build_runs(fixture: &str, magic: &[u8], lacks: &str) {
+/// that came later, `lacks`, if one did), so the file stays one table.
+fn resumes_as_this_build_runs(fixture: &str, magic: &[u8], lacks: Option<&str>) {
     let tmp = tempfile::tempdir().unwrap();
     let old = tmp.path().join("old");
     std::fs::create_dir(&old).unwrap();
@@ -366,8 +366,12 @@ fn resumes_as_this_build_runs(fixture: &str, magic: &[u8], lacks: &str) {
     };
     let (oh, or) = read(&old.join("loads.csv"));
     let (sh, sr) = read(&straight.join("loads.csv"));
-    assert!(!oh.iter().any(|c| c.contains(lacks)), "{oh:?}");
-    assert!(sh.iter().any(|c| c.contains(lacks)));
+    if let Some(lacks) = lacks {
+        assert!(!oh.iter().any(|c| c.contains(lacks)), "{oh:?}");
+        assert!(sh.iter().any(|c| c.contains(lacks)));
+    } else {
+        assert_eq!(oh, sh);
+    }
     assert!(or.iter().all(|r| r.len() == oh.len()), "one table");
     assert_eq!(or.len(), sr.len());
     assert!(or.len() >= 79, "{} rows", or.len());
@@ -387,7 +391,7 @@ fn a_checkpoint_an_earlier_build_wrote_resumes_as_this_build_runs() {
     resumes_as_this_build_runs(
         "tests/fixtures/checkpoint-format-14",
         b"ICEMILL-CKPT-14\n",
-        "spindle",
+        Some("spindle"),
     );
 }
 
@@ -399,6 +403,20 @@ fn a_format_17_checkpoint_resumes_as_this_build_runs() {
     resumes_as_this_build_runs(
         "tests/fixtures/checkpoint-format-17",
         b"ICEMILL-CKPT-17\n",
-        "back_contact_nodes",
+        Some("back_contact_nodes"),
+    );
+}
+
+/// Format 18, by the build of commit `ae316ba`: the same scene and times
+/// (`tests/fixtures/checkpoint-format-18/`), before the cohesive pairs' release, the
+/// contacts' penalties of the last step and the energy their stiffening supplied, which
+/// are read as zero: the ledger alone takes them from the resume on, and every load
+/// column is the straight run's to the bit.
+#[test]
+fn a_format_18_checkpoint_resumes_as_this_build_runs() {
+    resumes_as_this_build_runs(
+        "tests/fixtures/checkpoint-format-18",
+        b"ICEMILL-CKPT-18\n",
+        None,
     );
 }

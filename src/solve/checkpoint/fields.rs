@@ -329,6 +329,8 @@ fn contacts<W: Walk>(w: &mut W, model: &mut Model) {
         w.column("face", &mut c.hits, |h| &mut h.face);
         w.column("offset", &mut c.hits, |h| &mut h.offset);
         w.column("depth", &mut c.hits, |h| &mut h.depth);
+        // Each pair's penalty stiffness, for the energy its stiffening supplies next step.
+        w.column("k", &mut c.hits, |h| &mut h.k);
         w.value("speed_bound", &mut c.speed_bound);
         w.value("travel", &mut c.travel);
         w.value("stale", &mut c.stale);

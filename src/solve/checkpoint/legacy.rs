@@ -1,4 +1,5 @@
-//! Formats 14 to 19, read only. 19: named fields as 20's, without the propeller
+//! Formats 14 to 20, read only. 20: named fields as 21's, without the ice-ice contact
+//! pairs' penalty stiffness of the last step ([`add_penalty`]). 19: as 20's, without the propeller
 //! contact's penalty of the last step and the energy its stiffening supplied
 //! ([`add_penalty`]). 18: as 19's, without the cohesive pairs' release ([`add_release`]).
 //! 17: as 18's, the part loads' impulse without the loads by
@@ -18,7 +19,8 @@ use crate::solve::contact::{LOAD_FIELDS, SPINDLE_M};
 use crate::solve::model::Model;
 
 /// The formats read here, by their magic.
-const FORMATS: [(&[u8], u32); 6] = [
+const FORMATS: [(&[u8], u32); 7] = [
+    (b"ICEMILL-CKPT-20\n", 20),
     (b"ICEMILL-CKPT-19\n", 19),
     (b"ICEMILL-CKPT-18\n", 18),
     (b"ICEMILL-CKPT-17\n", 17),
@@ -115,12 +117,14 @@ pub(super) fn widen_loads(e: &mut Entries) {
     }
 }
 
-/// The propeller contact's penalty of the last step (`contact.penalty`, format 20) and the
-/// energy its stiffening supplied (`books.contact_stiffening`) for a format that kept
-/// neither: zero, so that the ledger books the stiffening from the resume on (the forces
-/// do not read it).
+/// The contacts' penalties of the last step (the propeller contact's `contact.penalty`,
+/// format 20; the ice-ice pairs' stiffness `ice_contact.k`, format 21) and the energy their
+/// stiffening supplied (`books.contact_stiffening`) for a format that kept them not: zero,
+/// so that the ledger books the stiffening from the resume on (the forces do not read
+/// them).
 pub(super) fn add_penalty(e: &mut Entries) {
     add_zeros(e, "contact.penalty", "contact.nodes", 2);
+    add_zeros(e, "ice_contact.k", "ice_contact.depth", 1);
     if !e.contains_key("books.contact_stiffening") {
         e.insert(
             "books.contact_stiffening".into(),

@@ -1,8 +1,8 @@
 //! Checkpoints: the whole evolving state of a [`Model`], written atomically, so that a
 //! killed run resumes and ends bitwise as an uninterrupted one.
 //!
-//! # Format 20 (little endian)
-//! The magic `ICEMILL-CKPT-20\n`, a fingerprint of the resolved scene and mesh (so a
+//! # Format 21 (little endian)
+//! The magic `ICEMILL-CKPT-21\n`, a fingerprint of the resolved scene and mesh (so a
 //! checkpoint is never applied to another model), then named fields, and last a checksum
 //! (FNV-1a, 64 bits) of everything before it, so that a checkpoint changed or damaged
 //! after it was written is refused by name instead of resumed. A field is
@@ -21,7 +21,9 @@
 //! lacks a field it expects, holds one it does not know, or whose field has another size
 //! than the model's, naming the field.
 //!
-//! Formats 14 to 19 are read too (`legacy.rs`): 19's named fields as 20's without the
+//! Formats 14 to 20 are read too (`legacy.rs`): 20's named fields as 21's without the
+//! ice-ice contact pairs' penalty stiffness of the last step (taken as zero: their
+//! stiffening is booked from the step after the resume on); 19's as 20's without the
 //! propeller contact's penalty of the last step and the energy its stiffening supplied
 //! (taken as zero: the ledger books the stiffening from the resume on); 18's as 19's without the
 //! cohesive pairs' release of the last step (taken as zero: the first step's growth of
@@ -40,7 +42,7 @@ mod legacy;
 
 /// The format's name and version: `PREFIX`, the version, a newline.
 const PREFIX: &[u8] = b"ICEMILL-CKPT-";
-const MAGIC: &[u8] = b"ICEMILL-CKPT-20\n";
+const MAGIC: &[u8] = b"ICEMILL-CKPT-21\n";
 
 /// Why a checkpoint could not be used. How to fix: resume with the run directory the
 /// checkpoint was written in, unchanged; or start the run afresh without `--resume`.
@@ -363,7 +365,7 @@ pub fn read(path: &Path, model: &mut Model, accept: &[u64]) -> Result<Schedule, 
     }
     let body = &bytes[MAGIC.len() + 8..];
     let entries = match old {
-        Some(version @ (17..=19)) => {
+        Some(version @ (17..=20)) => {
             let mut e =
                 parse(body).ok_or_else(|| corrupt(&format!("fields (format {version})")))?;
             legacy::widen_loads(&mut e);

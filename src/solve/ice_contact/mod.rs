@@ -65,6 +65,17 @@
 //! $\mu |\mathbf f_n|$; as against the propeller, the return's slip is dissipated and the
 //! stick spring's energy is stored.
 //!
+//! # The stiffness follows the step, the masses and the load
+//! A pair's k changes under a held penetration: with the step, with the pair's mass as
+//! the contact point slides over the face's nodes (and as mass scaling adds mass), and with
+//! L as other pairs come and go. As against the propeller (`solve::contact`, "The
+//! stiffness follows the step"), central differences then let the forces do
+//! $\tfrac12(k_1 - k_0)\,g_0 g_1$ less work than the spring's energy gains, and the stick
+//! spring's energy changes by $\tfrac12|\mathbf f_t|^2(1/k_1 - 1/k_0)$ at the force it
+//! holds: each pair books the two ([`IceHit::stiffening`]) against its k and penetration of
+//! the step before (the node's, carried with its contact to another face), and the ledger
+//! takes their sum as supplied, with the propeller contact's (`contact_stiffening_J`).
+//!
 //! # Broad phase: a sorted spatial hash, rebuilt when the margin is used up
 //! At a rebuild, every live hex with a free face is entered into the cells of a uniform
 //! grid (cell = the largest element extent plus twice the margin) that its bounding box,
@@ -124,9 +135,24 @@ pub struct IceHit {
     /// Penetration the penalty ignores: the depth the node had when its contact began,
     /// lowered as it backs out (see the module's notes).
     pub offset: Real,
-    /// The pair's offset and penetration (depth less offset) at the previous step, if it
-    /// was in contact then.
-    pub before: Option<(Real, Real)>,
+    /// The pair's penalty stiffness this step (0 where not in contact).
+    pub k: Real,
+    /// The energy the penalty's stiffening since the step before supplied (see "The
+    /// stiffness follows the step, the masses and the load" in the module's text).
+    pub stiffening: Real,
+    /// The node's contact at the previous step, if it was in contact then.
+    pub before: Option<Before>,
+}
+
+/// A node's contact at the step before, carried to this step's kept pair.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Before {
+    /// The penetration the penalty ignored (see "A contact begins at no force").
+    pub offset: Real,
+    /// The depth less the offset.
+    pub penetration: Real,
+    /// The penalty stiffness.
+    pub k: Real,
 }
 
 /// What the evaluation reads of the model.
@@ -174,6 +200,8 @@ pub struct IceContact {
     pub topology: u64,
     /// Penalty energy stored now and friction dissipated in the last evaluation.
     pub stored: Real,
+    /// The energy the penalties' stiffening supplied in the last evaluation.
+    pub stiffening: Real,
     pub active: usize,
     /// Set at a sleep rebuild: the next broad phase leaves no held pair out (the last
     /// evaluation was made before those nodes were held).
@@ -225,6 +253,7 @@ impl IceContact {
             rebuilds: 0,
             topology: 0,
             stored: 0.0,
+            stiffening: 0.0,
             active: 0,
             after_sleep: false,
             free_mask: Vec::new(),
@@ -456,9 +485,11 @@ impl IceContact {
             .zip(self.pairs.par_iter())
             .for_each(|(hit, &[n, e])| {
                 let face = hit.active.then_some(hit.face as usize);
-                let before = hit
-                    .active
-                    .then_some((hit.offset, (hit.depth - hit.offset).max(0.0)));
+                let before = hit.active.then_some(Before {
+                    offset: hit.offset,
+                    penetration: (hit.depth - hit.offset).max(0.0),
+                    k: hit.k,
+                });
                 *hit = pair_geometry(m, n as usize, e as usize, face, dt).unwrap_or_default();
                 hit.before = before;
             });
@@ -490,7 +521,7 @@ impl IceContact {
                 }
                 *ft = pair_force(m, n as usize, hit, *ft, mu, dt, share.max(LOAD_BUDGET));
             });
-        let (mut stored, mut friction, mut active) = (0.0, 0.0, 0);
+        let (mut stored, mut friction, mut stiffening, mut active) = (0.0, 0.0, 0.0, 0);
         for (h, &[n, _]) in self.hits.iter().zip(&self.pairs) {
             if !h.active {
                 continue;
@@ -509,9 +540,11 @@ impl IceContact {
             }
             stored += h.stored;
             friction += h.friction;
+            stiffening += h.stiffening;
             active += 1;
         }
         self.stored = stored;
+        self.stiffening = stiffening;
         self.active = active;
         friction
     }
@@ -542,9 +575,11 @@ fn keep_one_hit_per_node(pairs: &[[u32; 2]], hits: &mut [IceHit]) {
             let depth = hits[b].depth;
             hits[b].offset = match before {
                 None => depth,
-                Some((offset, _)) if hits[b].continuing => offset.min(depth),
-                Some((_, penetration)) => (depth - penetration).clamp(0.0, depth),
+                Some(p) if hits[b].continuing => p.offset.min(depth),
+                Some(p) => (depth - p.penetration).clamp(0.0, depth),
             };
+            // The node's contact before, wherever it was: its penalty's stiffening.
+            hits[b].before = before;
             for (i, h) in hits[start..end].iter_mut().enumerate() {
                 if start + i != b {
                     h.active = false;
@@ -700,6 +735,14 @@ fn pair_force(
     let nrm = hit.normal;
     let k = PENALTY_SCALE * hit.mass / (dt * dt) / share;
     let g = (hit.depth - hit.offset).max(0.0);
+    // The normal spring's stiffening under the two steps' penetrations (the module's
+    // text); the stick spring's is added below, at its force of the step before.
+    let k0 = hit.before.map_or(0.0, |b| b.k);
+    let mut stiffening = if k0 > 0.0 {
+        0.5 * (k - k0) * hit.before.map_or(0.0, |b| b.penetration) * g
+    } else {
+        0.0
+    };
     let fn_mag = k * g;
     let mut force = nrm.map(|c| fn_mag * c);
     let mut vface = [0.0; 3];
@@ -716,6 +759,9 @@ fn pair_force(
         let vn = dot(vrel, nrm);
         let vt = [0, 1, 2].map(|c| vrel[c] - vn * nrm[c]);
         let ftn = dot(ft, nrm);
+        if k0 > 0.0 && k > 0.0 {
+            stiffening += 0.5 * (dot(ft, ft) - ftn * ftn) * (1.0 / k - 1.0 / k0);
+        }
         let mut trial = [0, 1, 2].map(|c| ft[c] - ftn * nrm[c] - k * vt[c] * dt);
         let cap = mu * fn_mag;
         let mag = dot(trial, trial).sqrt();
@@ -737,6 +783,8 @@ fn pair_force(
     hit.force = force;
     hit.stored = 0.5 * k * g * g + stick_energy;
     hit.friction = friction;
+    hit.k = k;
+    hit.stiffening = stiffening;
     stick
 }
 

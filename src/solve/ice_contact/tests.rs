@@ -138,7 +138,11 @@ fn bilinear_weights_recover_a_point_of_a_skewed_quad() {
 /// through face 0, the offset follows the depth down and never up.
 #[test]
 fn a_contact_that_moves_to_another_face_carries_its_penetration() {
-    let before = Some((0.9e-6, 0.1e-6));
+    let before = Some(Before {
+        offset: 0.9e-6,
+        penetration: 0.1e-6,
+        k: 1.0,
+    });
     let hit = |face: u8, depth: Real, continuing: bool, before| IceHit {
         active: true,
         face,
@@ -185,4 +189,100 @@ fn face_neighbours_of_a_two_hex_bar() {
     assert_eq!(nb[1][0], 0);
     assert_eq!(nb[0].iter().filter(|&&n| n != u32::MAX).count(), 1);
     assert_eq!(nb[1].iter().filter(|&&n| n != u32::MAX).count(), 1);
+}
+
+/// Two 1 mm cubes, B over A and shifted a quarter along x and y, so that one corner of
+/// each lies over the other's face: A held, B a rigid body (its nodes move as one, under
+/// the sum of their forces, so that its faces stay flat as a hex's do) falls onto A at
+/// 1 m/s, sliding at 0.3 m/s, and the penalty throws it back while the step changes under
+/// it (0.1 us, then 0.06 us, by turns
+/// every three steps; the model's central differences) and the contact point slides over
+/// face nodes of unequal masses: both change the pairs' stiffness k = s m / (dt^2 L). The
+/// energy that stiffening supplies (`IceHit::stiffening`, the ledger's
+/// `contact_stiffening_J`) is the stored energy's change less the work the contact forces
+/// did on the nodes (the trapezoid's, the work central differences let a force do), to
+/// 1e-9 of the largest stored energy, at every step while both corners touch (the step a
+/// pair leaves releases its spring past what the trapezoid samples, the penalty's own
+/// error, as without a change of step); and it swings by more than a tenth of the stored
+/// energy, so a ledger without it would miss it.
+#[test]
+fn the_ice_penalty_stiffening_is_the_energy_it_supplies() {
+    let h = 1e-3;
+    let mut x = Vec::new();
+    let mut conn = Vec::new();
+    for o in [[0.0, 0.0, 0.0], [0.25 * h, 0.25 * h, h + 0.2e-6]] {
+        let first = x.len() as u32;
+        x.extend(
+            crate::mesh::ice::HEX_CORNERS
+                .iter()
+                .map(|c| [0, 1, 2].map(|a| o[a] + h * c[a] as Real)),
+        );
+        conn.push(std::array::from_fn(|c| first + c as u32));
+    }
+    let x0 = x.clone();
+    let mass: Vec<Real> = (0..16).map(|i| 1e-6 * (1.0 + 0.4 * i as Real)).collect();
+    let mut v: Vec<Vec3> = (0..16)
+        .map(|i| if i < 8 { [0.0; 3] } else { [0.3, 0.0, -1.0] })
+        .collect();
+    let body: Real = mass[8..].iter().sum();
+    let (alive, free) = (|_: usize| true, |_: usize, _: usize| true);
+    let shared = |_: usize, _: usize| None;
+    let mut ic = IceContact::new(&x, &conn, None);
+    let (mut dt_prev, mut f_prev, mut x_prev) = (1e-7, vec![[0.0; 3]; 16], x.clone());
+    let (mut supplied, mut work) = (0.0, 0.0);
+    // The largest miss, stored energy and |supplied| while both corners touch, and the
+    // steps they did.
+    let (mut miss, mut most, mut swing, mut both) = (0.0 as Real, 0.0 as Real, 0.0 as Real, 0);
+    let mut parted = false;
+    for step in 0..400 {
+        let dt = if (step / 3) % 2 == 0 { 1e-7 } else { 0.6e-7 };
+        let view = IceView {
+            x: &x,
+            x0: &x0,
+            v: &v,
+            mass: &mass,
+            conn: &conn,
+            alive: &alive,
+            free: &free,
+            shared_face: &shared,
+            disjoint: false,
+            held: None,
+        };
+        if ic.stale {
+            ic.rebuild(&view, 0.0);
+        }
+        let mut f = vec![[0.0; 3]; 16];
+        ic.evaluate(&view, &mut f, dt_prev);
+        supplied += ic.stiffening;
+        work += (0..16)
+            .map(|i| {
+                let df = [0, 1, 2].map(|c| f_prev[i][c] + f[i][c]);
+                0.5 * dot(sub(x[i], x_prev[i]), df)
+            })
+            .sum::<Real>();
+        parted |= both > 0 && ic.active < 2;
+        if ic.active == 2 && !parted {
+            both += 1;
+            most = most.max(ic.stored);
+            swing = swing.max(supplied.abs());
+            miss = miss.max((ic.stored - supplied + work).abs());
+        }
+        ic.advance(dt);
+        x_prev.clone_from(&x);
+        let pull: Vec3 = [0, 1, 2].map(|c| f[8..].iter().map(|fi| fi[c]).sum::<Real>());
+        for i in 8..16 {
+            for c in 0..3 {
+                v[i][c] += 0.5 * (dt_prev + dt) * pull[c] / body;
+                x[i][c] += dt * v[i][c];
+            }
+        }
+        (f_prev, dt_prev) = (f, dt);
+    }
+    assert!(both > 8 && parted, "{both} steps in contact, then apart");
+    assert!(v[8][2] > 0.5 && v[8][0] > 0.29, "thrown back: {:?}", v[8]);
+    assert!(miss < 1e-9 * most, "missed {miss} of {most}");
+    assert!(
+        swing > 0.1 * most,
+        "the stiffening swung by {swing} of {most}"
+    );
 }

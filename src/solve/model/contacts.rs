@@ -133,6 +133,7 @@ impl Model {
         }
         let friction = ic.evaluate(&view, &mut self.nodes.f, dt);
         self.books.friction_energy += friction;
+        self.books.contact_stiffening += ic.stiffening;
         self.counters.ice_contact_calls += 1;
         self.counters.ice_contact_pairs = ic.pairs.len() as u64;
         self.counters.ice_contact_active = ic.active as u64;

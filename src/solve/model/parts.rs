@@ -196,8 +196,9 @@ pub struct Books {
     pub(crate) friction_energy: Real,
     pub(crate) propeller_work: Real,
     pub(crate) contact_energy: Real,
-    /// Cumulative energy the propeller contact's penalty supplied as its stiffness
-    /// followed the step (`solve::contact`, "The stiffness follows the step").
+    /// Cumulative energy the contacts' penalties (the propeller's and the ice-ice pairs')
+    /// supplied as their stiffness followed the step (`solve::contact`, "The stiffness
+    /// follows the step"; `solve::ice_contact`).
     pub(crate) contact_stiffening: Real,
 }
 
