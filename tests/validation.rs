@@ -1219,6 +1219,19 @@ fn committed_rotation_at_s3_is_its_loads() {
 /// in contact, and their forces' sum is at least the blade's force.
 #[test]
 fn committed_contact_by_side_is_its_loads() {
+    // S3's case is `advance-s3/`'s run again with the contact by side: every column that
+    // run wrote, the same bits.
+    let by_side = table(Path::new(
+        "validation/contact-sides/S3/advance_mps=0.8/loads.csv",
+    ));
+    let before = table(Path::new("validation/advance-s3/advance_mps=0.8/loads.csv"));
+    assert_eq!(by_side.1.len(), before.1.len());
+    for (k, name) in before.0.iter().enumerate() {
+        let j = by_side.0.iter().position(|n| n == name).unwrap();
+        for (a, b) in by_side.1.iter().zip(&before.1) {
+            assert_eq!(a[j], b[k], "{name} at {}", b[0]);
+        }
+    }
     let t = table(Path::new("validation/contact-sides/sides.csv"));
     let col = |name: &str| t.0.iter().position(|n| n == name).unwrap();
     assert!(t.1.len() >= 2, "0.5 and 0.8 m/s");
