@@ -48,9 +48,14 @@ fn broad_phase(
 /// along x at `xc`. Nodes 0-7 are A's, 8-15 B's, 16-23 C's.
 fn three_cubes(gap: Real, xc: Real) -> (Vec<Vec3>, Vec<[u32; 8]>) {
     let h = 1e-3;
+    cubes(h, &[[0.0, 0.0, 0.0], [0.0, 0.0, h + gap], [xc, 0.0, 0.0]])
+}
+
+/// Cubes of edge `h` with their first corners at `origins`, 8 nodes each in order.
+fn cubes(h: Real, origins: &[Vec3]) -> (Vec<Vec3>, Vec<[u32; 8]>) {
     let mut x = Vec::new();
     let mut conn = Vec::new();
-    for o in [[0.0, 0.0, 0.0], [0.0, 0.0, h + gap], [xc, 0.0, 0.0]] {
+    for o in origins {
         let first = x.len() as u32;
         x.extend(
             crate::mesh::ice::HEX_CORNERS
@@ -208,17 +213,7 @@ fn face_neighbours_of_a_two_hex_bar() {
 #[test]
 fn the_ice_penalty_stiffening_is_the_energy_it_supplies() {
     let h = 1e-3;
-    let mut x = Vec::new();
-    let mut conn = Vec::new();
-    for o in [[0.0, 0.0, 0.0], [0.25 * h, 0.25 * h, h + 0.2e-6]] {
-        let first = x.len() as u32;
-        x.extend(
-            crate::mesh::ice::HEX_CORNERS
-                .iter()
-                .map(|c| [0, 1, 2].map(|a| o[a] + h * c[a] as Real)),
-        );
-        conn.push(std::array::from_fn(|c| first + c as u32));
-    }
+    let (mut x, conn) = cubes(h, &[[0.0, 0.0, 0.0], [0.25 * h, 0.25 * h, h + 0.2e-6]]);
     let x0 = x.clone();
     let mass: Vec<Real> = (0..16).map(|i| 1e-6 * (1.0 + 0.4 * i as Real)).collect();
     let mut v: Vec<Vec3> = (0..16)
