@@ -1219,17 +1219,24 @@ fn committed_rotation_at_s3_is_its_loads() {
 /// in contact, and their forces' sum is at least the blade's force.
 #[test]
 fn committed_contact_by_side_is_its_loads() {
-    // S3's case is `advance-s3/`'s run again with the contact by side: every column that
-    // run wrote, the same bits.
-    let by_side = table(Path::new(
-        "validation/contact-sides/S3/advance_mps=0.8/loads.csv",
-    ));
-    let before = table(Path::new("validation/advance-s3/advance_mps=0.8/loads.csv"));
-    assert_eq!(by_side.1.len(), before.1.len());
-    for (k, name) in before.0.iter().enumerate() {
-        let j = by_side.0.iter().position(|n| n == name).unwrap();
-        for (a, b) in by_side.1.iter().zip(&before.1) {
-            assert_eq!(a[j], b[k], "{name} at {}", b[0]);
+    // S3's cases are `advance-s3/`'s 0.8 m/s run and `model-test-s3/`'s first 0.15 s run
+    // again with the contact by side: every column those runs wrote, the same bits.
+    for (case, earlier) in [
+        ("advance_mps=0.8", "validation/advance-s3/advance_mps=0.8"),
+        ("advance_mps=0.5", "validation/model-test-s3"),
+    ] {
+        let by_side = table(
+            &Path::new("validation/contact-sides/S3")
+                .join(case)
+                .join("loads.csv"),
+        );
+        let before = table(&Path::new(earlier).join("loads.csv"));
+        assert!(by_side.1.len() <= before.1.len() && by_side.1.len() >= 1000);
+        for (k, name) in before.0.iter().enumerate() {
+            let j = by_side.0.iter().position(|n| n == name).unwrap();
+            for (a, b) in by_side.1.iter().zip(&before.1) {
+                assert_eq!(a[j], b[k], "{case}: {name} at {}", b[0]);
+            }
         }
     }
     let t = table(Path::new("validation/contact-sides/sides.csv"));
@@ -1290,6 +1297,32 @@ fn committed_contact_by_side_is_its_loads() {
             row[1]
         );
     }
+    // What S3 against S4 is committed for: the face's mean pressure lower at S3 by the
+    // same share at both advances; its area the same at 0.5 m/s (the band about three
+    // hexes wide) and smaller at 0.8 m/s (under two at S4).
+    let face = |size: &str, case: &str| -> (f64, f64) {
+        let r =
+            t.1.iter()
+                .find(|r| r[col("size")] == size && r[col("case")].ends_with(case))
+                .unwrap();
+        let v = |name: &str| -> f64 { r[col(name)].parse().unwrap() };
+        (v("face_area_mm2"), v("face_F_N_mean") / v("face_area_mm2"))
+    };
+    let ratio = |case: &str| {
+        let ((a3, p3), (a4, p4)) = (face("S3", case), face("S4", case));
+        (a3 / a4, p3 / p4)
+    };
+    let (area05, pressure05) = ratio("advance_mps=0.5");
+    let (area08, pressure08) = ratio("advance_mps=0.8");
+    assert!(
+        (area05 - 1.0).abs() < 0.05,
+        "0.5 m/s: S3's face area {area05} of S4's"
+    );
+    assert!(area08 < 0.95, "0.8 m/s: S3's face area {area08} of S4's");
+    assert!(
+        pressure05 < 1.0 && pressure08 < 1.0 && close(pressure05, pressure08, 0.03),
+        "S3's face pressure {pressure05} and {pressure08} of S4's"
+    );
 }
 
 /// Confinement on the model test's sheet at S4 (`validation/confinement/`, written by

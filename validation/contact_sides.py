@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Where the blade meets the ice: the key blade's contact by side over the first steady
-pass at 0.5 and 0.8 m/s (d/40 and S4; S3 at 0.8 m/s; validation/contact-sides/). For each case: the mean over
+pass at 0.5 and 0.8 m/s (d/40, S4 and S3, validation/contact-sides/). For each case: the mean over
 its window (post.json's, the key blade's) of the ice nodes in contact with the blade's
 back, face and edges and of the force's resultant on each, their shares, the contact
 area they stand for (nodes times the hex's face, h^2), and the blade's mean F.
@@ -16,7 +16,8 @@ import os
 
 ROOT = "validation/contact-sides"
 CASES = [("d/40", "advance_mps=0.5"), ("d/40", "advance_mps=0.8"),
-         ("S4", "S4/advance_mps=0.5"), ("S4", "S4/advance_mps=0.8"), ("S3", "S3/advance_mps=0.8")]
+         ("S4", "S4/advance_mps=0.5"), ("S4", "S4/advance_mps=0.8"),
+         ("S3", "S3/advance_mps=0.5"), ("S3", "S3/advance_mps=0.8")]
 SIDES = ["back", "face", "edge"]
 
 
