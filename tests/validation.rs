@@ -1628,3 +1628,59 @@ fn committed_rib_bound_is_its_work_split() {
         "{factor_at_05:?}"
     );
 }
+
+/// The key blade's whole contact patch, S3 against S4 (`validation/contact-sides/patch.csv`):
+/// each row's mean F, nodes in contact and their area (nodes x h^2) over the case's window
+/// are its loads'.
+#[test]
+fn committed_contact_patches_are_their_loads() {
+    let t = table(Path::new("validation/contact-sides/patch.csv"));
+    let col = |name: &str| t.0.iter().position(|n| n == name).unwrap();
+    assert!(t.1.len() >= 6, "0.5 and 0.8 m/s and 3 rps at S3 and S4");
+    for row in &t.1 {
+        let case = Path::new(&row[col("dir")]);
+        let post = json(&case.join("post/post.json"));
+        let key = post["key_blade"].as_u64().unwrap();
+        assert_eq!(row[col("key_blade")], key.to_string());
+        let w = &post["window_s"];
+        let (a, b) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
+        let loads = table(&case.join("loads.csv"));
+        let times = column(&loads, "time_s");
+        let mean = |name: &str| {
+            let v = column(&loads, &format!("blade{key}_{name}"));
+            let inside: Vec<f64> = (0..times.len())
+                .filter(|&i| times[i] >= a && times[i] <= b)
+                .map(|i| v[i])
+                .collect();
+            inside.iter().sum::<f64>() / inside.len() as f64
+        };
+        let h = &json(&case.join("mesh.json"))["ice"]["element_size_m"];
+        let face = h[0].as_f64().unwrap() * h[1].as_f64().unwrap();
+        let cell = |name: &str| -> f64 { row[col(name)].parse().unwrap() };
+        let nodes = mean("contact_nodes");
+        assert!(close(cell("F_N_mean"), mean("F_N"), 1e-5), "{}", row[2]);
+        assert!(close(cell("contact_nodes_mean"), nodes, 1e-5), "{}", row[2]);
+        assert!(
+            close(cell("area_mm2"), nodes * face * 1e6, 1e-5),
+            "{}",
+            row[2]
+        );
+    }
+    // What the table is committed for: at 3 rps (a band narrower than 0.8 m/s's for
+    // nearly the same chip) S3's patch and force are S4's within 5%; at 0.8 m/s both
+    // are more than 5% smaller.
+    let ratio = |case: &str, name: &str| {
+        let at = |size: &str| -> f64 {
+            let r =
+                t.1.iter()
+                    .find(|r| r[col("case")] == case && r[col("size")] == size)
+                    .unwrap();
+            r[col(name)].parse().unwrap()
+        };
+        at("S3") / at("S4")
+    };
+    for name in ["area_mm2", "F_N_mean"] {
+        assert!((ratio("3 rps", name) - 1.0).abs() < 0.05, "3 rps {name}");
+        assert!(ratio("0.8 m/s", name) < 0.95, "0.8 m/s {name}");
+    }
+}

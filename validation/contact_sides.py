@@ -51,6 +51,44 @@ def main():
         w.writerows(rows)
     for r in rows:
         print(r)
+    patches()
+
+
+# The key blade's whole contact patch (its nodes in contact times h^2, every side) and
+# mean F over the first steady pass, S3 against S4: the advance's cases here and the
+# rotation's 3 rps (S3 in rotation-s3/, whose run predates the sides' columns; S4 run
+# here with them). Writes validation/contact-sides/patch.csv.
+PATCHES = [("0.5 m/s", "S3", "validation/contact-sides/S3/advance_mps=0.5"),
+           ("0.5 m/s", "S4", "validation/contact-sides/S4/advance_mps=0.5"),
+           ("0.8 m/s", "S3", "validation/contact-sides/S3/advance_mps=0.8"),
+           ("0.8 m/s", "S4", "validation/contact-sides/S4/advance_mps=0.8"),
+           ("3 rps", "S3", "validation/rotation-s3/rotation_rps=3"),
+           ("3 rps", "S4", "validation/contact-sides/S4/rotation_rps=3")]
+
+
+def patches():
+    rows = []
+    for case, size, d in PATCHES:
+        if not os.path.exists(d):
+            continue
+        with open(os.path.join(d, "post", "post.json")) as f:
+            post = json.load(f)
+        with open(os.path.join(d, "mesh.json")) as f:
+            h = json.load(f)["ice"]["element_size_m"]
+        key, (a, b) = post["key_blade"], post["window_s"]
+        with open(os.path.join(d, "loads.csv")) as f:
+            rs = [r for r in csv.DictReader(f) if a <= float(r["time_s"]) <= b]
+        mean = lambda c: sum(float(r[f"blade{key}_{c}"]) for r in rs) / len(rs)
+        nodes = mean("contact_nodes")
+        rows.append([case, size, d, key, a, b, len(rs), f"{mean('F_N'):.6e}", f"{nodes:.6e}",
+                     f"{nodes * h[0] * h[1] * 1e6:.6e}"])
+    with open(os.path.join(ROOT, "patch.csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["case", "size", "dir", "key_blade", "window_start_s", "window_end_s", "rows",
+                    "F_N_mean", "contact_nodes_mean", "area_mm2"])
+        w.writerows(rows)
+    for r in rows:
+        print(r)
 
 
 if __name__ == "__main__":
