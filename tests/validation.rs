@@ -1213,6 +1213,26 @@ fn committed_rotation_at_s3_is_its_loads() {
     }
 }
 
+/// A case's key blade (its `post.json`'s) and the mean over the case's window of any of
+/// that blade's `loads.csv` columns, named without the `bladeK_` prefix.
+fn key_blade_mean(case: &Path) -> (u64, impl Fn(&str) -> f64) {
+    let post = json(&case.join("post/post.json"));
+    let key = post["key_blade"].as_u64().unwrap();
+    let w = &post["window_s"];
+    let (a, b) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
+    let loads = table(&case.join("loads.csv"));
+    let times = column(&loads, "time_s");
+    let mean = move |name: &str| {
+        let v = column(&loads, &format!("blade{key}_{name}"));
+        let inside: Vec<f64> = (0..times.len())
+            .filter(|&i| times[i] >= a && times[i] <= b)
+            .map(|i| v[i])
+            .collect();
+        inside.iter().sum::<f64>() / inside.len() as f64
+    };
+    (key, mean)
+}
+
 /// Where the blade meets the ice (`validation/contact-sides/`, written by
 /// `validation/contact_sides.py`): each case's committed side means are its committed
 /// loads' over its window on its key blade, the sides' nodes add up to the blade's nodes
@@ -1244,21 +1264,8 @@ fn committed_contact_by_side_is_its_loads() {
     assert!(t.1.len() >= 2, "0.5 and 0.8 m/s");
     for row in &t.1 {
         let case = Path::new("validation/contact-sides").join(&row[col("case")]);
-        let post = json(&case.join("post/post.json"));
-        let key = post["key_blade"].as_u64().unwrap();
+        let (key, mean) = key_blade_mean(&case);
         assert_eq!(row[col("key_blade")], key.to_string());
-        let w = &post["window_s"];
-        let (a, b) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
-        let loads = table(&case.join("loads.csv"));
-        let times = column(&loads, "time_s");
-        let mean = |name: &str| {
-            let v = column(&loads, &format!("blade{key}_{name}"));
-            let inside: Vec<f64> = (0..times.len())
-                .filter(|&i| times[i] >= a && times[i] <= b)
-                .map(|i| v[i])
-                .collect();
-            inside.iter().sum::<f64>() / inside.len() as f64
-        };
         let cell = |name: &str| -> f64 { row[col(name)].parse().unwrap() };
         let mut nodes = 0.0;
         let mut forces = 0.0;
@@ -1639,21 +1646,8 @@ fn committed_contact_patches_are_their_loads() {
     assert!(t.1.len() >= 6, "0.5 and 0.8 m/s and 3 rps at S3 and S4");
     for row in &t.1 {
         let case = Path::new(&row[col("dir")]);
-        let post = json(&case.join("post/post.json"));
-        let key = post["key_blade"].as_u64().unwrap();
+        let (key, mean) = key_blade_mean(&case);
         assert_eq!(row[col("key_blade")], key.to_string());
-        let w = &post["window_s"];
-        let (a, b) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
-        let loads = table(&case.join("loads.csv"));
-        let times = column(&loads, "time_s");
-        let mean = |name: &str| {
-            let v = column(&loads, &format!("blade{key}_{name}"));
-            let inside: Vec<f64> = (0..times.len())
-                .filter(|&i| times[i] >= a && times[i] <= b)
-                .map(|i| v[i])
-                .collect();
-            inside.iter().sum::<f64>() / inside.len() as f64
-        };
         let h = &json(&case.join("mesh.json"))["ice"]["element_size_m"];
         let face = h[0].as_f64().unwrap() * h[1].as_f64().unwrap();
         let cell = |name: &str| -> f64 { row[col(name)].parse().unwrap() };

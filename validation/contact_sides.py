@@ -21,20 +21,26 @@ CASES = [("d/40", "advance_mps=0.5"), ("d/40", "advance_mps=0.8"),
 SIDES = ["back", "face", "edge"]
 
 
+def key_blade(d):
+    """A case's hex size, key blade, window, its loads.csv rows in the window, and the mean
+    over them of one of the key blade's columns (named without `bladeK_`)."""
+    with open(os.path.join(d, "post", "post.json")) as f:
+        post = json.load(f)
+    with open(os.path.join(d, "mesh.json")) as f:
+        h = json.load(f)["ice"]["element_size_m"]
+    key, (a, b) = post["key_blade"], post["window_s"]
+    with open(os.path.join(d, "loads.csv")) as f:
+        rs = [r for r in csv.DictReader(f) if a <= float(r["time_s"]) <= b]
+    return h, key, a, b, rs, lambda c: sum(float(r[f"blade{key}_{c}"]) for r in rs) / len(rs)
+
+
 def main():
     rows = []
     for size, case in CASES:
         d = os.path.join(ROOT, case)
         if not os.path.exists(d):
             continue
-        with open(os.path.join(d, "post", "post.json")) as f:
-            post = json.load(f)
-        with open(os.path.join(d, "mesh.json")) as f:
-            h = json.load(f)["ice"]["element_size_m"]
-        key, (a, b) = post["key_blade"], post["window_s"]
-        with open(os.path.join(d, "loads.csv")) as f:
-            rs = [r for r in csv.DictReader(f) if a <= float(r["time_s"]) <= b]
-        mean = lambda c: sum(float(r[f"blade{key}_{c}"]) for r in rs) / len(rs)
+        h, key, a, b, rs, mean = key_blade(d)
         nodes = [mean(f"{s}_contact_nodes") for s in SIDES]
         force = [mean(f"{s}_F_N") for s in SIDES]
         area = h[0] * h[1]
@@ -71,14 +77,7 @@ def patches():
     for case, size, d in PATCHES:
         if not os.path.exists(d):
             continue
-        with open(os.path.join(d, "post", "post.json")) as f:
-            post = json.load(f)
-        with open(os.path.join(d, "mesh.json")) as f:
-            h = json.load(f)["ice"]["element_size_m"]
-        key, (a, b) = post["key_blade"], post["window_s"]
-        with open(os.path.join(d, "loads.csv")) as f:
-            rs = [r for r in csv.DictReader(f) if a <= float(r["time_s"]) <= b]
-        mean = lambda c: sum(float(r[f"blade{key}_{c}"]) for r in rs) / len(rs)
+        h, key, a, b, rs, mean = key_blade(d)
         nodes = mean("contact_nodes")
         rows.append([case, size, d, key, a, b, len(rs), f"{mean('F_N'):.6e}", f"{nodes:.6e}",
                      f"{nodes * h[0] * h[1] * 1e6:.6e}"])
