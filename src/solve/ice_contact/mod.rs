@@ -737,12 +737,8 @@ fn pair_force(
     let g = (hit.depth - hit.offset).max(0.0);
     // The normal spring's stiffening under the two steps' penetrations (the module's
     // text); the stick spring's is added below, at its force of the step before.
-    let k0 = hit.before.map_or(0.0, |b| b.k);
-    let mut stiffening = if k0 > 0.0 {
-        0.5 * (k - k0) * hit.before.map_or(0.0, |b| b.penetration) * g
-    } else {
-        0.0
-    };
+    let before = hit.before.filter(|b| b.k > 0.0);
+    let mut stiffening = before.map_or(0.0, |b| 0.5 * (k - b.k) * b.penetration * g);
     let fn_mag = k * g;
     let mut force = nrm.map(|c| fn_mag * c);
     let mut vface = [0.0; 3];
@@ -759,8 +755,10 @@ fn pair_force(
         let vn = dot(vrel, nrm);
         let vt = [0, 1, 2].map(|c| vrel[c] - vn * nrm[c]);
         let ftn = dot(ft, nrm);
-        if k0 > 0.0 && k > 0.0 {
-            stiffening += 0.5 * (dot(ft, ft) - ftn * ftn) * (1.0 / k - 1.0 / k0);
+        if let Some(b) = before
+            && k > 0.0
+        {
+            stiffening += 0.5 * (dot(ft, ft) - ftn * ftn) * (1.0 / k - 1.0 / b.k);
         }
         let mut trial = [0, 1, 2].map(|c| ft[c] - ftn * nrm[c] - k * vt[c] * dt);
         let cap = mu * fn_mag;
